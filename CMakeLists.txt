@@ -1,0 +1,81 @@
+cmake_minimum_required(VERSION 3.25)
+project(jolt VERSION 0.1.0 LANGUAGES C CXX)
+
+# Release by default; -DJOLT_SANITIZE=address (or undefined) for a sanitizer build,
+# -DCMAKE_BUILD_TYPE=Debug for a debug build.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# Development aid: folders to leave out of the build, e.g. -DJOLT_SKIP_DIRS="libs/qp;tests/qp".
+set(JOLT_SKIP_DIRS "" CACHE STRING "Component folders to skip")
+set(JOLT_SANITIZE "" CACHE STRING "Sanitizer to enable: address, undefined, or empty")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+add_compile_options(-Wall -Wextra)
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  add_compile_options(-O2 -march=x86-64-v2)
+endif()
+if(JOLT_SANITIZE)
+  add_compile_options(-fsanitize=${JOLT_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${JOLT_SANITIZE})
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(PkgConfig REQUIRED)
+
+enable_testing()
+include(GoogleTest)
+
+# Source root, so tests and processes can find assets and configs.
+set(JOLT_SOURCE_DIR ${CMAKE_SOURCE_DIR})
+
+# jolt_add_test(NAME name SOURCES ... LIBS ... LABELS unit|integration [TIMEOUT s] [NETNS])
+# NETNS runs the test inside a private network namespace with multicast on loopback
+# (tools/netns-run), for tests that use real UDP multicast LCM.
+function(jolt_add_test)
+  cmake_parse_arguments(T "NETNS" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${T_NAME} ${T_SOURCES})
+  target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${T_NAME} PRIVATE JOLT_SOURCE_DIR="${JOLT_SOURCE_DIR}"
+                                               JOLT_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  if(T_NETNS)
+    add_test(NAME ${T_NAME} COMMAND ${JOLT_SOURCE_DIR}/tools/netns-run $<TARGET_FILE:${T_NAME}>)
+  else()
+    add_test(NAME ${T_NAME} COMMAND ${T_NAME})
+  endif()
+  set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+endfunction()
+
+# Components are discovered by folder so that adding one does not touch this file.
+# Order matters: message types, then libraries, then the simulator/vision libraries, then
+# processes, then tests.
+if(EXISTS ${CMAKE_SOURCE_DIR}/lcmtypes/CMakeLists.txt)
+  add_subdirectory(lcmtypes)
+endif()
+foreach(group libs sim vision procs tests)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/${group}/CMakeLists.txt)
+    add_subdirectory(${group})
+  else()
+    file(GLOB children LIST_DIRECTORIES true RELATIVE ${CMAKE_SOURCE_DIR}/${group}
+         ${CMAKE_SOURCE_DIR}/${group}/*)
+    list(SORT children)
+    foreach(child ${children})
+      if(EXISTS ${CMAKE_SOURCE_DIR}/${group}/${child}/CMakeLists.txt
+         AND NOT "${group}/${child}" IN_LIST JOLT_SKIP_DIRS)
+        add_subdirectory(${group}/${child})
+      endif()
+    endforeach()
+  endif()
+endforeach()

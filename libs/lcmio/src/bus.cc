@@ -1,0 +1,100 @@
+#include "jolt/lcmio/bus.h"
+
+#include <sys/select.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+
+namespace jolt::lcmio {
+
+std::string resolveUrl(const std::string& configured, bool allow_remote) {
+  std::string url = configured;
+  if (url.empty()) {
+    const char* env = std::getenv("LCM_DEFAULT_URL");
+    url = (env != nullptr && env[0] != '\0') ? env : kDefaultUrl;
+  }
+  if (!allow_remote && url.rfind("udpm://", 0) == 0) {
+    // LCM's udpm default ttl is 0, so a missing ttl is local too.
+    const size_t ttl_pos = url.find("ttl=");
+    if (ttl_pos != std::string::npos) {
+      const std::string ttl = url.substr(ttl_pos + 4, url.find('&', ttl_pos) - (ttl_pos + 4));
+      if (ttl != "0") {
+        throw std::invalid_argument("lcmio: LCM url '" + url + "' has ttl=" + ttl +
+                                    "; jolt keeps traffic on this machine (ttl=0) unless the "
+                                    "config sets lcm.allow_remote: true");
+      }
+    }
+  }
+  return url;
+}
+
+Bus::Bus(const std::string& url, bool allow_remote)
+    : url_(resolveUrl(url, allow_remote)), lcm_(url_) {
+  if (!lcm_.good()) {
+    throw std::runtime_error("lcmio: cannot open LCM at '" + url_ +
+                             "' (for udpm: is there a multicast route on loopback? run "
+                             "'ip route add 224.0.0.0/4 dev lo' as root, see tools/netcheck)");
+  }
+}
+
+void Bus::RawHandler::onMessage(const lcm::ReceiveBuffer* buffer, const std::string& channel) {
+  ReceiveInfo info;
+  info.channel = channel;
+  info.receive_utime = buffer->recv_utime;
+  info.size = static_cast<int32_t>(buffer->data_size);
+  callback(buffer->data, static_cast<int>(buffer->data_size), info);
+}
+
+void Bus::subscribeRaw(
+    const std::string& channel,
+    std::function<void(const void* data, int size, const ReceiveInfo&)> handler) {
+  handlers_.push_back(std::make_unique<RawHandler>(RawHandler{std::move(handler)}));
+  if (lcm_.subscribe(channel, &RawHandler::onMessage, handlers_.back().get()) == nullptr) {
+    throw std::runtime_error("lcmio: cannot subscribe to channel '" + channel + "'");
+  }
+}
+
+bool Bus::handleOnce(std::chrono::microseconds timeout) {
+  const int fd = lcm_.getFileno();
+  fd_set read_set;
+  FD_ZERO(&read_set);
+  FD_SET(fd, &read_set);
+  const int64_t us = std::max<int64_t>(0, timeout.count());
+  timeval tv{static_cast<time_t>(us / 1000000), static_cast<suseconds_t>(us % 1000000)};
+  const int ready = select(fd + 1, &read_set, nullptr, nullptr, &tv);
+  if (ready < 0) {
+    if (errno == EINTR) return false;
+    throw std::runtime_error(std::string("lcmio: select failed: ") + std::strerror(errno));
+  }
+  if (ready == 0) return false;
+  if (lcm_.handle() != 0) {
+    throw std::runtime_error("lcmio: lcm handle() failed on '" + url_ + "'");
+  }
+  return true;
+}
+
+int Bus::handleUntil(std::chrono::steady_clock::time_point deadline) {
+  int handled = 0;
+  while (true) {
+    const auto remaining = std::chrono::duration_cast<std::chrono::microseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (remaining.count() <= 0) break;
+    if (handleOnce(remaining)) ++handled;
+  }
+  return handled;
+}
+
+int Bus::handlePending() {
+  int handled = 0;
+  while (handleOnce(std::chrono::microseconds(0))) ++handled;
+  return handled;
+}
+
+int64_t Bus::totalDecodeFailures() const {
+  int64_t total = 0;
+  for (const auto& [channel, count] : decode_failures_) total += count;
+  return total;
+}
+
+}  // namespace jolt::lcmio

@@ -1,0 +1,131 @@
+#include <gtest/gtest.h>
+#include <jolt_msgs/heartbeat_t.hpp>
+#include <jolt_msgs/robot_state_t.hpp>
+
+#include <chrono>
+#include <cstdlib>
+
+#include "jolt/lcmio/bus.h"
+#include "jolt/lcmio/channels.h"
+#include "jolt/lcmio/heartbeat.h"
+
+namespace jolt::lcmio {
+namespace {
+
+jolt_msgs::robot_state_t makeState(int64_t seq) {
+  jolt_msgs::robot_state_t state{};
+  state.utime = 1000 * seq;
+  state.seq = seq;
+  state.num_joints = 3;
+  state.q = {0.1, -0.2, 0.3};
+  state.qd = {1.0, 2.0, 3.0};
+  state.tau_measured = {4.0, 5.0, 6.0};
+  state.tau_commanded = {7.0, 8.0, 9.0};
+  state.command_state = jolt_msgs::robot_state_t::COMMAND_OK;
+  return state;
+}
+
+TEST(Bus, TypedRoundTripOverMemq) {
+  Bus bus("memq://");
+  std::vector<jolt_msgs::robot_state_t> received;
+  bus.subscribe<jolt_msgs::robot_state_t>(
+      "ROBOT_STATE", [&](const jolt_msgs::robot_state_t& msg, const ReceiveInfo& info) {
+        EXPECT_EQ(info.channel, "ROBOT_STATE");
+        EXPECT_GT(info.size, 0);
+        received.push_back(msg);
+      });
+  bus.publish("ROBOT_STATE", makeState(1));
+  bus.publish("ROBOT_STATE", makeState(2));
+  bus.publish("OTHER", makeState(3));
+  EXPECT_EQ(bus.handlePending(), 2);  // memq drops OTHER: nobody subscribes to it
+  ASSERT_EQ(received.size(), 2u);
+  EXPECT_EQ(received[1].seq, 2);
+  EXPECT_EQ(received[1].q, makeState(2).q);
+  EXPECT_EQ(received[1].tau_commanded, makeState(2).tau_commanded);
+}
+
+TEST(Bus, MalformedMessagesAreCountedNotDelivered) {
+  Bus bus("memq://");
+  int delivered = 0;
+  bus.subscribe<jolt_msgs::robot_state_t>(
+      "ROBOT_STATE", [&](const jolt_msgs::robot_state_t&, const ReceiveInfo&) { ++delivered; });
+  const char garbage[] = "definitely not a robot state";
+  bus.raw().publish("ROBOT_STATE", garbage, sizeof(garbage));
+  // A message of another type on the channel has the wrong fingerprint.
+  jolt_msgs::heartbeat_t heartbeat{};
+  heartbeat.process = "x";
+  bus.publish("ROBOT_STATE", heartbeat);
+  bus.publish("ROBOT_STATE", makeState(5));
+  bus.handlePending();
+  EXPECT_EQ(delivered, 1);
+  EXPECT_EQ(bus.totalDecodeFailures(), 2);
+  EXPECT_EQ(bus.decodeFailures().at("ROBOT_STATE"), 2);
+}
+
+TEST(Bus, HandleOnceTimesOutWithoutTraffic) {
+  Bus bus("memq://");
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_FALSE(bus.handleOnce(std::chrono::microseconds(2000)));
+  EXPECT_GE(std::chrono::steady_clock::now() - start, std::chrono::microseconds(1500));
+}
+
+TEST(ResolveUrl, PrefersConfigThenEnvironmentThenDefault) {
+  unsetenv("LCM_DEFAULT_URL");
+  EXPECT_EQ(resolveUrl(""), kDefaultUrl);
+  setenv("LCM_DEFAULT_URL", "memq://", 1);
+  EXPECT_EQ(resolveUrl(""), "memq://");
+  EXPECT_EQ(resolveUrl("udpm://239.255.76.67:7668?ttl=0"), "udpm://239.255.76.67:7668?ttl=0");
+  unsetenv("LCM_DEFAULT_URL");
+}
+
+TEST(ResolveUrl, RejectsTrafficLeavingTheMachineUnlessAllowed) {
+  try {
+    resolveUrl("udpm://239.255.76.67:7667?ttl=1");
+    FAIL() << "ttl=1 accepted";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("ttl=1"), std::string::npos) << error.what();
+  }
+  EXPECT_EQ(resolveUrl("udpm://239.255.76.67:7667?ttl=1", true), "udpm://239.255.76.67:7667?ttl=1");
+}
+
+TEST(Channels, DefaultsToLogicalNameAndHonoursTheMap) {
+  const config::Node root = config::loadString(
+      "channels: {ROBOT_STATE: ARM_STATE}\nlcm: {url: 'memq://'}\n", "test.yaml");
+  EXPECT_EQ(channel(root, "ROBOT_STATE"), "ARM_STATE");
+  EXPECT_EQ(channel(root, "ROBOT_COMMAND"), "ROBOT_COMMAND");
+  EXPECT_EQ(urlFromConfig(root), "memq://");
+  const config::Node remote =
+      config::loadString("lcm: {url: 'udpm://239.255.76.67:7667?ttl=3'}\n", "remote.yaml");
+  try {
+    urlFromConfig(remote);
+    FAIL() << "ttl=3 accepted from config";
+  } catch (const config::ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("remote.yaml: lcm"), std::string::npos)
+        << error.what();
+  }
+}
+
+TEST(Heartbeat, PublishesStateChangesAndCounters) {
+  Bus bus("memq://");
+  std::vector<jolt_msgs::heartbeat_t> beats;
+  bus.subscribe<jolt_msgs::heartbeat_t>(
+      "HEARTBEAT",
+      [&](const jolt_msgs::heartbeat_t& msg, const ReceiveInfo&) { beats.push_back(msg); });
+  Heartbeat heartbeat(bus, "tester", "HEARTBEAT", 1'000'000);
+  EXPECT_TRUE(heartbeat.tick());   // first tick always publishes
+  EXPECT_FALSE(heartbeat.tick());  // within the period
+  heartbeat.count("rejected_nan", 2);
+  heartbeat.count("rejected_nan");
+  heartbeat.setState(jolt_msgs::heartbeat_t::STATE_READY, "ok");  // publishes at once
+  bus.handlePending();
+  ASSERT_EQ(beats.size(), 2u);
+  EXPECT_EQ(beats[1].process, "tester");
+  EXPECT_EQ(beats[1].state, int8_t{jolt_msgs::heartbeat_t::STATE_READY});
+  ASSERT_EQ(beats[1].num_counters, 1);
+  EXPECT_EQ(beats[1].counters[0].name, "rejected_nan");
+  EXPECT_EQ(beats[1].counters[0].value, 3);
+  EXPECT_THROW(Heartbeat(bus, "bad", "HEARTBEAT", 0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace jolt::lcmio
