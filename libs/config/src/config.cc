@@ -1,6 +1,7 @@
 #include "jolt/config/config.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 namespace jolt::config {
@@ -130,6 +131,13 @@ void Node::checkKeys(std::initializer_list<const char*> allowed) const {
     }
     if (!known) fail("unknown key '" + key + "' (allowed: " + options + ")");
   }
+}
+
+std::string resolveAssetPath(const std::string& path) {
+  if (path.empty() || path.front() == '/') return path;
+  const char* env = std::getenv("JOLT_ASSETS_DIR");
+  const std::string dir = (env != nullptr && env[0] != '\0') ? env : JOLT_DEFAULT_ASSETS_DIR;
+  return dir + "/" + path;
 }
 
 Node loadFile(const std::string& file) {

@@ -84,6 +84,10 @@ class Node {
 Node loadFile(const std::string& file);
 Node loadString(const std::string& text, const std::string& source = "<string>");
 
+// Resolves an asset path from a config (URDF, scene): absolute paths stay; relative ones are
+// taken in $JOLT_ASSETS_DIR if set, else in the build's assets folder (build/assets).
+std::string resolveAssetPath(const std::string& path);
+
 // --- implementation of the templates ---------------------------------------------------------
 
 std::string describe(const YAML::Node& node);

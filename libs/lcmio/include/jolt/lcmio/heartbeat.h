@@ -27,6 +27,7 @@ class Heartbeat {
   void setSimUtime(int64_t sim_utime) { sim_utime_ = sim_utime; }
   // Adds `delta` to counter `name` (created at 0).
   void count(const std::string& name, int64_t delta = 1) { counters_[name] += delta; }
+  void setCounter(const std::string& name, int64_t value) { counters_[name] = value; }
   int64_t counter(const std::string& name) const;
   const std::map<std::string, int64_t>& counters() const { return counters_; }
 
