@@ -1,0 +1,105 @@
+// Dense strictly convex QP solver: Goldfarb-Idnani dual active-set method.
+//
+// The solver starts from the unconstrained minimum (or from a warm-start active set), and adds
+// the most violated row at each step while keeping the multipliers dual feasible, dropping rows
+// whose multiplier would turn negative. The active-set factorisation J = L^-T Q (H = L L^T,
+// J^T N = [R; 0] for the active normals N) is updated on each add (one Householder reflection of
+// the inactive columns) and drop (Givens rotations restoring the triangle of R).
+// Two-sided rows are one row with a side flag; bounds are rows of the identity and cost no
+// matrix-vector products.
+//
+// Usage (one control cycle):
+//   jolt::qp::Solver solver(n, n_eq, n_ineq);          // allocates everything, once
+//   jolt::qp::Problem problem(n, n_eq, n_ineq);        // fill H, g, C, l, u, ... each cycle
+//   const jolt::qp::Result& cold = solver.solve(problem);
+//   const jolt::qp::Result& warm = solver.solve(problem, options, solver.result().active_set);
+//
+// After construction, solve() does not touch the heap unless it fails (the failure message is a
+// std::string).
+#ifndef JOLT_QP_SOLVER_H_
+#define JOLT_QP_SOLVER_H_
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "jolt/qp/problem.h"
+
+namespace jolt::qp {
+
+class Solver {
+ public:
+  Solver() : Solver(0, 0, 0) {}
+  // Preallocates the workspace for problems with these sizes (bounds on all n variables are
+  // always supported).
+  Solver(int n, int n_eq, int n_ineq);
+  void resize(int n, int n_eq, int n_ineq);
+
+  int numVariables() const { return n_; }
+  int numEqualities() const { return n_eq_; }
+  int numInequalities() const { return n_ineq_; }
+
+  // Cold start from the unconstrained minimum. The returned reference stays valid until the next
+  // call to solve() or resize().
+  const Result& solve(const Problem& problem, const Options& options = Options());
+
+  // Warm start: the rows of `warm_start` (typically the previous result's active_set, which may
+  // be passed directly) are made active first, skipping rows that are out of range, duplicated,
+  // on an infinite side or linearly dependent; rows whose multiplier then has the wrong sign are
+  // dropped. The answer is the same optimum as a cold start, usually in far fewer steps.
+  const Result& solve(const Problem& problem, const Options& options,
+                      const std::vector<ActiveConstraint>& warm_start);
+
+  const Result& result() const { return result_; }
+
+ private:
+  // Constraint ids: [0, n_eq) equalities, [n_eq, n_eq + n_ineq) inequalities, then n bounds.
+  // A row enters the active set as n^T x >= b with normal n = sign * row: sign +1 for equalities
+  // and lower sides, -1 for upper sides. Its internal multiplier is then >= 0 for inequalities.
+  const Result& solveImpl(const Problem& problem, const Options& options, bool warm);
+  bool validate(const Problem& problem, const Options& options);
+  bool factorizeHessian(const Problem& problem);
+  void computeStepBasis(const Problem& problem, int id, int sign);  // d_ = J^T n
+  void computeSteps();                                              // z_, r_ from d_
+  double slack(const Problem& problem, int id, int sign) const;     // n^T x - b
+  double rightHandSide(const Problem& problem, int id, int sign) const;
+  // Needs d_ = J^T n and z_ = J2 d2 for the current J.
+  void addActive(int id, int sign, double multiplier);
+  void dropActive(int position);
+  void rotateColumns(int first, int second, double cosine, double sine);
+  void computeEqualityConstrainedPoint(const Problem& problem);  // x_, u_ for the active set
+  bool chooseViolated(const Problem& problem, double tolerance, int* id, int* sign);
+  void fillResult(const Problem& problem, Status status);
+  void fail(Status status, std::string message);
+  ActiveConstraint describe(int id, int sign) const;
+
+  int n_ = 0;
+  int n_eq_ = 0;
+  int n_ineq_ = 0;
+  int bound_offset_ = 0;  // n_eq + n_ineq
+  int num_active_ = 0;
+  int num_active_equalities_ = 0;
+
+  Eigen::MatrixXd J_;  // n x n, L^-T Q
+  Eigen::MatrixXd R_;  // n x n, upper triangular in its leading num_active_ columns
+  Eigen::VectorXd d_;
+  Eigen::VectorXd z_;  // primal step direction
+  Eigen::VectorXd r_;  // dual step direction (active multipliers)
+  Eigen::VectorXd u_;  // active multipliers, internal sign
+  Eigen::VectorXd x_;
+  Eigen::VectorXd normal_;
+  Eigen::VectorXd work_;
+  Eigen::VectorXd cx_;                // C x
+  Eigen::VectorXd row_norm_inverse_;  // 1 / |C_i|
+  std::vector<int> active_id_;
+  std::vector<signed char> active_sign_;
+  std::vector<int> position_;  // id -> position in the active set, -1 when inactive
+  std::vector<char> skipped_equality_;
+  std::vector<ActiveConstraint> warm_buffer_;
+  Result result_;
+};
+
+}  // namespace jolt::qp
+
+#endif  // JOLT_QP_SOLVER_H_

@@ -1,0 +1,1 @@
+jolt_add_test(NAME test_qp SOURCES test_qp.cc LIBS jolt::qp LABELS unit)

@@ -1,0 +1,744 @@
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <new>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <Eigen/QR>
+
+#include "jolt/qp/problem.h"
+#include "jolt/qp/soft_constraints.h"
+#include "jolt/qp/solver.h"
+
+// Counting global allocator, to prove that solve() does not touch the heap.
+#if defined(__GNUC__) && !defined(__clang__)
+// GCC 12 reports malloc/free inside replacement operator new/delete as mismatched (false positive).
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
+namespace {
+std::atomic<bool> g_count_allocations{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  if (g_count_allocations.load(std::memory_order_relaxed)) ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace jolt::qp {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kKktTolerance = 1e-8;
+
+struct RandomSpec {
+  int n = 5;
+  int n_eq = 0;
+  int n_ineq = 10;
+  bool bounds = true;
+  double gradient_scale = 5.0;
+};
+
+// Feasible by construction: every row is satisfied at a random point x0. Rows are a mix of
+// two-sided, one-sided, free and (rarely) l == u, so that a good share end active.
+Problem randomProblem(const RandomSpec& spec, std::mt19937& rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const int n = spec.n;
+  Problem p(n, spec.n_eq, spec.n_ineq, spec.bounds);
+  Eigen::MatrixXd M(n, n);
+  for (int i = 0; i < M.size(); ++i) M(i) = normal(rng);
+  p.H = M * M.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+  for (int i = 0; i < n; ++i) p.g[i] = spec.gradient_scale * normal(rng);
+  Eigen::VectorXd x0(n);
+  for (int i = 0; i < n; ++i) x0[i] = 2.0 * uniform(rng) - 1.0;
+  for (int i = 0; i < p.A_eq.size(); ++i) p.A_eq(i) = normal(rng);
+  p.b_eq = p.A_eq * x0;
+  for (int i = 0; i < p.C.size(); ++i) p.C(i) = normal(rng);
+  const Eigen::VectorXd cx = p.C * x0;
+  for (int i = 0; i < spec.n_ineq; ++i) {
+    const double kind = uniform(rng);
+    const double lower = cx[i] - 0.5 * uniform(rng);
+    const double upper = cx[i] + 0.5 * uniform(rng);
+    if (kind < 0.6) {
+      p.l[i] = lower;
+      p.u[i] = upper;
+    } else if (kind < 0.75) {
+      p.u[i] = upper;
+    } else if (kind < 0.9) {
+      p.l[i] = lower;
+    } else if (kind < 0.95) {
+      p.l[i] = p.u[i] = cx[i];
+    }  // else free row
+  }
+  if (spec.bounds) {
+    for (int k = 0; k < n; ++k) {
+      if (uniform(rng) < 0.8) p.x_lower[k] = x0[k] - uniform(rng);
+      if (uniform(rng) < 0.8) p.x_upper[k] = x0[k] + uniform(rng);
+    }
+  }
+  return p;
+}
+
+double sideValue(const Eigen::VectorXd& bound, int k, double fallback) {
+  return bound.size() ? bound[k] : fallback;
+}
+
+// Checks primal feasibility, stationarity, dual sign and complementarity, and that the active
+// set agrees with the multipliers.
+::testing::AssertionResult satisfiesKkt(const Problem& p, const Result& r,
+                                        double tol = kKktTolerance) {
+  if (r.status != Status::kOptimal) {
+    return ::testing::AssertionFailure() << "status " << statusName(r.status) << ": " << r.message;
+  }
+  const int n = p.numVariables();
+  const Eigen::VectorXd& x = r.x;
+  Eigen::MatrixXd H = p.H;
+  if (p.hessian_is_cholesky_factor) {
+    const Eigen::MatrixXd factor = p.H.triangularView<Eigen::Upper>();
+    H = factor.transpose() * factor;
+  }
+  Eigen::VectorXd stationarity = H * x + p.g;
+  if (p.numEqualities() > 0) stationarity += p.A_eq.transpose() * r.y_eq;
+  if (p.numInequalities() > 0) stationarity += p.C.transpose() * r.y_ineq;
+  stationarity += r.y_bounds;
+  const double scale = 1.0 + (H * x).cwiseAbs().maxCoeff() + p.g.cwiseAbs().maxCoeff();
+  if (stationarity.cwiseAbs().maxCoeff() > tol * scale) {
+    return ::testing::AssertionFailure()
+           << "stationarity residual " << stationarity.cwiseAbs().maxCoeff();
+  }
+  for (int i = 0; i < p.numEqualities(); ++i) {
+    const double residual = p.A_eq.row(i).dot(x) - p.b_eq[i];
+    if (std::abs(residual) > tol) {
+      return ::testing::AssertionFailure() << "equality " << i << " residual " << residual;
+    }
+  }
+  auto check_row = [&](const char* what, int i, double value, double lower, double upper,
+                       double y) -> ::testing::AssertionResult {
+    if (value < lower - tol || value > upper + tol) {
+      return ::testing::AssertionFailure() << what << " " << i << " value " << value << " outside ["
+                                           << lower << ", " << upper << "]";
+    }
+    if (y > 0.0 && (!std::isfinite(upper) || y * (upper - value) > tol)) {
+      return ::testing::AssertionFailure() << what << " " << i << " multiplier " << y
+                                           << " > 0 but upper side gap " << upper - value;
+    }
+    if (y < 0.0 && (!std::isfinite(lower) || -y * (value - lower) > tol)) {
+      return ::testing::AssertionFailure() << what << " " << i << " multiplier " << y
+                                           << " < 0 but lower side gap " << value - lower;
+    }
+    return ::testing::AssertionSuccess();
+  };
+  const Eigen::VectorXd cx = p.C * x;
+  for (int i = 0; i < p.numInequalities(); ++i) {
+    auto ok = check_row("inequality", i, cx[i], p.l[i], p.u[i], r.y_ineq[i]);
+    if (!ok) return ok;
+  }
+  for (int k = 0; k < n; ++k) {
+    auto ok = check_row("bound", k, x[k], sideValue(p.x_lower, k, -kInf),
+                        sideValue(p.x_upper, k, kInf), r.y_bounds[k]);
+    if (!ok) return ok;
+  }
+  for (const ActiveConstraint& c : r.active_set) {
+    double value = 0.0;
+    double target = 0.0;
+    if (c.type == ConstraintType::kEquality) continue;
+    if (c.type == ConstraintType::kInequality) {
+      value = cx[c.index];
+      target = c.side == Side::kLower ? p.l[c.index] : p.u[c.index];
+    } else {
+      value = x[c.index];
+      target = c.side == Side::kLower ? sideValue(p.x_lower, c.index, -kInf)
+                                      : sideValue(p.x_upper, c.index, kInf);
+    }
+    if (std::abs(value - target) > tol) {
+      return ::testing::AssertionFailure()
+             << "active " << constraintTypeName(c.type) << " " << c.index << " " << sideName(c.side)
+             << " has gap " << value - target;
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
+TEST(QpSolver, StatusAndNameStrings) {
+  EXPECT_STREQ(statusName(Status::kOptimal), "optimal");
+  EXPECT_STREQ(statusName(Status::kInfeasible), "infeasible");
+  EXPECT_STREQ(statusName(Status::kIterationLimit), "iteration_limit");
+  EXPECT_STREQ(statusName(Status::kInvalidInput), "invalid_input");
+  EXPECT_STREQ(constraintTypeName(ConstraintType::kBound), "bound");
+  EXPECT_STREQ(sideName(Side::kUpper), "upper");
+}
+
+TEST(QpSolver, UnconstrainedMinimum) {
+  std::mt19937 rng(1);
+  RandomSpec spec{6, 0, 0, false};
+  const Problem p = randomProblem(spec, rng);
+  Solver solver(6, 0, 0);
+  const Result& r = solver.solve(p);
+  ASSERT_EQ(r.status, Status::kOptimal) << r.message;
+  const Eigen::VectorXd expected = -p.H.llt().solve(p.g);
+  EXPECT_LT((r.x - expected).cwiseAbs().maxCoeff(), 1e-10);
+  EXPECT_EQ(r.iterations, 0);
+  EXPECT_TRUE(r.active_set.empty());
+  EXPECT_NEAR(r.objective, 0.5 * r.x.dot(p.H * r.x) + p.g.dot(r.x), 1e-12);
+}
+
+// One variable: min 1/2 x^2 - 2 x, whose unconstrained minimum is x = 2.
+TEST(QpSolver, MultiplierSignConvention) {
+  Problem p(1, 0, 1);
+  p.g[0] = -2.0;
+  p.C(0, 0) = 1.0;
+  p.u[0] = 1.0;  // upper side blocks: x = 1, y = +1
+  Solver solver(1, 0, 1);
+  const Result& upper = solver.solve(p);
+  ASSERT_EQ(upper.status, Status::kOptimal);
+  EXPECT_NEAR(upper.x[0], 1.0, 1e-14);
+  EXPECT_NEAR(upper.y_ineq[0], 1.0, 1e-14);
+  ASSERT_EQ(upper.active_set.size(), 1u);
+  EXPECT_EQ(upper.active_set[0], (ActiveConstraint{ConstraintType::kInequality, 0, Side::kUpper}));
+
+  p.u[0] = kInf;
+  p.l[0] = 3.0;  // lower side blocks: x = 3, y = -1
+  const Result& lower = solver.solve(p);
+  EXPECT_NEAR(lower.x[0], 3.0, 1e-14);
+  EXPECT_NEAR(lower.y_ineq[0], -1.0, 1e-14);
+  EXPECT_EQ(lower.active_set[0].side, Side::kLower);
+
+  p.l[0] = -kInf;
+  p.x_upper[0] = 0.5;  // bound: x = 0.5, y = +1.5
+  const Result& bound = solver.solve(p);
+  EXPECT_NEAR(bound.x[0], 0.5, 1e-14);
+  EXPECT_NEAR(bound.y_bounds[0], 1.5, 1e-14);
+  EXPECT_EQ(bound.active_set[0], (ActiveConstraint{ConstraintType::kBound, 0, Side::kUpper}));
+}
+
+TEST(QpSolver, RandomFeasibleProblemsSatisfyKkt) {
+  std::mt19937 rng(42);
+  Solver solver;
+  int solved = 0;
+  const int sizes[] = {1, 2, 3, 4, 5, 7, 10, 14, 20, 30};
+  for (int n : sizes) {
+    for (int trial = 0; trial < 500; ++trial) {
+      RandomSpec spec;
+      spec.n = n;
+      spec.n_eq = trial % 3 == 0 ? static_cast<int>(rng() % (n / 2 + 1)) : 0;
+      spec.n_ineq = static_cast<int>(rng() % (3 * n + 2));
+      spec.bounds = trial % 2 == 0;
+      spec.gradient_scale = trial % 4 == 0 ? 50.0 : 5.0;
+      const Problem p = randomProblem(spec, rng);
+      solver.resize(spec.n, spec.n_eq, spec.n_ineq);
+      const Result& r = solver.solve(p);
+      ASSERT_TRUE(satisfiesKkt(p, r)) << "n=" << n << " trial " << trial;
+      ++solved;
+    }
+  }
+  EXPECT_EQ(solved, 5000);
+}
+
+TEST(QpSolver, MpcSizedProblemSatisfiesKkt) {
+  std::mt19937 rng(7);
+  RandomSpec spec{140, 0, 600, true, 20.0};
+  const Problem p = randomProblem(spec, rng);
+  Solver solver(140, 0, 600);
+  const Result& r = solver.solve(p);
+  ASSERT_TRUE(satisfiesKkt(p, r));
+  EXPECT_GT(r.active_set.size(), 20u);
+}
+
+TEST(QpSolver, EqualityOnlyMatchesKktSystem) {
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 100; ++trial) {
+    const int n = 2 + trial % 12;
+    const int n_eq = 1 + trial % n;
+    RandomSpec spec{n, n_eq, 0, false};
+    const Problem p = randomProblem(spec, rng);
+    Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(n + n_eq, n + n_eq);
+    kkt.topLeftCorner(n, n) = p.H;
+    kkt.topRightCorner(n, n_eq) = p.A_eq.transpose();
+    kkt.bottomLeftCorner(n_eq, n) = p.A_eq;
+    Eigen::VectorXd rhs(n + n_eq);
+    rhs << -p.g, p.b_eq;
+    const Eigen::VectorXd solution = kkt.fullPivLu().solve(rhs);
+    Solver solver(n, n_eq, 0);
+    const Result& r = solver.solve(p);
+    ASSERT_TRUE(satisfiesKkt(p, r));
+    EXPECT_LT((r.x - solution.head(n)).cwiseAbs().maxCoeff(), 1e-8);
+    EXPECT_LT((r.y_eq - solution.tail(n_eq)).cwiseAbs().maxCoeff(), 1e-7);
+    EXPECT_EQ(static_cast<int>(r.active_set.size()), n_eq);
+  }
+}
+
+TEST(QpSolver, BoundsOnlyWithDiagonalHessianIsClamping) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uniform(-3.0, 3.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = 1 + trial % 20;
+    Problem p(n, 0, 0);
+    for (int k = 0; k < n; ++k) {
+      p.H(k, k) = 0.5 + std::abs(uniform(rng));
+      p.g[k] = uniform(rng);
+      const double a = uniform(rng);
+      const double b = uniform(rng);
+      p.x_lower[k] = std::min(a, b);
+      p.x_upper[k] = trial % 5 == 0 ? kInf : std::max(a, b);
+    }
+    Solver solver(n, 0, 0);
+    const Result& r = solver.solve(p);
+    ASSERT_TRUE(satisfiesKkt(p, r));
+    for (int k = 0; k < n; ++k) {
+      const double free_minimum = -p.g[k] / p.H(k, k);
+      EXPECT_NEAR(r.x[k], std::clamp(free_minimum, p.x_lower[k], p.x_upper[k]), 1e-12);
+    }
+  }
+}
+
+TEST(QpSolver, CholeskyFactorInputMatchesHessianInput) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 100; ++trial) {
+    RandomSpec spec{3 + trial % 15, trial % 2, 20, true};
+    const Problem p = randomProblem(spec, rng);
+    Problem factored = p;
+    factored.H = p.H.llt().matrixU();
+    factored.hessian_is_cholesky_factor = true;
+    Solver solver(spec.n, spec.n_eq, spec.n_ineq);
+    const Eigen::VectorXd x = solver.solve(p).x;
+    const Result& r = solver.solve(factored);
+    ASSERT_TRUE(satisfiesKkt(factored, r));
+    EXPECT_LT((r.x - x).cwiseAbs().maxCoeff(), 1e-8);
+  }
+}
+
+TEST(QpSolver, FactorWithNegativeDiagonalAndOneSidedBounds) {
+  std::mt19937 rng(41);
+  for (int trial = 0; trial < 50; ++trial) {
+    RandomSpec spec{2 + trial % 10, 0, 10, true};
+    Problem p = randomProblem(spec, rng);
+    p.x_upper.resize(0);  // lower bounds only
+    Problem factored = p;
+    Eigen::MatrixXd R = p.H.llt().matrixU();
+    for (int i = 0; i < R.rows(); i += 2) R.row(i) *= -1.0;  // as a QR may return it
+    factored.H = R;
+    factored.hessian_is_cholesky_factor = true;
+    Solver solver(spec.n, 0, 10);
+    const Eigen::VectorXd x = solver.solve(p).x;
+    ASSERT_TRUE(satisfiesKkt(p, solver.result()));
+    const Result& r = solver.solve(factored);
+    ASSERT_TRUE(satisfiesKkt(factored, r));
+    EXPECT_LT((r.x - x).cwiseAbs().maxCoeff(), 1e-8);
+  }
+}
+
+TEST(QpSolver, IllConditionedHessian) {
+  std::mt19937 rng(43);
+  for (int trial = 0; trial < 100; ++trial) {
+    const int n = 4 + trial % 12;
+    RandomSpec spec{n, trial % 2, 2 * n, true};
+    Problem p = randomProblem(spec, rng);
+    // Eigenvalues from 1e-4 to 1e2 (condition number 1e6).
+    const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(p.H).householderQ();
+    Eigen::VectorXd eigenvalues(n);
+    for (int k = 0; k < n; ++k) eigenvalues[k] = std::pow(10.0, -4.0 + 6.0 * k / (n - 1));
+    p.H = Q * eigenvalues.asDiagonal() * Q.transpose();
+    p.H = 0.5 * (p.H + p.H.transpose()).eval();
+    Solver solver(n, spec.n_eq, spec.n_ineq);
+    ASSERT_TRUE(satisfiesKkt(p, solver.solve(p))) << "trial " << trial;
+  }
+}
+
+TEST(QpSolver, EmptyProblem) {
+  Solver solver(0, 0, 0);
+  const Result& r = solver.solve(Problem(0, 0, 0));
+  EXPECT_EQ(r.status, Status::kOptimal) << r.message;
+  EXPECT_EQ(r.x.size(), 0);
+}
+
+TEST(QpSolver, WarmStartGivesColdStartAnswerOnDriftingData) {
+  std::mt19937 rng(13);
+  std::normal_distribution<double> noise(0.0, 1e-3);
+  long warm_iterations = 0;
+  long cold_iterations = 0;
+  for (int sequence = 0; sequence < 60; ++sequence) {
+    RandomSpec spec{4 + sequence % 20, sequence % 3, 3 * (4 + sequence % 20), sequence % 2 == 0};
+    Problem p = randomProblem(spec, rng);
+    Solver warm_solver(spec.n, spec.n_eq, spec.n_ineq);
+    Solver cold_solver(spec.n, spec.n_eq, spec.n_ineq);
+    warm_solver.solve(p);
+    for (int step = 0; step < 20; ++step) {
+      for (int i = 0; i < p.g.size(); ++i) p.g[i] += noise(rng);
+      for (int i = 0; i < p.l.size(); ++i) {
+        const double shift = noise(rng);
+        p.l[i] += shift;  // infinite sides stay infinite
+        p.u[i] += shift;
+      }
+      const Result& cold = cold_solver.solve(p);
+      const Result& warm = warm_solver.solve(p, Options(), warm_solver.result().active_set);
+      ASSERT_TRUE(satisfiesKkt(p, warm)) << "sequence " << sequence << " step " << step;
+      ASSERT_EQ(cold.status, Status::kOptimal);
+      EXPECT_LT((warm.x - cold.x).cwiseAbs().maxCoeff(), 1e-8);
+      EXPECT_LT((warm.y_ineq - cold.y_ineq).cwiseAbs().maxCoeff(), 1e-6);
+      warm_iterations += warm.iterations;
+      cold_iterations += cold.iterations;
+    }
+  }
+  // Warm starts must save most of the work on slowly drifting data.
+  EXPECT_LT(warm_iterations * 3, cold_iterations);
+}
+
+TEST(QpSolver, WarmStartToleratesGarbageActiveSets) {
+  std::mt19937 rng(17);
+  for (int trial = 0; trial < 200; ++trial) {
+    RandomSpec spec{2 + trial % 10, trial % 2, 15, true};
+    const Problem p = randomProblem(spec, rng);
+    std::vector<ActiveConstraint> garbage;
+    for (int k = 0; k < 25; ++k) {
+      ActiveConstraint c;
+      c.type = static_cast<ConstraintType>(rng() % 3);
+      c.index = static_cast<int>(rng() % 30) - 5;  // some out of range
+      c.side = static_cast<Side>(rng() % 3);
+      garbage.push_back(c);
+    }
+    Solver solver(spec.n, spec.n_eq, spec.n_ineq);
+    const Eigen::VectorXd cold = solver.solve(p).x;
+    const Result& warm = solver.solve(p, Options(), garbage);
+    ASSERT_TRUE(satisfiesKkt(p, warm)) << "trial " << trial;
+    EXPECT_LT((warm.x - cold).cwiseAbs().maxCoeff(), 1e-8);
+  }
+}
+
+TEST(QpSolver, InfeasibleContradictoryRows) {
+  Problem p(2, 0, 3);
+  p.C << 1, 1, 1, 1, 1, -1;
+  p.l << 1, -kInf, -5;  // x0 + x1 >= 1
+  p.u << kInf, -1, 5;   // x0 + x1 <= -1
+  Solver solver(2, 0, 3);
+  const Result& r = solver.solve(p);
+  EXPECT_EQ(r.status, Status::kInfeasible);
+  EXPECT_NE(r.message.find("infeasible"), std::string::npos) << r.message;
+  // Both conflicting rows are reported, the unrelated row is not.
+  std::vector<int> rows;
+  for (const ActiveConstraint& c : r.active_set) rows.push_back(c.index);
+  EXPECT_EQ(rows.size(), 2u);
+  EXPECT_NE(std::find(rows.begin(), rows.end(), 0), rows.end());
+  EXPECT_NE(std::find(rows.begin(), rows.end(), 1), rows.end());
+}
+
+TEST(QpSolver, InfeasibleBoundsAgainstInequality) {
+  Problem p(3, 0, 1);
+  p.C << 1, 1, 1;
+  p.l[0] = 4.0;  // sum x >= 4 but every x <= 1
+  p.x_upper.setOnes();
+  Solver solver(3, 0, 1);
+  const Result& r = solver.solve(p);
+  EXPECT_EQ(r.status, Status::kInfeasible) << r.message;
+  EXPECT_EQ(r.active_set.size(), 4u);
+}
+
+TEST(QpSolver, InfeasibleInconsistentEqualities) {
+  Problem p(3, 2, 0);
+  p.A_eq << 1, 2, 3, 2, 4, 6;
+  p.b_eq << 1, 3;  // second row is twice the first, rhs is not
+  Solver solver(3, 2, 0);
+  const Result& r = solver.solve(p);
+  EXPECT_EQ(r.status, Status::kInfeasible);
+  EXPECT_NE(r.message.find("equality row 1"), std::string::npos) << r.message;
+}
+
+TEST(QpSolver, InfeasibleEqualityAgainstBounds) {
+  Problem p(2, 1, 0);
+  p.A_eq << 1, 1;
+  p.b_eq << 3;
+  p.x_lower.setConstant(-1);
+  p.x_upper.setConstant(1);
+  Solver solver(2, 1, 0);
+  EXPECT_EQ(solver.solve(p).status, Status::kInfeasible);
+}
+
+// Random infeasible problems: a row that is the sum of two others with bounds out of reach.
+TEST(QpSolver, RandomInfeasibleProblemsAreReported) {
+  std::mt19937 rng(19);
+  for (int trial = 0; trial < 300; ++trial) {
+    RandomSpec spec{2 + trial % 15, trial % 2, 10, trial % 3 == 0};
+    Problem p = randomProblem(spec, rng);
+    // Rows 0 and 1 get finite upper sides; row 2 = row 0 + row 1 must exceed their sum.
+    for (int i : {0, 1}) {
+      if (!std::isfinite(p.u[i])) p.u[i] = std::max(p.l[i], 0.0) + 1.0;
+    }
+    p.C.row(2) = p.C.row(0) + p.C.row(1);
+    p.l[2] = p.u[0] + p.u[1] + 0.1;
+    p.u[2] = kInf;
+    Solver solver(spec.n, spec.n_eq, spec.n_ineq);
+    const Result& r = solver.solve(p);
+    ASSERT_EQ(r.status, Status::kInfeasible) << "trial " << trial << ": " << r.message;
+    EXPECT_FALSE(r.message.empty());
+  }
+}
+
+TEST(QpSolver, DuplicateAndRedundantRows) {
+  // min |x - (2, 2)|^2 with x0 + x1 <= 1 given three times, x0 <= 0.5 and x0 + x1 = 1 twice.
+  Problem p(2, 2, 4);
+  p.g << -2, -2;
+  p.A_eq << 1, 1, 2, 2;
+  p.b_eq << 1, 2;
+  p.C << 1, 1, 1, 1, 2, 2, 1, 0;
+  p.u << 1, 1, 2, 0.5;
+  Solver solver(2, 2, 4);
+  const Result& r = solver.solve(p);
+  ASSERT_TRUE(satisfiesKkt(p, r));
+  EXPECT_NEAR(r.x[0], 0.5, 1e-12);
+  EXPECT_NEAR(r.x[1], 0.5, 1e-12);
+}
+
+TEST(QpSolver, MoreActiveRowsThanVariablesAtAVertex) {
+  // Many lines through the point (1, 1), all binding at the optimum of |x - (3, 3)|^2.
+  const int m = 12;
+  Problem p(2, 0, m);
+  p.g << -3, -3;
+  for (int i = 0; i < m; ++i) {
+    const double angle = 0.1 + 1.35 * i / (m - 1);  // normals in the positive quadrant
+    p.C(i, 0) = std::cos(angle);
+    p.C(i, 1) = std::sin(angle);
+    p.u[i] = p.C.row(i).sum();
+  }
+  Solver solver(2, 0, m);
+  const Result& r = solver.solve(p);
+  ASSERT_TRUE(satisfiesKkt(p, r));
+  EXPECT_NEAR(r.x[0], 1.0, 1e-10);
+  EXPECT_NEAR(r.x[1], 1.0, 1e-10);
+  EXPECT_LE(r.active_set.size(), 2u);
+}
+
+// Degenerate random problems: every row passes through one point, half of them duplicated or
+// scaled copies, plus equal-sided rows and zero rows.
+TEST(QpSolver, RandomDegenerateProblemsSatisfyKkt) {
+  std::mt19937 rng(23);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int trial = 0; trial < 500; ++trial) {
+    const int n = 2 + trial % 12;
+    const int m = 3 * n;
+    RandomSpec spec{n, trial % 3 == 0 ? 1 : 0, m, trial % 2 == 0, 10.0};
+    Problem p = randomProblem(spec, rng);
+    Eigen::VectorXd vertex(n);
+    for (int k = 0; k < n; ++k) vertex[k] = 0.1 * normal(rng);
+    if (spec.n_eq) p.b_eq = p.A_eq * vertex;
+    for (int i = 0; i < m; ++i) {
+      if (i >= m / 2) p.C.row(i) = (1.0 + (i % 3)) * p.C.row(i - m / 2);
+      if (i % 7 == 6) p.C.row(i).setZero();
+      const double value = p.C.row(i).dot(vertex);
+      p.l[i] = i % 5 == 0 ? value : -kInf;
+      p.u[i] = value;
+    }
+    if (spec.bounds) {
+      p.x_lower = vertex.array() - 1.0;
+      p.x_upper = vertex;
+    }
+    Solver solver(n, spec.n_eq, m);
+    const Result& r = solver.solve(p);
+    ASSERT_TRUE(satisfiesKkt(p, r)) << "trial " << trial;
+    const Result& warm = solver.solve(p, Options(), solver.result().active_set);
+    ASSERT_TRUE(satisfiesKkt(p, warm)) << "warm trial " << trial;
+  }
+}
+
+TEST(QpSolver, IterationLimitIsReported) {
+  std::mt19937 rng(29);
+  RandomSpec spec{20, 0, 60, true, 50.0};
+  const Problem p = randomProblem(spec, rng);
+  Solver solver(20, 0, 60);
+  ASSERT_GT(solver.solve(p).iterations, 2);
+  Options options;
+  options.max_iterations = 2;
+  const Result& r = solver.solve(p, options);
+  EXPECT_EQ(r.status, Status::kIterationLimit);
+  EXPECT_EQ(r.iterations, 2);
+  EXPECT_NE(r.message.find("iteration limit 2"), std::string::npos) << r.message;
+}
+
+TEST(QpSolver, InvalidInputIsRejectedWithMessages) {
+  Solver solver(3, 1, 5);
+  const Problem good(3, 1, 5);
+  ASSERT_EQ(solver.solve(good).status, Status::kOptimal);
+  auto expect_invalid = [&](const Problem& p, const std::string& fragment) {
+    const Result& r = solver.solve(p);
+    EXPECT_EQ(r.status, Status::kInvalidInput) << fragment;
+    EXPECT_NE(r.message.find(fragment), std::string::npos)
+        << "message '" << r.message << "' lacks '" << fragment << "'";
+  };
+  Problem p = good;
+  p.l[4] = 1.5;
+  p.u[4] = 1.2;
+  expect_invalid(p, "qp: constraint row 4 has lower bound 1.5 > upper bound 1.2");
+  p = good;
+  p.H(2, 2) = -1.0;
+  expect_invalid(p, "H is not positive definite: Cholesky pivot 2 is -1");
+  p = good;
+  p.H(0, 1) = p.H(1, 0) = 1.0;  // singular [[1, 1], [1, 1]] block
+  expect_invalid(p, "Cholesky pivot 1");
+  p = good;
+  p.g[2] = std::nan("");
+  expect_invalid(p, "g(2) is nan");
+  p = good;
+  p.C(3, 1) = kInf;
+  expect_invalid(p, "C(3,1) is inf");
+  p = good;
+  p.H(0, 2) = 0.5;
+  expect_invalid(p, "H is not symmetric");
+  p = good;
+  p.x_lower[1] = 2.0;
+  p.x_upper[1] = 1.0;
+  expect_invalid(p, "variable 1 has lower bound 2 > upper bound 1");
+  p = good;
+  p.l[0] = kInf;
+  expect_invalid(p, "constraint row 0 has invalid bounds");
+  p = good;
+  p.b_eq[0] = kInf;
+  expect_invalid(p, "equality row 0");
+  p = good;
+  p.C.resize(5, 2);
+  expect_invalid(p, "C is 5x2, expected 5x3");
+  p = Problem(4, 1, 5);
+  expect_invalid(p, "call Solver::resize");
+  p = good;
+  p.H.setIdentity();
+  p.H(1, 1) = 0.0;
+  p.hessian_is_cholesky_factor = true;
+  expect_invalid(p, "Cholesky factor R is singular: R(1,1) = 0");
+  Options bad_options;
+  bad_options.feasibility_tolerance = -1.0;
+  EXPECT_EQ(solver.solve(good, bad_options).status, Status::kInvalidInput);
+  // A valid problem is solved again after failures.
+  EXPECT_EQ(solver.solve(good).status, Status::kOptimal);
+  EXPECT_TRUE(solver.result().message.empty());
+}
+
+TEST(QpSolver, NoHeapAllocationPerSolve) {
+  std::mt19937 rng(31);
+  std::normal_distribution<double> noise(0.0, 1e-3);
+  RandomSpec spec{14, 2, 40, true};
+  Problem p = randomProblem(spec, rng);
+  Solver solver(14, 2, 40);
+  Problem factored = p;
+  factored.H = p.H.llt().matrixU();
+  factored.hessian_is_cholesky_factor = true;
+  g_allocations = 0;
+  g_count_allocations = true;
+  int optimal = 0;
+  for (int step = 0; step < 200; ++step) {
+    for (int i = 0; i < p.g.size(); ++i) p.g[i] += noise(rng);
+    for (int i = 0; i < p.l.size(); ++i) {
+      const double shift = noise(rng);
+      p.l[i] += shift;
+      p.u[i] += shift;
+    }
+    const Result& r =
+        step % 2 ? solver.solve(p) : solver.solve(p, Options(), solver.result().active_set);
+    optimal += r.status == Status::kOptimal;
+    if (r.status != Status::kOptimal) ADD_FAILURE() << r.message;
+    const Result& f = solver.solve(factored, Options(), solver.result().active_set);
+    optimal += f.status == Status::kOptimal;
+    if (f.status != Status::kOptimal) ADD_FAILURE() << f.message;
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(optimal, 400);
+
+  // MPC size: Eigen's blocked kernels must not fall back to the heap either.
+  RandomSpec mpc_spec{140, 0, 600, true, 20.0};
+  const Problem mpc = randomProblem(mpc_spec, rng);
+  Solver mpc_solver(140, 0, 600);
+  g_count_allocations = true;
+  const Status mpc_cold = mpc_solver.solve(mpc).status;
+  const Status mpc_warm = mpc_solver.solve(mpc, Options(), mpc_solver.result().active_set).status;
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(mpc_cold, Status::kOptimal);
+  EXPECT_EQ(mpc_warm, Status::kOptimal);
+  // The counter works: a failing solve allocates its message.
+  g_allocations = 0;
+  g_count_allocations = true;
+  p.g[0] = std::nan("");
+  solver.solve(p);
+  g_count_allocations = false;
+  EXPECT_GT(g_allocations.load(), 0);
+}
+
+TEST(QpSoftConstraints, SlackAbsorbsTheViolationOfAnInfeasibleRow) {
+  // x0 + x1 >= 4 (soft) against bounds x <= 1: the slack takes the violation of 2.
+  Problem hard(2, 0, 2);
+  hard.C << 1, 1, 1, -1;
+  hard.l << 4, -1;
+  hard.u << kInf, 1;
+  hard.x_upper.setOnes();
+  Solver hard_solver(2, 0, 2);
+  ASSERT_EQ(hard_solver.solve(hard).status, Status::kInfeasible);
+
+  SoftenedProblem soft;
+  std::string error;
+  ASSERT_TRUE(softenConstraints(hard, {{0, 10.0, 1.0}}, &soft, &error)) << error;
+  ASSERT_EQ(soft.problem.numVariables(), 3);
+  EXPECT_EQ(soft.soft_rows, std::vector<int>{0});
+  EXPECT_EQ(soft.lower_side_rows, std::vector<int>{-1});
+  Solver solver(3, 0, 2);
+  const Result& r = solver.solve(soft.problem);
+  ASSERT_TRUE(satisfiesKkt(soft.problem, r));
+  EXPECT_NEAR(r.x[0], 1.0, 1e-10);
+  EXPECT_NEAR(r.x[1], 1.0, 1e-10);
+  EXPECT_NEAR(r.x[2], 2.0, 1e-10);
+}
+
+TEST(QpSoftConstraints, TwoSidedRowsAndExactPenalty) {
+  std::mt19937 rng(37);
+  for (int trial = 0; trial < 50; ++trial) {
+    RandomSpec spec{3 + trial % 8, trial % 2, 12, true};
+    Problem hard = randomProblem(spec, rng);
+    hard.l[1] = hard.C.row(1).dot(Eigen::VectorXd::Zero(spec.n)) - 1.0;
+    hard.u[1] = hard.l[1] + 0.5;
+    std::vector<SoftConstraint> soft_rows = {{1, 1.0, 1e4}, {3, 1.0, 1e4}, {5, 1.0, 1e4}};
+    SoftenedProblem soft;
+    ASSERT_TRUE(softenConstraints(hard, soft_rows, &soft));
+    EXPECT_GE(soft.lower_side_rows[0], spec.n_ineq);  // row 1 is two-sided
+    Solver hard_solver(spec.n, spec.n_eq, spec.n_ineq);
+    Solver soft_solver(spec.n + 3, spec.n_eq, soft.problem.numInequalities());
+    const Result& h = hard_solver.solve(hard);
+    const Result& s = soft_solver.solve(soft.problem);
+    ASSERT_TRUE(satisfiesKkt(soft.problem, s));
+    if (h.status == Status::kOptimal) {
+      // Feasible hard problem and a linear weight above the multipliers: slacks are zero.
+      EXPECT_LT(s.x.tail(3).cwiseAbs().maxCoeff(), 1e-8);
+      EXPECT_LT((s.x.head(spec.n) - h.x).cwiseAbs().maxCoeff(), 1e-7);
+    }
+    // The cached factor form gives the same answer.
+    SoftenedProblem factored;
+    Problem hard_factored = hard;
+    hard_factored.H = hard.H.llt().matrixU();
+    hard_factored.hessian_is_cholesky_factor = true;
+    ASSERT_TRUE(softenConstraints(hard_factored, soft_rows, &factored));
+    EXPECT_LT((soft_solver.solve(factored.problem).x - s.x).cwiseAbs().maxCoeff(), 1e-8);
+  }
+}
+
+TEST(QpSoftConstraints, RejectsInvalidRequests) {
+  Problem hard(2, 0, 2);
+  SoftenedProblem soft;
+  std::string error;
+  EXPECT_FALSE(softenConstraints(hard, {{2, 1.0, 0.0}}, &soft, &error));
+  EXPECT_NE(error.find("out of range"), std::string::npos) << error;
+  EXPECT_FALSE(softenConstraints(hard, {{0, 0.0, 0.0}}, &soft, &error));
+  EXPECT_NE(error.find("invalid weights"), std::string::npos) << error;
+  EXPECT_FALSE(softenConstraints(hard, {{0, 1.0, 0.0}, {0, 1.0, 0.0}}, &soft, &error));
+  EXPECT_NE(error.find("listed twice"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace jolt::qp
