@@ -1,0 +1,203 @@
+// jolt-log: list, export, plot, report and replay LCM logs of jolt runs. See docs/procman.md.
+#include <jolt/config/config.h>
+#include <jolt/lcmio/bus.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "jolt/logtool/export.h"
+#include "jolt/logtool/log_files.h"
+#include "jolt/logtool/replay.h"
+#include "jolt/logtool/report.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: jolt-log COMMAND LOG [options]
+  LOG is a log file, a rotation base (BASE for BASE.00, BASE.01, ...) or a run folder.
+  list   LOG                              channels, types, counts, rates
+  export LOG CHANNEL OUT.csv              flattened numeric fields, one row per message
+  plot   LOG [--out DIR]                  PNGs: joint velocity/torque vs bounds, solve time,
+                                          contact velocity (default DIR: LOG's folder/plots)
+  report LOG [--section NAME]...          the run report
+  replay LOG (--lcm | --controller NAME) [--tolerance T] [--timeout-ms MS]
+             [--state-channel C] [--command-channel C] [--lcm-url URL]
+                                          feeds the logged states to a controller and compares
+                                          its commands with the logged ones (exit 1 if differ)
+  bounds for report/plot: --config SCENARIO.yaml (report.bounds or sim.qd_max/tau_max; a run
+  folder's config.yaml is used by default), or --qd-max a,b,... --tau-max a,b,...
+)";
+
+[[noreturn]] void usageError(const std::string& message) {
+  std::cerr << "jolt-log: " << message << "\n" << kUsage;
+  std::exit(2);
+}
+
+struct Args {
+  std::string command;
+  std::string log;
+  std::vector<std::string> positional;
+  std::string config;
+  std::string out_dir;
+  std::string qd_max;
+  std::string tau_max;
+  std::vector<std::string> sections;
+  std::string controller;
+  bool lcm = false;
+  std::string lcm_url;
+  double tolerance = 1e-9;
+  int timeout_ms = 1000;
+  std::string state_channel = "ROBOT_STATE";
+  std::string command_channel = "ROBOT_COMMAND";
+};
+
+Args parseArgs(int argc, char** argv) {
+  Args args;
+  std::vector<std::string> words(argv + 1, argv + argc);
+  for (size_t i = 0; i < words.size(); ++i) {
+    const std::string& word = words[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= words.size()) usageError(word + " needs a value");
+      return words[++i];
+    };
+    if (word == "-h" || word == "--help") {
+      std::cout << kUsage;
+      std::exit(0);
+    } else if (word == "--config") {
+      args.config = value();
+    } else if (word == "--out") {
+      args.out_dir = value();
+    } else if (word == "--qd-max") {
+      args.qd_max = value();
+    } else if (word == "--tau-max") {
+      args.tau_max = value();
+    } else if (word == "--section") {
+      args.sections.push_back(value());
+    } else if (word == "--controller") {
+      args.controller = value();
+    } else if (word == "--lcm") {
+      args.lcm = true;
+    } else if (word == "--lcm-url") {
+      args.lcm_url = value();
+    } else if (word == "--tolerance") {
+      args.tolerance = std::atof(value().c_str());
+    } else if (word == "--timeout-ms") {
+      args.timeout_ms = std::atoi(value().c_str());
+    } else if (word == "--state-channel") {
+      args.state_channel = value();
+    } else if (word == "--command-channel") {
+      args.command_channel = value();
+    } else if (word.rfind("--", 0) == 0) {
+      usageError("unknown option '" + word + "'");
+    } else if (args.command.empty()) {
+      args.command = word;
+    } else if (args.log.empty()) {
+      args.log = word;
+    } else {
+      args.positional.push_back(word);
+    }
+  }
+  if (args.command.empty()) usageError("missing COMMAND");
+  if (args.log.empty()) usageError(args.command + ": missing LOG");
+  return args;
+}
+
+jolt::logtool::Bounds bounds(const Args& args) {
+  jolt::logtool::Bounds result;
+  std::string config = args.config;
+  if (config.empty() && std::filesystem::is_directory(args.log) &&
+      std::filesystem::exists(args.log + "/config.yaml")) {
+    config = args.log + "/config.yaml";  // a run folder's snapshot
+  }
+  if (!config.empty()) result = jolt::logtool::boundsFromConfig(config);
+  if (!args.qd_max.empty()) result.qd_max = jolt::logtool::parseList("--qd-max", args.qd_max);
+  if (!args.tau_max.empty()) result.tau_max = jolt::logtool::parseList("--tau-max", args.tau_max);
+  return result;
+}
+
+int run(const Args& args) {
+  const std::vector<std::string> files = jolt::logtool::resolveLogFiles(args.log);
+  if (args.command == "list") {
+    jolt::logtool::Report report;
+    report.add(jolt::logtool::makeChannelSection());
+    report.run(files, std::cout);
+    return 0;
+  }
+  if (args.command == "export") {
+    if (args.positional.size() != 2) usageError("export: give CHANNEL and OUT.csv");
+    const int64_t rows = jolt::logtool::exportCsv(files, args.positional[0], args.positional[1]);
+    std::cout << "wrote " << rows << " rows to " << args.positional[1] << "\n";
+    return 0;
+  }
+  if (args.command == "plot") {
+    std::string out = args.out_dir;
+    if (out.empty()) {
+      const std::filesystem::path log(args.log);
+      out = (std::filesystem::is_directory(log) ? log : log.parent_path()).string();
+      out = (out.empty() ? std::string(".") : out) + "/plots";
+    }
+    const std::vector<std::string> pngs = jolt::logtool::drawPlots(files, bounds(args), out);
+    if (pngs.empty()) std::cout << "no plottable data (ROBOT_STATE, CONTROL_STATUS, SIM_TRUTH)\n";
+    for (const std::string& png : pngs) std::cout << "wrote " << png << "\n";
+    return 0;
+  }
+  if (args.command == "report") {
+    const jolt::logtool::Bounds run_bounds = bounds(args);
+    jolt::logtool::Report report = jolt::logtool::Report::standard(run_bounds);
+    for (const std::string& name : args.sections) {
+      report.add(jolt::logtool::makeReportSection(name, run_bounds));
+    }
+    std::cout << "jolt run report: " << args.log << " (" << files.size() << " file"
+              << (files.size() == 1 ? "" : "s") << ")\n";
+    report.run(files, std::cout);
+    return 0;
+  }
+  if (args.command == "replay") {
+    jolt::logtool::ReplayOptions options;
+    options.state_channel = args.state_channel;
+    options.command_channel = args.command_channel;
+    options.tolerance = args.tolerance;
+    std::unique_ptr<jolt::lcmio::Bus> bus;
+    std::unique_ptr<jolt::logtool::ReplayController> controller;
+    if (args.lcm == !args.controller.empty()) {
+      usageError("replay: give exactly one of --lcm or --controller NAME");
+    }
+    if (args.lcm) {
+      bus = std::make_unique<jolt::lcmio::Bus>(args.lcm_url);
+      controller = std::make_unique<jolt::logtool::LcmReplayController>(
+          *bus, args.state_channel, args.command_channel,
+          std::chrono::milliseconds(args.timeout_ms));
+    } else {
+      controller = jolt::logtool::makeReplayController(args.controller, args.config);
+    }
+    const jolt::logtool::ReplayResult result =
+        jolt::logtool::replayLog(files, *controller, options);
+    std::cout << "replay: " << result.states << " states, " << result.compared
+              << " commands compared, " << result.mismatches << " beyond tolerance "
+              << args.tolerance << ", max |difference| " << result.max_abs_difference
+              << (result.worst_field.empty() ? "" : " at " + result.worst_field) << ", "
+              << result.not_replayed << " logged commands not reproduced, " << result.not_in_log
+              << " extra\n";
+    for (const std::string& line : result.reports) std::cout << "  " << line << "\n";
+    std::cout << (result.passed() ? "replay: PASS\n" : "replay: FAIL\n");
+    return result.passed() ? 0 : 1;
+  }
+  usageError("unknown command '" + args.command + "'");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args args = parseArgs(argc, argv);
+  try {
+    return run(args);
+  } catch (const jolt::config::ConfigError& error) {
+    std::cerr << "jolt-log: config error: " << error.what() << "\n";
+    return 2;
+  } catch (const std::exception& error) {
+    std::cerr << "jolt-log: " << error.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,155 @@
+#include "jolt/logtool/replay.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "jolt/logtool/log_files.h"
+#include "jolt/logtool/messages.h"
+
+namespace jolt::logtool {
+namespace {
+
+void compareArray(const char* name, const std::vector<double>& a, const std::vector<double>& b,
+                  double& worst, std::string* worst_field) {
+  if (a.size() != b.size()) {
+    worst = INFINITY;
+    if (worst_field)
+      *worst_field = std::string(name) + " (size " + std::to_string(a.size()) + " vs " +
+                     std::to_string(b.size()) + ")";
+    return;
+  }
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double difference = std::abs(a[i] - b[i]);
+    if (difference > worst || std::isnan(difference)) {
+      worst = std::isnan(difference) ? INFINITY : difference;
+      if (worst_field) *worst_field = std::string(name) + "[" + std::to_string(i) + "]";
+    }
+  }
+}
+
+std::map<std::string, ReplayControllerFactory>& registry() {
+  static std::map<std::string, ReplayControllerFactory> factories;
+  return factories;
+}
+
+}  // namespace
+
+double compareCommands(const jolt_msgs::robot_command_t& replayed,
+                       const jolt_msgs::robot_command_t& logged, std::string* worst_field) {
+  double worst = 0.0;
+  if (worst_field) worst_field->clear();
+  if (replayed.mode != logged.mode) {
+    if (worst_field) *worst_field = "mode";
+    return INFINITY;
+  }
+  compareArray("tau_feedforward", replayed.tau_feedforward, logged.tau_feedforward, worst,
+               worst_field);
+  if (logged.mode == jolt_msgs::robot_command_t::MODE_JOINT_IMPEDANCE) {
+    compareArray("q_desired", replayed.q_desired, logged.q_desired, worst, worst_field);
+    compareArray("qd_desired", replayed.qd_desired, logged.qd_desired, worst, worst_field);
+    compareArray("stiffness", replayed.stiffness, logged.stiffness, worst, worst_field);
+    compareArray("damping", replayed.damping, logged.damping, worst, worst_field);
+  }
+  return worst;
+}
+
+ReplayResult replayLog(const std::vector<std::string>& files, ReplayController& controller,
+                       const ReplayOptions& options) {
+  // First pass: the logged commands by the state they answer.
+  std::map<int64_t, jolt_msgs::robot_command_t> logged;
+  forEachEvent(files, [&](const Event& event) {
+    if (event.channel != options.command_channel) return;
+    jolt_msgs::robot_command_t command;
+    if (decodeAs(event.data, event.size, command)) logged[command.state_seq] = command;
+  });
+  ReplayResult result;
+  std::map<int64_t, bool> answered;
+  forEachEvent(files, [&](const Event& event) {
+    if (event.channel != options.state_channel) return;
+    jolt_msgs::robot_state_t state;
+    if (!decodeAs(event.data, event.size, state)) return;
+    ++result.states;
+    const std::optional<jolt_msgs::robot_command_t> replayed = controller.step(state);
+    const auto it = logged.find(state.seq);
+    if (!replayed) return;
+    if (it == logged.end()) {
+      ++result.not_in_log;
+      return;
+    }
+    answered[state.seq] = true;
+    ++result.compared;
+    std::string field;
+    const double difference = compareCommands(*replayed, it->second, &field);
+    if (difference > result.max_abs_difference) {
+      result.max_abs_difference = difference;
+      result.worst_field = field;
+    }
+    if (difference > options.tolerance) {
+      ++result.mismatches;
+      if (static_cast<int>(result.reports.size()) < options.max_mismatch_reports) {
+        std::ostringstream text;
+        text << "state seq " << state.seq << ": " << field << " differs by " << difference;
+        result.reports.push_back(text.str());
+      }
+    }
+  });
+  if (result.states == 0) {
+    throw std::runtime_error("jolt-log replay: no " + options.state_channel +
+                             " messages in the log");
+  }
+  for (const auto& [seq, command] : logged) {
+    if (!answered.count(seq)) ++result.not_replayed;
+  }
+  return result;
+}
+
+LcmReplayController::LcmReplayController(lcmio::Bus& bus, std::string state_channel,
+                                         std::string command_channel,
+                                         std::chrono::milliseconds timeout)
+    : bus_(bus),
+      state_channel_(std::move(state_channel)),
+      timeout_(timeout),
+      received_(std::make_shared<std::map<int64_t, jolt_msgs::robot_command_t>>()) {
+  auto received = received_;
+  bus_.subscribe<jolt_msgs::robot_command_t>(
+      command_channel,
+      [received](const jolt_msgs::robot_command_t& command, const lcmio::ReceiveInfo&) {
+        (*received)[command.state_seq] = command;
+      });
+}
+
+std::optional<jolt_msgs::robot_command_t> LcmReplayController::step(
+    const jolt_msgs::robot_state_t& state) {
+  bus_.publish(state_channel_, state);
+  const auto deadline = std::chrono::steady_clock::now() + timeout_;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const auto it = received_->find(state.seq);
+    if (it != received_->end()) {
+      jolt_msgs::robot_command_t command = it->second;
+      received_->erase(received_->begin(), std::next(it));
+      return command;
+    }
+    bus_.handleOnce(std::chrono::milliseconds(5));
+  }
+  return std::nullopt;
+}
+
+void registerReplayController(const std::string& name, ReplayControllerFactory factory) {
+  registry()[name] = std::move(factory);
+}
+
+std::unique_ptr<ReplayController> makeReplayController(const std::string& name,
+                                                       const std::string& config_file) {
+  const auto it = registry().find(name);
+  if (it == registry().end()) {
+    std::string known;
+    for (const auto& [key, factory] : registry()) known += " " + key;
+    throw std::invalid_argument(
+        "jolt-log replay: no in-process controller named '" + name + "' (registered:" +
+        (known.empty() ? " none; use --lcm with a running controller process" : known) + ")");
+  }
+  return it->second(config_file);
+}
+
+}  // namespace jolt::logtool

@@ -1,0 +1,256 @@
+// jolt-procman: runs a scenario's process group (sheriff + deputy of this host), or, with a
+// subcommand, talks to running managers over LCM. See docs/procman.md.
+#include <jolt/config/config.h>
+#include <jolt/lcmio/bus.h>
+#include <jolt/lcmio/heartbeat.h>
+
+#include <signal.h>
+#include <sys/prctl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "jolt/procman/cli.h"
+#include "jolt/procman/group_config.h"
+#include "jolt/procman/process_manager.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage:
+  jolt-procman [run] --config FILE [--host NAME] [--run-dir DIR] [--echo]
+               [--duration S] [--until-run-end] [--lcm-url URL] [--allow-remote]
+      Runs the processes of FILE whose host is NAME (default: localhost). Output files go to
+      DIR/output/<name>.log (default DIR: runs/<scenario>-<timestamp>). SIGINT/SIGTERM stop the
+      group (a second one kills it). --until-run-end: exit when an ends_run process exits,
+      with its status; --duration: stop after S seconds.
+  jolt-procman status [--config FILE] [--lcm-url URL] [--wait S]
+  jolt-procman start|stop|restart NAME [--host NAME] [--config FILE] [--lcm-url URL] [--timeout S]
+  jolt-procman stop-all [--host NAME] [--config FILE] [--lcm-url URL]
+)";
+
+std::atomic<int> g_stop_requests{0};
+
+void onStopSignal(int) { g_stop_requests.fetch_add(1); }
+
+struct Options {
+  std::string command = "run";
+  std::string target;  // process name for orders
+  std::string config;
+  std::string host;
+  std::string run_dir;
+  std::string lcm_url;
+  bool allow_remote = false;
+  bool echo = false;
+  bool until_run_end = false;
+  double duration_s = 0.0;
+  double wait_s = 1.5;
+  double timeout_s = 10.0;
+};
+
+[[noreturn]] void usageError(const std::string& message) {
+  std::cerr << "jolt-procman: " << message << "\n" << kUsage;
+  std::exit(2);
+}
+
+double parsePositive(const std::string& flag, const std::string& text) {
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || *end != '\0' || !(value > 0)) {
+    usageError(flag + ": expected a number > 0, got '" + text + "'");
+  }
+  return value;
+}
+
+Options parseArgs(int argc, char** argv) {
+  Options options;
+  std::vector<std::string> args(argv + 1, argv + argc);
+  size_t i = 0;
+  if (i < args.size() && args[i].rfind("--", 0) != 0) {
+    options.command = args[i++];
+    if (options.command == "start" || options.command == "stop" || options.command == "restart") {
+      if (i >= args.size()) usageError(options.command + ": missing process name");
+      options.target = args[i++];
+    } else if (options.command != "run" && options.command != "status" &&
+               options.command != "stop-all") {
+      usageError("unknown command '" + options.command + "'");
+    }
+  }
+  for (; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) usageError(arg + " needs a value");
+      return args[++i];
+    };
+    if (arg == "--config") {
+      options.config = value();
+    } else if (arg == "--host") {
+      options.host = value();
+    } else if (arg == "--run-dir") {
+      options.run_dir = value();
+    } else if (arg == "--lcm-url") {
+      options.lcm_url = value();
+    } else if (arg == "--allow-remote") {
+      options.allow_remote = true;
+    } else if (arg == "--echo") {
+      options.echo = true;
+    } else if (arg == "--until-run-end") {
+      options.until_run_end = true;
+    } else if (arg == "--duration") {
+      options.duration_s = parsePositive(arg, value());
+    } else if (arg == "--wait") {
+      options.wait_s = parsePositive(arg, value());
+    } else if (arg == "--timeout") {
+      options.timeout_s = parsePositive(arg, value());
+    } else if (arg == "-h" || arg == "--help") {
+      std::cout << kUsage;
+      std::exit(0);
+    } else {
+      usageError("unknown option '" + arg + "'");
+    }
+  }
+  return options;
+}
+
+// The build tree this executable belongs to (<build>/bin/jolt-procman), unless overridden.
+std::string buildDir() {
+  if (const char* env = std::getenv("JOLT_BUILD_DIR")) return env;
+  std::error_code error;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", error);
+  return error ? std::string("build") : exe.parent_path().parent_path().string();
+}
+
+std::string timestamp() {
+  const std::time_t now = std::time(nullptr);
+  char text[32];
+  std::strftime(text, sizeof(text), "%Y%m%d-%H%M%S", std::localtime(&now));
+  return text;
+}
+
+int runGroup(const Options& options) {
+  if (options.config.empty()) usageError("run: --config FILE is required");
+  jolt::procman::Substitutions subs;
+  subs.vars["JOLT_BUILD_DIR"] = buildDir();
+  const char* source_env = std::getenv("JOLT_SOURCE_DIR");
+  subs.vars["JOLT_SOURCE_DIR"] = source_env ? source_env : JOLT_PROCMAN_SOURCE_DIR;
+  const std::string host = options.host.empty() ? "localhost" : options.host;
+  subs.vars["HOST"] = host;
+  std::string run_dir = options.run_dir;
+  if (run_dir.empty()) {
+    run_dir = "runs/" + std::filesystem::path(options.config).stem().string() + "-" + timestamp();
+  }
+  run_dir = std::filesystem::absolute(run_dir).lexically_normal().string();
+  subs.vars["RUN_DIR"] = run_dir;
+  jolt::procman::GroupConfig group = jolt::procman::loadGroupConfig(options.config, subs);
+
+  // Orphaned grandchildren get re-parented to us, so the manager can reap them.
+  prctl(PR_SET_CHILD_SUBREAPER, 1);
+  struct sigaction action {};
+  action.sa_handler = onStopSignal;
+  sigemptyset(&action.sa_mask);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &action, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  jolt::lcmio::Bus bus(options.lcm_url.empty() ? group.lcm_url : options.lcm_url,
+                       options.allow_remote || group.lcm_allow_remote);
+  jolt::procman::ManagerOptions manager_options;
+  manager_options.host = host;
+  manager_options.output_dir = run_dir + "/output";
+  manager_options.echo_output = options.echo;
+  manager_options.reap_all_children = true;
+  jolt::procman::ProcessManager manager(std::move(group), bus, manager_options);
+  std::cerr << "jolt-procman: host " << host << ", " << manager.status().num_processes
+            << " process(es) from " << options.config << ", output in "
+            << manager_options.output_dir << ", url " << bus.url() << "\n";
+  manager.startGroup();
+
+  const auto started = std::chrono::steady_clock::now();
+  bool stopping = false;
+  bool killed = false;
+  int exit_code = 0;
+  while (true) {
+    manager.spinOnce(std::chrono::milliseconds(20));
+    const int stop_requests = g_stop_requests.load();
+    if (stop_requests > 0 && !stopping) {
+      std::cerr << "jolt-procman: signal received\n";
+      stopping = true;
+      manager.stopAll();
+    }
+    if (stop_requests > 1 && !killed) {
+      std::cerr << "jolt-procman: second signal: SIGKILL to every process\n";
+      killed = true;
+      manager.killAll();
+    }
+    if (options.until_run_end && manager.runEnded() && !stopping) {
+      std::cerr << "jolt-procman: run ended: " << manager.runEndReason() << "\n";
+      stopping = true;
+      exit_code = manager.runExitCode();
+      manager.stopAll();
+    }
+    if (options.duration_s > 0 && !stopping &&
+        std::chrono::steady_clock::now() - started >=
+            std::chrono::duration<double>(options.duration_s)) {
+      std::cerr << "jolt-procman: duration of " << options.duration_s << " s reached\n";
+      stopping = true;
+      manager.stopAll();
+    }
+    if (stopping && manager.allStopped()) break;
+  }
+  // A last status so that watchers (and the log) see the final states.
+  bus.publish(manager.group().procman_channels.status, manager.status());
+  return exit_code;
+}
+
+int runClient(const Options& options) {
+  jolt::procman::ProcmanChannels channels;
+  std::string url = options.lcm_url;
+  bool allow_remote = options.allow_remote;
+  if (!options.config.empty()) {
+    jolt::procman::Substitutions subs;
+    subs.vars["JOLT_BUILD_DIR"] = buildDir();
+    subs.vars["JOLT_SOURCE_DIR"] = JOLT_PROCMAN_SOURCE_DIR;
+    subs.vars["HOST"] = options.host;
+    subs.vars["RUN_DIR"] = ".";
+    const jolt::procman::GroupConfig group = jolt::procman::loadGroupConfig(options.config, subs);
+    channels = group.procman_channels;
+    if (url.empty()) url = group.lcm_url;
+    allow_remote = allow_remote || group.lcm_allow_remote;
+  }
+  jolt::lcmio::Bus bus(url, allow_remote);
+  if (options.command == "status") {
+    const auto statuses = jolt::procman::collectStatus(
+        bus, channels, std::chrono::milliseconds(static_cast<int64_t>(options.wait_s * 1000)));
+    if (statuses.empty()) {
+      std::cerr << "jolt-procman: no process manager published on " << channels.status << " within "
+                << options.wait_s << " s (url " << bus.url() << ")\n";
+      return 1;
+    }
+    jolt::procman::printStatusTable(statuses, jolt::lcmio::wallUtime(), std::cout);
+    return 0;
+  }
+  return jolt::procman::sendOrder(
+      bus, channels, options.command, options.target, options.host,
+      std::chrono::milliseconds(static_cast<int64_t>(options.timeout_s * 1000)), std::cout,
+      std::cerr);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options options = parseArgs(argc, argv);
+  try {
+    return options.command == "run" ? runGroup(options) : runClient(options);
+  } catch (const jolt::config::ConfigError& error) {
+    std::cerr << "jolt-procman: config error: " << error.what() << "\n";
+    return 2;
+  } catch (const std::exception& error) {
+    std::cerr << "jolt-procman: error: " << error.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,329 @@
+// jolt-log over a synthetic run log: report, CSV export, plots, replay regression.
+#include <gtest/gtest.h>
+#include <jolt/lcmio/bus.h>
+#include <jolt/logger/event_log_writer.h>
+#include <jolt/logtool/export.h>
+#include <jolt/logtool/log_files.h>
+#include <jolt/logtool/messages.h>
+#include <jolt/logtool/replay.h>
+#include <jolt/logtool/report.h>
+#include <jolt_msgs/control_status_t.hpp>
+#include <jolt_msgs/heartbeat_t.hpp>
+#include <jolt_msgs/procman_status_t.hpp>
+#include <jolt_msgs/robot_command_t.hpp>
+#include <jolt_msgs/robot_state_t.hpp>
+#include <jolt_msgs/sim_truth_t.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+namespace jolt::logtool {
+namespace {
+
+constexpr int kJoints = 2;
+constexpr int kSteps = 200;
+const std::string kJoltLog = std::string(JOLT_BINARY_DIR) + "/bin/jolt-log";
+
+class TempDir {
+ public:
+  TempDir() {
+    char pattern[] = "/tmp/jolt-logtool-test-XXXXXX";
+    path_ = mkdtemp(pattern);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+// The stand-in controller: joint PD to zero with gain kp, purely a function of the state.
+class PdController : public ReplayController {
+ public:
+  explicit PdController(double kp) : kp_(kp) {}
+  std::optional<jolt_msgs::robot_command_t> step(const jolt_msgs::robot_state_t& s) override {
+    jolt_msgs::robot_command_t command{};
+    command.utime = s.utime;
+    command.state_seq = s.seq;
+    command.num_joints = s.num_joints;
+    command.mode = jolt_msgs::robot_command_t::MODE_TORQUE;
+    // Every array must hold num_joints values, or encoding reads past them.
+    const std::vector<double> zeros(s.num_joints, 0.0);
+    command.q_desired = command.qd_desired = command.stiffness = command.damping = zeros;
+    for (int i = 0; i < s.num_joints; ++i) {
+      command.tau_feedforward.push_back(-kp_ * s.q[i] - 2.0 * s.qd[i]);
+    }
+    return command;
+  }
+
+ private:
+  double kp_;
+};
+
+template <class Msg>
+void put(logger::EventLogWriter& writer, const std::string& channel, const Msg& msg,
+         int64_t utime) {
+  std::vector<uint8_t> data(msg.getEncodedSize());
+  msg.encode(data.data(), 0, static_cast<int>(data.size()));
+  writer.write(channel, data.data(), static_cast<int32_t>(data.size()), utime);
+}
+
+// 200 lock-step cycles at 1 kHz: state, command (kp = 10), truth, status; joint 1 exceeds its
+// velocity bound (1.0) in 10 samples; a heartbeat and a procman status with one restart.
+void writeRunLog(const std::string& base) {
+  logger::EventLogWriter writer(base, 0);
+  PdController controller(10.0);
+  for (int k = 0; k < kSteps; ++k) {
+    const int64_t utime = 1'000'000 + k * 1000;
+    jolt_msgs::robot_state_t state{};
+    state.utime = utime;
+    state.seq = k;
+    state.num_joints = kJoints;
+    const double qd0 = (k >= 100 && k < 110) ? 1.5 : 0.5;  // bound 1.0 -> peak 150%
+    state.q = {std::sin(k * 0.01), 0.2};
+    state.qd = {qd0, -0.25};
+    state.tau_measured = {1.0, 2.0};
+    state.tau_commanded = {3.0, -4.0};
+    state.command_state = 0;
+    put(writer, "ROBOT_STATE", state, utime);
+    put(writer, "ROBOT_COMMAND", *controller.step(state), utime + 100);
+    jolt_msgs::sim_truth_t truth{};
+    truth.utime = utime;
+    truth.seq = k;
+    truth.num_joints = kJoints;
+    truth.tau_actuator = {3.0, -4.0};
+    truth.tau_contact = {0.0, 0.0};
+    truth.velocity_bound_exceeded = {qd0 > 1.0, 0};
+    truth.torque_bound_exceeded = {0, 0};
+    truth.position_bound_exceeded = {0, 0};
+    truth.total_bound_violations = k >= 110 ? 10 : std::max(0, k - 99);
+    if (k == 150) {
+      jolt_msgs::impact_record_t impact{};
+      impact.body1 = "hand";
+      impact.body2 = "box";
+      impact.utime_start = utime;
+      impact.normal_velocity_before = -0.3;
+      impact.normal_velocity_after = 0.05;
+      impact.peak_force = 40.0;
+      impact.impulse_normal = 0.2;
+      truth.impacts.push_back(impact);
+      truth.num_impacts = 1;
+    }
+    put(writer, "SIM_TRUTH", truth, utime + 10);
+    jolt_msgs::control_status_t status{};
+    status.utime = utime;
+    status.state_seq = k;
+    status.phase = k < 150 ? "approach" : "contact";
+    status.qp_status = 0;
+    status.solve_time_us = 50.0 + k % 10;
+    status.cycle_time_us = 80.0;
+    status.num_tasks = 1;
+    status.task_names = {"posture"};
+    status.task_errors = {0.1};
+    put(writer, "CONTROL_STATUS", status, utime + 110);
+  }
+  jolt_msgs::heartbeat_t beat{};
+  beat.utime = 1'100'000;
+  beat.process = "sim";
+  beat.state = jolt_msgs::heartbeat_t::STATE_READY;
+  beat.status = "stepping";
+  beat.counters = {jolt_msgs::counter_t{"overruns", 2}};
+  beat.num_counters = 1;
+  put(writer, "HEARTBEAT", beat, 1'100'000);
+  jolt_msgs::procman_status_t procman{};
+  procman.host = "localhost";
+  jolt_msgs::procman_process_t process{};
+  process.name = "controller";
+  process.state = jolt_msgs::procman_process_t::STATE_READY;
+  process.restarts = 1;
+  process.last_exit_code = -11;
+  procman.processes = {process};
+  procman.num_processes = 1;
+  put(writer, "PROCMAN_STATUS", procman, 1'150'000);
+}
+
+class LogtoolTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    base_ = tmp_.path() + "/lcmlog";
+    writeRunLog(base_);
+    files_ = resolveLogFiles(base_);
+  }
+  TempDir tmp_;
+  std::string base_;
+  std::vector<std::string> files_;
+};
+
+TEST_F(LogtoolTest, ReportShowsPeaksViolationsLatencyHeartbeatsAndRestarts) {
+  Bounds bounds;
+  bounds.qd_max = {1.0, 1.0};
+  bounds.tau_max = {6.0, 8.0};
+  std::ostringstream out;
+  Report::standard(bounds).run(files_, out);
+  const std::string report = out.str();
+  SCOPED_TRACE(report);
+  EXPECT_NE(report.find("ROBOT_STATE              robot_state_t"), std::string::npos);
+  EXPECT_NE(report.find("1000.0"), std::string::npos) << "1 kHz rate";
+  EXPECT_NE(report.find("150.0%"), std::string::npos) << "joint 1 peak qd / bound";
+  EXPECT_NE(report.find("50.0%"), std::string::npos) << "tau 3 of 6 and 4 of 8";
+  EXPECT_NE(report.find("samples with a bound exceeded: 10 of 200"), std::string::npos);
+  EXPECT_NE(report.find("velocity samples per joint: 10 0"), std::string::npos);
+  EXPECT_NE(report.find("latency mean 0.000, max 0; histogram: 0:200"), std::string::npos);
+  EXPECT_NE(report.find("states never answered 0"), std::string::npos);
+  EXPECT_NE(report.find("hand/box"), std::string::npos);
+  EXPECT_NE(report.find("-0.3000"), std::string::npos);
+  EXPECT_NE(report.find("phases: approach -> contact"), std::string::npos);
+  EXPECT_NE(report.find("sim: 1 heartbeats, states {ready}"), std::string::npos);
+  EXPECT_NE(report.find("overruns=2"), std::string::npos);
+  EXPECT_NE(report.find("localhost/controller"), std::string::npos);
+  EXPECT_NE(report.find("       1       -11"), std::string::npos) << "restarts and exit code";
+}
+
+TEST_F(LogtoolTest, ScenarioSectionsPlugIn) {
+  class CountStates : public ReportSection {
+   public:
+    std::string title() const override { return "Scenario: states"; }
+    void consume(const Event&, const std::string& type) override {
+      count_ += type == "robot_state_t";
+    }
+    void print(std::ostream& out) const override { out << "  counted " << count_ << "\n"; }
+
+   private:
+    int count_ = 0;
+  };
+  registerReportSection("count_states",
+                        [](const Bounds&) { return std::make_unique<CountStates>(); });
+  Report report = Report::standard(Bounds{});
+  report.add(makeReportSection("count_states", Bounds{}));
+  std::ostringstream out;
+  report.run(files_, out);
+  EXPECT_NE(out.str().find("== Scenario: states\n  counted 200"), std::string::npos) << out.str();
+  EXPECT_THROW(makeReportSection("nosuch", Bounds{}), std::invalid_argument);
+}
+
+TEST_F(LogtoolTest, ExportsFlattenedCsv) {
+  const std::string csv = tmp_.path() + "/state.csv";
+  EXPECT_EQ(exportCsv(files_, "ROBOT_STATE", csv), kSteps);
+  std::ifstream in(csv);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header,
+            "log_utime,utime,seq,q_0,q_1,qd_0,qd_1,tau_measured_0,tau_measured_1,"
+            "tau_commanded_0,tau_commanded_1,command_state");
+  std::string first;
+  std::getline(in, first);
+  EXPECT_EQ(first, "1000000,1000000,0,0,0.20000000000000001,0.5,-0.25,1,2,3,-4,0");
+
+  const std::string truth_csv = tmp_.path() + "/truth.csv";
+  EXPECT_EQ(exportCsv(files_, "SIM_TRUTH", truth_csv), kSteps);
+  std::ifstream truth(truth_csv);
+  std::getline(truth, header);
+  EXPECT_NE(header.find("velocity_bound_exceeded_0"), std::string::npos) << header;
+  EXPECT_NE(header.find("impact_normal_velocity_before"), std::string::npos) << header;
+  EXPECT_EQ(exportCsv(files_, "CONTROL_STATUS", tmp_.path() + "/status.csv"), kSteps);
+  EXPECT_EQ(exportCsv(files_, "ROBOT_COMMAND", tmp_.path() + "/command.csv"), kSteps);
+  EXPECT_EQ(exportCsv(files_, "HEARTBEAT", tmp_.path() + "/hb.csv"), 1);
+
+  try {
+    exportCsv(files_, "NO_SUCH", tmp_.path() + "/x.csv");
+    FAIL() << "no error for a missing channel";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("NO_SUCH"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("ROBOT_STATE"), std::string::npos) << error.what();
+  }
+}
+
+TEST_F(LogtoolTest, DrawsPngPlots) {
+  Bounds bounds;
+  bounds.qd_max = {1.0, 1.0};
+  const std::vector<std::string> pngs = drawPlots(files_, bounds, tmp_.path() + "/plots");
+  ASSERT_EQ(pngs.size(), 4u);
+  for (const std::string& png : pngs) {
+    std::ifstream in(png, std::ios::binary);
+    char magic[4] = {};
+    in.read(magic, 4);
+    EXPECT_EQ(std::string(magic + 1, 3), "PNG") << png;
+    EXPECT_GT(std::filesystem::file_size(png), 5000u) << png;
+  }
+}
+
+TEST_F(LogtoolTest, ReplayPassesOnTheSameControllerAndFailsOnAChangedGain) {
+  PdController same(10.0);
+  const ReplayResult pass = replayLog(files_, same, ReplayOptions{});
+  EXPECT_TRUE(pass.passed());
+  EXPECT_EQ(pass.compared, kSteps);
+  EXPECT_EQ(pass.max_abs_difference, 0.0);
+
+  PdController changed(11.0);
+  const ReplayResult fail = replayLog(files_, changed, ReplayOptions{});
+  EXPECT_FALSE(fail.passed());
+  EXPECT_GT(fail.mismatches, 0);
+  EXPECT_NE(fail.worst_field.find("tau_feedforward"), std::string::npos);
+  EXPECT_FALSE(fail.reports.empty());
+}
+
+TEST_F(LogtoolTest, ReplayThroughAControllerProcessOnLcm) {
+  // A controller on the bus (here a thread; jolt-controller in the real check) answers each
+  // replayed state with its command, as in lock-step.
+  std::atomic<bool> running{true};
+  std::atomic<bool> subscribed{false};
+  std::thread controller_thread([&] {
+    lcmio::Bus bus;
+    PdController pd(10.0);
+    bus.subscribe<jolt_msgs::robot_state_t>(
+        "REPLAY_STATE", [&](const jolt_msgs::robot_state_t& state, const lcmio::ReceiveInfo&) {
+          bus.publish("REPLAY_COMMAND", *pd.step(state));
+        });
+    subscribed = true;
+    while (running) bus.handleOnce(std::chrono::milliseconds(10));
+  });
+  while (!subscribed) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  lcmio::Bus bus;
+  LcmReplayController remote(bus, "REPLAY_STATE", "REPLAY_COMMAND", std::chrono::milliseconds(500));
+  const ReplayResult result = replayLog(files_, remote, ReplayOptions{});
+  running = false;
+  controller_thread.join();
+  EXPECT_TRUE(result.passed()) << result.compared << " compared, " << result.not_replayed
+                               << " not replayed";
+}
+
+TEST_F(LogtoolTest, CommandLineToolAndTruncatedLogs) {
+  // A crash while writing leaves half an event: readers stop at the last whole one.
+  {
+    std::ofstream tail(files_.front(), std::ios::app | std::ios::binary);
+    const char partial[] = "\xED\xA1\xDA\x01\x00\x00";
+    tail.write(partial, sizeof(partial) - 1);
+  }
+  auto run = [](const std::string& command, std::string* output) {
+    std::FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+    char buffer[4096];
+    size_t n = 0;
+    while ((n = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) output->append(buffer, n);
+    const int status = pclose(pipe);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  std::string list;
+  EXPECT_EQ(run(kJoltLog + " list " + base_, &list), 0) << list;
+  EXPECT_NE(list.find("ROBOT_STATE"), std::string::npos) << list;
+  EXPECT_NE(list.find("200"), std::string::npos) << list;
+  std::string report;
+  EXPECT_EQ(run(kJoltLog + " report " + base_ + " --qd-max 1,1", &report), 0) << report;
+  EXPECT_NE(report.find("150.0%"), std::string::npos) << report;
+  std::string bad;
+  EXPECT_EQ(run(kJoltLog + " report " + base_ + " --qd-max 1,x", &bad), 1) << bad;
+  EXPECT_NE(bad.find("'x'"), std::string::npos) << bad;
+  std::string missing;
+  EXPECT_EQ(run(kJoltLog + " list " + tmp_.path() + "/nothing", &missing), 1) << missing;
+  EXPECT_NE(missing.find("nothing"), std::string::npos) << missing;
+}
+
+}  // namespace
+}  // namespace jolt::logtool
