@@ -1,0 +1,637 @@
+#include "sim_node.h"
+
+#include <mujoco/mujoco.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "jolt/lcmio/channels.h"
+
+namespace jolt::sim_node {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using jolt_msgs::heartbeat_t;
+
+std::vector<double> optionalVector(const config::Node& node, const std::string& key) {
+  return node.has(key) ? node.getVector(key) : std::vector<double>{};
+}
+
+std::vector<std::string> optionalStrings(const config::Node& node, const std::string& key) {
+  return node.has(key) ? node.getStrings(key) : std::vector<std::string>{};
+}
+
+}  // namespace
+
+Mode parseMode(const std::string& text) {
+  if (text == "realtime") return Mode::kRealtime;
+  if (text == "lockstep") return Mode::kLockstep;
+  if (text == "fast") return Mode::kFast;
+  throw std::invalid_argument("mode '" + text + "' is not one of realtime, lockstep, fast");
+}
+
+const char* modeName(Mode mode) {
+  switch (mode) {
+    case Mode::kRealtime:
+      return "realtime";
+    case Mode::kLockstep:
+      return "lockstep";
+    case Mode::kFast:
+      return "fast";
+  }
+  return "?";
+}
+
+SimNodeConfig parseConfig(const config::Node& root) {
+  const config::Node node = root["sim"];
+  if (!node.isDefined()) root.fail("missing section 'sim'");
+  node.checkKeys({"scene",
+                  "mode",
+                  "timestep",
+                  "duration",
+                  "joints",
+                  "objects",
+                  "keyframe",
+                  "initial_q",
+                  "brake_damping",
+                  "qd_max",
+                  "tau_max",
+                  "q_min",
+                  "q_max",
+                  "command_timeout_ms",
+                  "lockstep_timeout_ms",
+                  "lockstep_republish_ms",
+                  "max_stiffness",
+                  "max_damping",
+                  "publish_truth",
+                  "heartbeat_period_ms",
+                  "impact",
+                  "cameras"});
+  SimNodeConfig c;
+  c.sim.scene_path = config::resolveAssetPath(node.get<std::string>("scene"));
+  c.mode = parseMode(node.getChoice("mode", {"realtime", "lockstep", "fast"}, "realtime"));
+  c.sim.timestep = node.getInRange("timestep", 1e-5, 0.01, 0.001);
+  c.duration = node.getInRange("duration", 0.0, 1e7, 0.0);
+  c.sim.joints = optionalStrings(node, "joints");
+  c.sim.objects = optionalStrings(node, "objects");
+  c.sim.keyframe = node.get<std::string>("keyframe", "");
+  c.sim.initial_q = optionalVector(node, "initial_q");
+  c.sim.brake_damping = node.getInRange("brake_damping", 0.0, 1e6, c.sim.brake_damping);
+  c.sim.qd_max = optionalVector(node, "qd_max");
+  c.sim.tau_max = optionalVector(node, "tau_max");
+  c.sim.q_min = optionalVector(node, "q_min");
+  c.sim.q_max = optionalVector(node, "q_max");
+  auto positive = [&node](const char* key, const std::vector<double>& values) {
+    for (size_t i = 0; i < values.size(); ++i) {
+      if (!(values[i] > 0)) {
+        node.fail(std::string(key) + "[" + std::to_string(i) + "] = " + std::to_string(values[i]) +
+                  " must be > 0");
+      }
+    }
+  };
+  positive("qd_max", c.sim.qd_max);
+  positive("tau_max", c.sim.tau_max);
+  c.command_timeout_ms = node.getInRange("command_timeout_ms", 0.0, 1e4, 5.0);
+  c.lockstep_timeout_ms = node.getInRange("lockstep_timeout_ms", 0.1, 1e6, 1000.0);
+  c.lockstep_republish_ms = node.getInRange("lockstep_republish_ms", 1.0, 1e5, 100.0);
+  c.max_stiffness = node.getInRange("max_stiffness", 0.0, 1e7, 1e4);
+  c.max_damping = node.getInRange("max_damping", 0.0, 1e6, 1e3);
+  c.publish_truth = node.get<bool>("publish_truth", true);
+  c.heartbeat_period_ms = node.getInRange("heartbeat_period_ms", 10.0, 1e5, 1000.0);
+  const config::Node impact = node["impact"];
+  impact.checkKeys({"min_normal_velocity", "velocity_tolerance", "max_duration"});
+  if (impact.isDefined()) {
+    c.sim.impact.min_normal_velocity = impact.getInRange("min_normal_velocity", 0.0, 100.0, 0.01);
+    c.sim.impact.velocity_tolerance = impact.getInRange("velocity_tolerance", 0.0, 10.0, 1e-3);
+    c.sim.impact.max_duration = impact.getInRange("max_duration", 1e-4, 10.0, 0.1);
+  }
+  const config::Node cameras = node["cameras"];
+  if (cameras.isDefined()) {
+    if (!cameras.isSequence()) cameras.fail("expected a list of cameras");
+    for (size_t i = 0; i < cameras.size(); ++i) {
+      const config::Node cam = cameras[i];
+      cam.checkKeys({"name", "channel", "width", "height", "rate_hz"});
+      CameraConfig camera;
+      camera.name = cam.get<std::string>("name");
+      camera.width = static_cast<int>(cam.getInRange("width", 1, 4096, 640));
+      camera.height = static_cast<int>(cam.getInRange("height", 1, 4096, 480));
+      camera.rate_hz = cam.getInRange("rate_hz", 0.01, 1000.0, 10.0);
+      camera.channel = cam.has("channel") ? cam.get<std::string>("channel")
+                                          : lcmio::channel(root, "CAMERA_" + camera.name);
+      c.cameras.push_back(camera);
+    }
+  }
+  c.robot_state = lcmio::channel(root, "ROBOT_STATE");
+  c.robot_command = lcmio::channel(root, "ROBOT_COMMAND");
+  c.sim_truth = lcmio::channel(root, "SIM_TRUTH");
+  c.sim_control = lcmio::channel(root, "SIM_CONTROL");
+  c.heartbeat = lcmio::channel(root, "HEARTBEAT");
+  c.lcm_url = lcmio::urlFromConfig(root);
+  c.allow_remote = lcmio::allowRemoteFromConfig(root);
+  return c;
+}
+
+jolt_msgs::robot_state_t toMessage(const sim::RobotState& state) {
+  jolt_msgs::robot_state_t msg;
+  msg.utime = state.utime;
+  msg.seq = state.seq;
+  msg.num_joints = static_cast<int32_t>(state.q.size());
+  msg.q = state.q;
+  msg.qd = state.qd;
+  msg.tau_measured = state.tau_measured;
+  msg.tau_commanded = state.tau_commanded;
+  msg.command_state = static_cast<int8_t>(state.drive_state);
+  return msg;
+}
+
+jolt_msgs::sim_truth_t toMessage(const sim::SimTruth& truth) {
+  jolt_msgs::sim_truth_t msg;
+  msg.utime = truth.utime;
+  msg.seq = truth.seq;
+  for (const sim::ObjectState& o : truth.objects) {
+    jolt_msgs::object_state_t m;
+    m.name = o.name;
+    std::copy(o.position.begin(), o.position.end(), m.position);
+    std::copy(o.orientation.begin(), o.orientation.end(), m.orientation);
+    std::copy(o.linear_velocity.begin(), o.linear_velocity.end(), m.linear_velocity);
+    std::copy(o.angular_velocity.begin(), o.angular_velocity.end(), m.angular_velocity);
+    msg.objects.push_back(m);
+  }
+  msg.num_objects = static_cast<int32_t>(msg.objects.size());
+  for (const sim::ContactInfo& c : truth.contacts) {
+    jolt_msgs::contact_t m;
+    m.body1 = c.body1;
+    m.body2 = c.body2;
+    std::copy(c.position.begin(), c.position.end(), m.position);
+    std::copy(c.normal.begin(), c.normal.end(), m.normal);
+    std::copy(c.force.begin(), c.force.end(), m.force);
+    m.distance = c.distance;
+    msg.contacts.push_back(m);
+  }
+  msg.num_contacts = static_cast<int32_t>(msg.contacts.size());
+  for (const sim::ImpactRecord& r : truth.impacts) {
+    jolt_msgs::impact_record_t m;
+    m.body1 = r.body1;
+    m.body2 = r.body2;
+    m.utime_start = r.utime_start;
+    m.utime_end = r.utime_end;
+    std::copy(r.position.begin(), r.position.end(), m.position);
+    std::copy(r.normal.begin(), r.normal.end(), m.normal);
+    m.normal_velocity_before = r.normal_velocity_before;
+    m.normal_velocity_after = r.normal_velocity_after;
+    m.peak_force = r.peak_force;
+    std::copy(r.impulse.begin(), r.impulse.end(), m.impulse);
+    m.impulse_normal = r.impulse_normal;
+    m.num_joints = static_cast<int32_t>(r.joint_velocity_before.size());
+    m.joint_velocity_before = r.joint_velocity_before;
+    m.joint_velocity_after = r.joint_velocity_after;
+    m.joint_velocity_after.resize(m.num_joints, 0.0);
+    msg.impacts.push_back(m);
+  }
+  msg.num_impacts = static_cast<int32_t>(msg.impacts.size());
+  msg.num_joints = static_cast<int32_t>(truth.tau_actuator.size());
+  msg.tau_actuator = truth.tau_actuator;
+  msg.tau_contact = truth.tau_contact;
+  msg.velocity_bound_exceeded.assign(truth.velocity_bound_exceeded.begin(),
+                                     truth.velocity_bound_exceeded.end());
+  msg.torque_bound_exceeded.assign(truth.torque_bound_exceeded.begin(),
+                                   truth.torque_bound_exceeded.end());
+  msg.position_bound_exceeded.assign(truth.position_bound_exceeded.begin(),
+                                     truth.position_bound_exceeded.end());
+  msg.total_bound_violations = truth.total_bound_violations;
+  return msg;
+}
+
+jolt_msgs::camera_image_t toMessage(const sim::CameraImage& image, int64_t seq) {
+  jolt_msgs::camera_image_t msg;
+  msg.utime = image.utime;
+  msg.seq = seq;
+  msg.camera_name = image.camera_name;
+  msg.width = image.width;
+  msg.height = image.height;
+  msg.row_stride = image.width * 3;
+  msg.pixel_format = jolt_msgs::camera_image_t::FORMAT_RGB8;
+  msg.fx = image.intrinsics.fx;
+  msg.fy = image.intrinsics.fy;
+  msg.cx = image.intrinsics.cx;
+  msg.cy = image.intrinsics.cy;
+  std::copy(image.pose.position.begin(), image.pose.position.end(), msg.camera_position);
+  std::copy(image.pose.orientation.begin(), image.pose.orientation.end(), msg.camera_orientation);
+  msg.size = static_cast<int32_t>(image.rgb.size());
+  msg.data.assign(image.rgb.begin(), image.rgb.end());
+  return msg;
+}
+
+sim::JointCommand fromMessage(const jolt_msgs::robot_command_t& msg) {
+  sim::JointCommand command;
+  command.state_seq = msg.state_seq;
+  command.mode = msg.mode;
+  command.tau_feedforward = msg.tau_feedforward;
+  command.q_desired = msg.q_desired;
+  command.qd_desired = msg.qd_desired;
+  command.stiffness = msg.stiffness;
+  command.damping = msg.damping;
+  return command;
+}
+
+SimNode::SimNode(SimNodeConfig config, lcmio::Bus& bus)
+    : config_(std::move(config)),
+      bus_(bus),
+      heartbeat_(bus, "sim", config_.heartbeat,
+                 static_cast<int64_t>(config_.heartbeat_period_ms * 1000.0)) {
+  sim_ = std::make_unique<sim::Simulator>(config_.sim);
+  sim::GatePolicy policy;
+  policy.max_age_steps = config_.mode == Mode::kLockstep
+                             ? 0
+                             : static_cast<int64_t>(std::floor(
+                                   config_.command_timeout_ms * 1e-3 / sim_->timestep() + 1e-9));
+  policy.max_stiffness = config_.max_stiffness;
+  policy.max_damping = config_.max_damping;
+  gate_ = std::make_unique<sim::CommandGate>(sim_->limits(), policy);
+
+  // Validate camera names now (clear error at start-up, not in the render thread).
+  int max_width = 1, max_height = 1;
+  for (const CameraConfig& camera : config_.cameras) {
+    const int id = mj_name2id(sim_->model(), mjOBJ_CAMERA, camera.name.c_str());
+    if (id < 0) {
+      throw std::invalid_argument("sim.cameras: camera '" + camera.name + "' is not in scene '" +
+                                  config_.sim.scene_path + "'");
+    }
+    cameras_.push_back({camera, id, 0, 0});
+    max_width = std::max(max_width, camera.width);
+    max_height = std::max(max_height, camera.height);
+  }
+  if (!cameras_.empty()) {
+    if (config_.mode == Mode::kRealtime) {
+      // llvmpipe renders with one thread per core by default, which would take the physics
+      // thread's core: one render thread, at a lower priority, keeps physics on time.
+      setenv("LP_NUM_THREADS", "1", /*overwrite=*/0);
+      render_thread_ = std::thread([this, max_width, max_height] {
+        setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+        try {
+          sim::CameraRenderer renderer(sim_->model(), max_width, max_height);
+          mjData* view = mj_makeData(sim_->model());
+          std::unique_lock<std::mutex> lock(render_mutex_);
+          while (true) {
+            render_wakeup_.wait(lock, [this] { return render_exit_ || pending_snapshot_; });
+            if (render_exit_) break;
+            std::unique_ptr<Snapshot> snapshot = std::move(pending_snapshot_);
+            render_busy_ = true;
+            lock.unlock();
+            // Kinematics reads only model fields the physics thread never writes (it changes
+            // dof_damping for the brake), so sharing the model is race-free.
+            const mjModel* m = sim_->model();
+            mju_copy(view->qpos, snapshot->qpos.data(), m->nq);
+            if (m->nmocap) {
+              mju_copy(view->mocap_pos, snapshot->mocap_pos.data(), 3 * m->nmocap);
+              mju_copy(view->mocap_quat, snapshot->mocap_quat.data(), 4 * m->nmocap);
+            }
+            mj_kinematics(m, view);
+            mj_comPos(m, view);
+            mj_camlight(m, view);
+            std::vector<sim::CameraImage> images;
+            for (size_t index : snapshot->cameras) {
+              const CameraSlot& slot = cameras_[index];
+              images.push_back(renderer.render(view, slot.camera_id, slot.config.width,
+                                               slot.config.height, snapshot->utime));
+            }
+            lock.lock();
+            for (auto& image : images) rendered_.push_back(std::move(image));
+            render_busy_ = false;
+          }
+          mj_deleteData(view);
+        } catch (const std::exception& e) {
+          std::lock_guard<std::mutex> lock(render_mutex_);
+          render_error_ = e.what();
+          render_busy_ = false;
+        }
+      });
+    } else {
+      sync_renderer_ = std::make_unique<sim::CameraRenderer>(sim_->model(), max_width, max_height);
+      view_data_ = mj_makeData(sim_->model());
+    }
+  }
+
+  bus_.subscribe<jolt_msgs::robot_command_t>(
+      config_.robot_command,
+      [this](const jolt_msgs::robot_command_t& msg, const lcmio::ReceiveInfo&) { onCommand(msg); });
+  bus_.subscribe<jolt_msgs::sim_control_t>(
+      config_.sim_control,
+      [this](const jolt_msgs::sim_control_t& msg, const lcmio::ReceiveInfo&) { onControl(msg); });
+}
+
+SimNode::~SimNode() {
+  if (render_thread_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(render_mutex_);
+      render_exit_ = true;
+    }
+    render_wakeup_.notify_all();
+    render_thread_.join();
+  }
+  if (view_data_) mj_deleteData(view_data_);
+}
+
+void SimNode::onCommand(const jolt_msgs::robot_command_t& msg) {
+  const int64_t seq = sim_->seq();
+  sim::JointCommand command = fromMessage(msg);
+  if (msg.num_joints != static_cast<int32_t>(command.tau_feedforward.size())) {
+    command.tau_feedforward.clear();  // inconsistent message: counted as a joint-count error
+  }
+  const auto rejection = gate_->offer(command, seq);
+  // Lock-step: any command for the current state answers it; an invalid one makes the drives
+  // brake for that step instead of waiting for the timeout.
+  if (msg.state_seq == seq) answered_seq_ = seq;
+  if (rejection) syncCounters();
+}
+
+void SimNode::onControl(const jolt_msgs::sim_control_t& msg) {
+  using jolt_msgs::sim_control_t;
+  heartbeat_.count("sim_control_received");
+  switch (msg.command) {
+    case sim_control_t::COMMAND_PAUSE:
+      paused_ = true;
+      steps_allowed_while_paused_ = 0;
+      break;
+    case sim_control_t::COMMAND_RESUME:
+      paused_ = false;
+      break;
+    case sim_control_t::COMMAND_STEP:
+      if (msg.num_steps < 0) {
+        heartbeat_.count("sim_control_rejected");
+        last_status_ = "SIM_CONTROL step: num_steps = " + std::to_string(msg.num_steps) + " < 0";
+        break;
+      }
+      paused_ = true;
+      steps_allowed_while_paused_ += msg.num_steps;
+      break;
+    case sim_control_t::COMMAND_RESET:
+      sim_->reset();
+      gate_->clear();
+      heartbeat_.count("resets");
+      publishState();
+      break;
+    case sim_control_t::COMMAND_SET_OBJECT_POSE:
+      try {
+        sim_->setObjectPose(
+            msg.object_name, {msg.position[0], msg.position[1], msg.position[2]},
+            {msg.orientation[0], msg.orientation[1], msg.orientation[2], msg.orientation[3]});
+      } catch (const std::invalid_argument& e) {
+        heartbeat_.count("sim_control_rejected");
+        last_status_ = e.what();
+        heartbeat_.setState(heartbeat_t::STATE_DEGRADED, last_status_);
+      }
+      break;
+    case sim_control_t::COMMAND_SHUTDOWN:
+      stop_.store(true);
+      break;
+    default:
+      heartbeat_.count("sim_control_rejected");
+      last_status_ = "SIM_CONTROL command = " + std::to_string(msg.command) + " unknown";
+      break;
+  }
+}
+
+void SimNode::syncCounters() {
+  for (const auto& [name, value] : gate_->counters()) {
+    int64_t& synced = synced_gate_counters_[name];
+    if (value != synced) {
+      heartbeat_.count(name, value - synced);
+      synced = value;
+    }
+  }
+}
+
+void SimNode::publishState() {
+  bus_.publish(config_.robot_state, toMessage(sim_->state()));
+  if (config_.publish_truth) bus_.publish(config_.sim_truth, toMessage(sim_->truth()));
+  heartbeat_.setSimUtime(sim_->utime());
+}
+
+void SimNode::camerasDue() {
+  if (cameras_.empty()) return;
+  const int64_t now = sim_->utime();
+  std::vector<size_t> due;
+  for (size_t i = 0; i < cameras_.size(); ++i) {
+    if (now >= cameras_[i].next_utime) due.push_back(i);
+  }
+  if (due.empty()) return;
+  auto advance = [&](size_t i) {
+    const int64_t period = static_cast<int64_t>(std::llround(1e6 / cameras_[i].config.rate_hz));
+    // Next frame on the rate's grid after now (skips frames that could not be rendered).
+    cameras_[i].next_utime = (now / period + 1) * period;
+  };
+  if (sync_renderer_) {
+    for (size_t i : due) advance(i);
+    renderSynchronously(due);
+    return;
+  }
+  // Real time: hand a snapshot to the render thread if it is idle; never wait for it.
+  std::unique_lock<std::mutex> lock(render_mutex_, std::try_to_lock);
+  if (!lock.owns_lock() || render_busy_ || pending_snapshot_) {
+    heartbeat_.count("camera_frames_skipped", static_cast<int64_t>(due.size()));
+    for (size_t i : due) advance(i);
+    return;
+  }
+  const mjModel* m = sim_->model();
+  const mjData* d = sim_->data();
+  auto snapshot = std::make_unique<Snapshot>();
+  snapshot->qpos.assign(d->qpos, d->qpos + m->nq);
+  snapshot->mocap_pos.assign(d->mocap_pos, d->mocap_pos + 3 * m->nmocap);
+  snapshot->mocap_quat.assign(d->mocap_quat, d->mocap_quat + 4 * m->nmocap);
+  snapshot->utime = now;
+  snapshot->cameras = due;
+  pending_snapshot_ = std::move(snapshot);
+  lock.unlock();
+  render_wakeup_.notify_one();
+  for (size_t i : due) advance(i);
+}
+
+void SimNode::renderSynchronously(const std::vector<size_t>& due) {
+  const mjModel* m = sim_->model();
+  const mjData* d = sim_->data();
+  // The simulator's kinematics are from the start of the last step: recompute for this state.
+  mju_copy(view_data_->qpos, d->qpos, m->nq);
+  if (m->nmocap) {
+    mju_copy(view_data_->mocap_pos, d->mocap_pos, 3 * m->nmocap);
+    mju_copy(view_data_->mocap_quat, d->mocap_quat, 4 * m->nmocap);
+  }
+  mj_kinematics(m, view_data_);
+  mj_comPos(m, view_data_);
+  mj_camlight(m, view_data_);
+  for (size_t i : due) {
+    CameraSlot& slot = cameras_[i];
+    const sim::CameraImage image = sync_renderer_->render(
+        view_data_, slot.camera_id, slot.config.width, slot.config.height, sim_->utime());
+    bus_.publish(slot.config.channel, toMessage(image, slot.frames++));
+    heartbeat_.count("camera_frames");
+  }
+}
+
+void SimNode::publishFrames() {
+  if (!render_thread_.joinable()) return;
+  std::deque<sim::CameraImage> ready;
+  std::string error;
+  {
+    std::unique_lock<std::mutex> lock(render_mutex_, std::try_to_lock);
+    if (!lock.owns_lock()) return;
+    ready.swap(rendered_);
+    error.swap(render_error_);
+  }
+  if (!error.empty()) {
+    heartbeat_.count("camera_errors");
+    last_status_ = "camera rendering failed: " + error;
+    heartbeat_.setState(heartbeat_t::STATE_DEGRADED, last_status_);
+  }
+  for (const sim::CameraImage& image : ready) {
+    for (CameraSlot& slot : cameras_) {
+      if (slot.config.name == image.camera_name) {
+        bus_.publish(slot.config.channel, toMessage(image, slot.frames++));
+        heartbeat_.count("camera_frames");
+      }
+    }
+  }
+}
+
+void SimNode::updateHealth() {
+  syncCounters();
+  const bool braking = sim_->state().drive_state == sim::DriveState::kBraking;
+  const int8_t state = braking ? heartbeat_t::STATE_DEGRADED : heartbeat_t::STATE_READY;
+  std::string status = std::string(modeName(config_.mode)) + (paused_ ? " (paused)" : "") +
+                       (braking ? ": braking, no valid command" : ": ok");
+  if (!gate_->lastReason().empty()) status += "; last: " + gate_->lastReason();
+  if (!last_status_.empty()) status += "; " + last_status_;
+  // Publish at once on a state change; refresh the text at most once per heartbeat period so a
+  // stream of rejections does not flood the channel.
+  const int64_t now = lcmio::wallUtime();
+  const bool state_changed =
+      (state == heartbeat_t::STATE_DEGRADED) != (last_state_ == heartbeat_t::STATE_DEGRADED) ||
+      last_state_ < 0;
+  if (state_changed ||
+      (status != last_published_status_ &&
+       now - last_status_utime_ >= static_cast<int64_t>(config_.heartbeat_period_ms * 1000))) {
+    heartbeat_.setState(state, status);
+    last_state_ = state;
+    last_published_status_ = status;
+    last_status_utime_ = now;
+  }
+  heartbeat_.tick();
+}
+
+bool SimNode::stepAllowed() {
+  if (!paused_) return true;
+  if (steps_allowed_while_paused_ > 0) {
+    --steps_allowed_while_paused_;
+    return true;
+  }
+  return false;
+}
+
+int SimNode::run() {
+  const double dt = sim_->timestep();
+  const auto step_period = std::chrono::nanoseconds(static_cast<int64_t>(std::llround(dt * 1e9)));
+  const int64_t duration_us = static_cast<int64_t>(std::llround(config_.duration * 1e6));
+  const int64_t start_utime = sim_->utime();
+  const auto republish_period =
+      std::chrono::microseconds(static_cast<int64_t>(config_.lockstep_republish_ms * 1000));
+  const auto lockstep_timeout =
+      std::chrono::microseconds(static_cast<int64_t>(config_.lockstep_timeout_ms * 1000));
+
+  heartbeat_.setState(heartbeat_t::STATE_READY, std::string(modeName(config_.mode)) + ": started");
+  publishState();
+  camerasDue();
+  auto deadline = Clock::now() + step_period;
+  while (!stop_.load()) {
+    if (duration_us > 0 && sim_->utime() - start_utime >= duration_us) break;
+    if (!stepAllowed()) {
+      // Paused: keep serving SIM_CONTROL and let late joiners see the current state.
+      bus_.handleUntil(Clock::now() + std::chrono::milliseconds(10));
+      const auto now = Clock::now();
+      if (now - last_republish_ >= republish_period) {
+        publishState();
+        last_republish_ = now;
+      }
+      publishFrames();
+      updateHealth();
+      deadline = Clock::now() + step_period;
+      continue;
+    }
+    const int64_t seq = sim_->seq();
+    if (config_.mode == Mode::kLockstep) {
+      const auto wait_start = Clock::now();
+      auto next_republish = wait_start + republish_period;
+      bool timed_out = false;
+      while (answered_seq_ != seq && !stop_.load() && sim_->seq() == seq) {
+        const auto now = Clock::now();
+        if (now - wait_start >= lockstep_timeout) {
+          timed_out = true;
+          break;
+        }
+        if (now >= next_republish) {
+          publishState();  // a controller that starts late joins here
+          next_republish = now + republish_period;
+          heartbeat_.count("lockstep_republished");
+        }
+        bus_.handleOnce(std::chrono::duration_cast<std::chrono::microseconds>(
+            std::min(next_republish, wait_start + lockstep_timeout) - now));
+        updateHealth();
+      }
+      if (stop_.load()) break;
+      if (sim_->seq() != seq) continue;  // a RESET arrived while waiting: serve the new state
+      if (timed_out) {
+        heartbeat_.count("lockstep_timeouts");
+        last_status_ = "lock-step: no command for state " + std::to_string(seq) + " within " +
+                       std::to_string(config_.lockstep_timeout_ms) + " ms: braked";
+      }
+    } else {
+      bus_.handlePending();
+    }
+    const sim::DriveDecision decision = gate_->decide(seq, sim_->state().q, sim_->state().qd);
+    const int64_t instabilities = sim_->instabilityCount();
+    sim_->step(decision);
+    if (sim_->instabilityCount() != instabilities) {
+      heartbeat_.count("physics_instabilities");
+      last_status_ =
+          "MuJoCo reset the state after an unstable step at seq " + std::to_string(sim_->seq());
+    }
+    if (!sim_->truth().impacts.empty()) {
+      heartbeat_.count("impacts", static_cast<int64_t>(sim_->truth().impacts.size()));
+    }
+    publishState();
+    last_republish_ = Clock::now();
+    camerasDue();
+    publishFrames();
+    updateHealth();
+
+    if (config_.mode == Mode::kRealtime) {
+      // Receive commands while waiting for the next tick of the wall clock.
+      const auto now = Clock::now();
+      if (now > deadline) {
+        heartbeat_.count("realtime_overruns");
+        // Far behind (e.g. the machine stalled): restart the schedule instead of racing.
+        if (now - deadline > 50 * step_period) {
+          heartbeat_.count("realtime_resyncs");
+          deadline = now;
+        }
+      } else {
+        bus_.handleUntil(deadline);
+      }
+      deadline += step_period;
+    }
+  }
+  std::string status = std::string(modeName(config_.mode)) + ": stopped at sim time " +
+                       std::to_string(sim_->utime() * 1e-6) + " s";
+  if (!gate_->lastReason().empty()) status += "; last: " + gate_->lastReason();
+  if (!last_status_.empty()) status += "; " + last_status_;
+  heartbeat_.setState(heartbeat_t::STATE_STOPPING, status);
+  syncCounters();
+  heartbeat_.publishNow();
+  return 0;
+}
+
+}  // namespace jolt::sim_node

@@ -1,0 +1,104 @@
+// MuJoCo scene wrapper: loads a scene, steps it with drive torques, extracts what a torque
+// sensor-equipped arm reports (RobotState) and the simulator-only ground truth (SimTruth).
+//
+// Measured joint torque (RobotState::tau_measured), per robot joint i with dof d:
+//   tau_measured = qfrc_actuator[d] + qfrc_passive[d] + f_frictionloss[d] - armature[d] * qdd[d]
+// i.e. the torque the drive (motor, gearbox with its rotor inertia = MuJoCo armature, viscous
+// damping, dry friction = frictionloss, and the brake damping) passes through the joint torque
+// sensor into the link. qdd = (qd_after - qd_before) / dt over the step. By the equations of
+// motion this equals M_link qdd + c(q, qd) + g(q) - J_c^T f_c - tau_limit: the sensor sees the
+// loads contact forces put on the joint (statically in full, during impacts as far as the rotor
+// inertia resists them), exactly like Franka's tau_J.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "jolt/sim/impact_tracker.h"
+#include "jolt/sim/types.h"
+
+struct mjModel_;
+struct mjData_;
+
+namespace jolt::sim {
+
+struct SimOptions {
+  std::string scene_path;  // MJCF (or URDF) file
+  double timestep = 0.0;   // [s]; 0 keeps the scene's
+  // Robot joints in command order; empty: the joints driven by the scene's actuators, in
+  // actuator order. Each joint needs exactly one actuator with a joint transmission.
+  std::vector<std::string> joints;
+  // Bodies reported on SIM_TRUTH; empty: every body with a free joint.
+  std::vector<std::string> objects;
+  std::string keyframe;           // initial state from this keyframe ("" = the scene's qpos0)
+  std::vector<double> initial_q;  // robot joint positions overriding the keyframe (optional)
+  double brake_damping = 1000.0;  // joint damping added while braking [Nm s/rad]
+  // Hardware bounds; empty vectors take the scene's (joint range, actuator ctrlrange x gear);
+  // qd_max defaults to +inf (no flag) when neither the config nor the scene gives it.
+  std::vector<double> qd_max, tau_max, q_min, q_max;
+  ImpactOptions impact;
+};
+
+class Simulator {
+ public:
+  // Throws std::runtime_error with MuJoCo's message when the scene does not load, and
+  // std::invalid_argument naming the option and value when an option does not fit the scene.
+  explicit Simulator(const SimOptions& options);
+  ~Simulator();
+  Simulator(const Simulator&) = delete;
+  Simulator& operator=(const Simulator&) = delete;
+
+  // Applies `decision` for one physics step (saturated torques, or braking), advances time and
+  // the sequence number, updates state() and truth().
+  void step(const DriveDecision& decision);
+  // Back to the initial state. Sequence number and sim time keep counting so that every
+  // consumer sees monotonic stamps.
+  void reset();
+  // Teleports a free-jointed body and zeroes its velocity. Throws std::invalid_argument naming
+  // the object if it is not a free-jointed body, or if the quaternion is not normalisable.
+  void setObjectPose(const std::string& name, const std::array<double, 3>& position,
+                     const std::array<double, 4>& orientation);
+
+  const RobotState& state() const { return state_; }
+  const SimTruth& truth() const { return truth_; }
+  const JointLimits& limits() const { return limits_; }
+  const std::vector<std::string>& jointNames() const { return joint_names_; }
+  int numJoints() const { return static_cast<int>(joint_names_.size()); }
+  double timestep() const;
+  int64_t seq() const { return state_.seq; }
+  int64_t utime() const { return state_.utime; }
+  // Physics instability warnings (MuJoCo reset the state after NaN/huge accelerations).
+  int64_t instabilityCount() const { return instability_count_; }
+
+  const mjModel_* model() const { return model_; }
+  const mjData_* data() const { return data_; }
+
+ private:
+  void resolveRobot(const SimOptions& options);
+  void resolveObjects(const SimOptions& options);
+  void applyInitialState();
+  void extract(const std::vector<double>& qd_before, const DriveDecision& decision);
+
+  mjModel_* model_ = nullptr;
+  mjData_* data_ = nullptr;
+  SimOptions options_;
+  std::vector<std::string> joint_names_;
+  std::vector<int> joint_ids_, qpos_adr_, dof_adr_, actuator_ids_;
+  std::vector<double> nominal_damping_;
+  std::vector<int> object_body_ids_;
+  JointLimits limits_;
+  RobotState state_;
+  SimTruth truth_;
+  ImpactTracker impacts_;
+  std::vector<double> qvel_before_;      // all dofs, at the start of the last step
+  std::vector<PairSample> pairs_;        // body pairs in contact over the last step
+  std::vector<std::string> body_names_;  // by body id
+  int64_t time_offset_us_ = 0;           // sim time before the last reset
+  int64_t instability_count_ = 0;
+  int last_warning_count_ = 0;
+};
+
+}  // namespace jolt::sim

@@ -1,0 +1,96 @@
+// Plain data exchanged with the MuJoCo wrapper: no LCM, no MuJoCo types, so the library can be
+// tested without a network and a hardware driver can fill the same structs.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace jolt::sim {
+
+inline constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// What the drives did during the last step (same values as robot_state_t::COMMAND_*).
+enum class DriveState : int8_t { kOk = 0, kBraking = 1, kClamped = 2 };
+
+// Hardware bounds of the robot joints, one entry per joint.
+struct JointLimits {
+  std::vector<double> q_min, q_max;  // [rad]; -inf/+inf when the joint is unlimited
+  std::vector<double> qd_max;        // [rad/s]; +inf when unknown
+  std::vector<double> tau_max;       // [Nm] effort limit (actuator ctrlrange x gear)
+};
+
+// A command as received from the controller (mirrors robot_command_t).
+struct JointCommand {
+  static constexpr int8_t kModeTorque = 0;
+  static constexpr int8_t kModeJointImpedance = 1;
+  int64_t state_seq = 0;
+  int8_t mode = kModeTorque;
+  std::vector<double> tau_feedforward;
+  std::vector<double> q_desired, qd_desired, stiffness, damping;  // impedance mode only
+};
+
+// What the drives apply for one step.
+struct DriveDecision {
+  DriveState state = DriveState::kBraking;
+  std::vector<double> tau_requested;  // before saturation (for the torque-bound flag) [Nm]
+  std::vector<double> tau_applied;    // after saturation; zero when braking [Nm]
+};
+
+// What a torque-controlled arm reports (mirrors robot_state_t).
+struct RobotState {
+  int64_t utime = 0;  // sim time [us]
+  int64_t seq = 0;
+  std::vector<double> q, qd;
+  // Joint torque sensor: the torque the drive (motor + gearbox, with its rotor inertia, viscous
+  // damping, dry friction and brake) transmits into the link. See simulator.h for the formula.
+  std::vector<double> tau_measured;
+  std::vector<double> tau_commanded;  // torque the actuators applied after saturation
+  DriveState drive_state = DriveState::kBraking;
+};
+
+struct ObjectState {
+  std::string name;
+  std::array<double, 3> position{};
+  std::array<double, 4> orientation{1, 0, 0, 0};  // (w, x, y, z), body to world
+  std::array<double, 3> linear_velocity{};        // of the body origin, world frame
+  std::array<double, 3> angular_velocity{};       // world frame
+};
+
+struct ContactInfo {
+  std::string body1, body2;
+  std::array<double, 3> position{};
+  std::array<double, 3> normal{};  // unit, from body1 to body2
+  std::array<double, 3> force{};   // force body1 exerts on body2, world frame [N]
+  double distance = 0;             // negative: penetration [m]
+};
+
+struct ImpactRecord {
+  std::string body1, body2;
+  int64_t utime_start = 0, utime_end = 0;
+  std::array<double, 3> position{};
+  std::array<double, 3> normal{};
+  double normal_velocity_before = 0;  // body2 relative to body1 along normal, <0 approaching
+  double normal_velocity_after = 0;
+  double peak_force = 0;  // largest total normal force of the body pair during the phase [N]
+  std::array<double, 3> impulse{};
+  double impulse_normal = 0;
+  std::vector<double> joint_velocity_before, joint_velocity_after;
+};
+
+// Ground truth for evaluation only (mirrors sim_truth_t).
+struct SimTruth {
+  int64_t utime = 0;
+  int64_t seq = 0;
+  std::vector<ObjectState> objects;
+  std::vector<ContactInfo> contacts;
+  std::vector<ImpactRecord> impacts;  // impacts whose impulsive phase ended this step
+  std::vector<double> tau_actuator;   // [Nm]
+  std::vector<double> tau_contact;    // J^T f of all contacts on the robot joints [Nm]
+  std::vector<bool> velocity_bound_exceeded, torque_bound_exceeded, position_bound_exceeded;
+  int64_t total_bound_violations = 0;
+};
+
+}  // namespace jolt::sim

@@ -1,0 +1,411 @@
+#include "jolt/sim/simulator.h"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace jolt::sim {
+namespace {
+
+std::string nameOf(const mjModel* m, int type, int id) {
+  const char* name = mj_id2name(m, type, id);
+  return name ? std::string(name) : std::string("#") + std::to_string(id);
+}
+
+void checkSize(const char* option, const std::vector<double>& values, int expected) {
+  if (!values.empty() && static_cast<int>(values.size()) != expected) {
+    throw std::invalid_argument("sim option " + std::string(option) + " has " +
+                                std::to_string(values.size()) + " entries, the robot has " +
+                                std::to_string(expected) + " joints");
+  }
+}
+
+int64_t toUtime(double seconds) { return static_cast<int64_t>(std::llround(seconds * 1e6)); }
+
+}  // namespace
+
+Simulator::Simulator(const SimOptions& options) : options_(options), impacts_(options.impact) {
+  char error[1024] = "";
+  model_ = mj_loadXML(options.scene_path.c_str(), nullptr, error, sizeof(error));
+  if (!model_) {
+    throw std::runtime_error("cannot load scene '" + options.scene_path + "': " + error);
+  }
+  try {
+    if (options.timestep != 0.0) {
+      if (!(options.timestep > 0.0 && options.timestep <= 0.01)) {
+        std::ostringstream out;
+        out << "sim option timestep = " << options.timestep << " s must be in (0, 0.01]";
+        throw std::invalid_argument(out.str());
+      }
+      model_->opt.timestep = options.timestep;
+    }
+    if (!(options.brake_damping >= 0.0) || !std::isfinite(options.brake_damping)) {
+      throw std::invalid_argument(
+          "sim option brake_damping = " + std::to_string(options.brake_damping) + " must be >= 0");
+    }
+    resolveRobot(options);
+    resolveObjects(options);
+    for (int b = 0; b < model_->nbody; ++b) body_names_.push_back(nameOf(model_, mjOBJ_BODY, b));
+    data_ = mj_makeData(model_);
+    applyInitialState();
+  } catch (...) {
+    if (data_) mj_deleteData(data_);
+    mj_deleteModel(model_);
+    throw;
+  }
+}
+
+Simulator::~Simulator() {
+  if (data_) mj_deleteData(data_);
+  if (model_) mj_deleteModel(model_);
+}
+
+double Simulator::timestep() const { return model_->opt.timestep; }
+
+void Simulator::resolveRobot(const SimOptions& options) {
+  const mjModel* m = model_;
+  if (options.joints.empty()) {
+    for (int u = 0; u < m->nu; ++u) {
+      if (m->actuator_trntype[u] == mjTRN_JOINT) joint_ids_.push_back(m->actuator_trnid[2 * u]);
+    }
+    if (joint_ids_.empty()) {
+      throw std::invalid_argument("scene '" + options.scene_path +
+                                  "' has no actuator with a joint transmission: no robot joints");
+    }
+  } else {
+    for (const std::string& name : options.joints) {
+      const int id = mj_name2id(m, mjOBJ_JOINT, name.c_str());
+      if (id < 0) {
+        throw std::invalid_argument("sim option joints: joint '" + name + "' is not in scene '" +
+                                    options.scene_path + "'");
+      }
+      joint_ids_.push_back(id);
+    }
+  }
+  for (int joint : joint_ids_) {
+    const std::string name = nameOf(m, mjOBJ_JOINT, joint);
+    if (m->jnt_type[joint] != mjJNT_HINGE && m->jnt_type[joint] != mjJNT_SLIDE) {
+      throw std::invalid_argument("robot joint '" + name + "' must be a hinge or slide joint");
+    }
+    int actuator = -1;
+    for (int u = 0; u < m->nu; ++u) {
+      if (m->actuator_trntype[u] == mjTRN_JOINT && m->actuator_trnid[2 * u] == joint) {
+        if (actuator >= 0) {
+          throw std::invalid_argument("robot joint '" + name + "' has more than one actuator");
+        }
+        actuator = u;
+      }
+    }
+    if (actuator < 0) throw std::invalid_argument("robot joint '" + name + "' has no actuator");
+    if (m->actuator_gear[6 * actuator] == 0.0) {
+      throw std::invalid_argument("actuator '" + nameOf(m, mjOBJ_ACTUATOR, actuator) +
+                                  "' has gear 0");
+    }
+    joint_names_.push_back(name);
+    actuator_ids_.push_back(actuator);
+    qpos_adr_.push_back(m->jnt_qposadr[joint]);
+    dof_adr_.push_back(m->jnt_dofadr[joint]);
+    nominal_damping_.push_back(m->dof_damping[m->jnt_dofadr[joint]]);
+  }
+
+  const int n = numJoints();
+  checkSize("q_min", options.q_min, n);
+  checkSize("q_max", options.q_max, n);
+  checkSize("qd_max", options.qd_max, n);
+  checkSize("tau_max", options.tau_max, n);
+  limits_.q_min.resize(n);
+  limits_.q_max.resize(n);
+  limits_.qd_max.assign(n, kInfinity);
+  limits_.tau_max.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const int joint = joint_ids_[i];
+    const bool limited = m->jnt_limited[joint];
+    limits_.q_min[i] = !options.q_min.empty() ? options.q_min[i]
+                       : limited              ? m->jnt_range[2 * joint]
+                                              : -kInfinity;
+    limits_.q_max[i] = !options.q_max.empty() ? options.q_max[i]
+                       : limited              ? m->jnt_range[2 * joint + 1]
+                                              : kInfinity;
+    if (!options.qd_max.empty()) limits_.qd_max[i] = options.qd_max[i];
+    if (!(limits_.qd_max[i] > 0)) {
+      throw std::invalid_argument("sim option qd_max[" + std::to_string(i) +
+                                  "] = " + std::to_string(limits_.qd_max[i]) + " must be > 0");
+    }
+    const int u = actuator_ids_[i];
+    const double gear = std::abs(m->actuator_gear[6 * u]);
+    if (!options.tau_max.empty()) {
+      limits_.tau_max[i] = options.tau_max[i];
+    } else if (m->actuator_ctrllimited[u]) {
+      limits_.tau_max[i] =
+          gear * std::min(std::abs(m->actuator_ctrlrange[2 * u]), m->actuator_ctrlrange[2 * u + 1]);
+    } else {
+      throw std::invalid_argument("actuator '" + nameOf(m, mjOBJ_ACTUATOR, u) +
+                                  "' has no ctrlrange: give the effort limits as sim.tau_max");
+    }
+    if (!(limits_.tau_max[i] > 0)) {
+      throw std::invalid_argument("effort limit tau_max[" + std::to_string(i) + "] of joint '" +
+                                  joint_names_[i] + "' = " + std::to_string(limits_.tau_max[i]) +
+                                  " must be > 0");
+    }
+  }
+}
+
+void Simulator::resolveObjects(const SimOptions& options) {
+  const mjModel* m = model_;
+  auto hasFreeJoint = [m](int body) {
+    return m->body_jntnum[body] > 0 && m->jnt_type[m->body_jntadr[body]] == mjJNT_FREE;
+  };
+  if (options.objects.empty()) {
+    for (int b = 1; b < m->nbody; ++b) {
+      if (hasFreeJoint(b)) object_body_ids_.push_back(b);
+    }
+    return;
+  }
+  for (const std::string& name : options.objects) {
+    const int id = mj_name2id(m, mjOBJ_BODY, name.c_str());
+    if (id < 0) {
+      throw std::invalid_argument("sim option objects: body '" + name + "' is not in the scene");
+    }
+    if (!hasFreeJoint(id)) {
+      throw std::invalid_argument("sim option objects: body '" + name +
+                                  "' has no free joint (static bodies need no ground truth)");
+    }
+    object_body_ids_.push_back(id);
+  }
+}
+
+void Simulator::applyInitialState() {
+  const mjModel* m = model_;
+  if (!options_.keyframe.empty()) {
+    const int key = mj_name2id(m, mjOBJ_KEY, options_.keyframe.c_str());
+    if (key < 0) {
+      throw std::invalid_argument("sim option keyframe: '" + options_.keyframe +
+                                  "' is not a keyframe of the scene");
+    }
+    mj_resetDataKeyframe(m, data_, key);
+  } else {
+    mj_resetData(m, data_);
+  }
+  checkSize("initial_q", options_.initial_q, numJoints());
+  for (size_t i = 0; i < options_.initial_q.size(); ++i) {
+    data_->qpos[qpos_adr_[i]] = options_.initial_q[i];
+  }
+  data_->time = 0;
+  for (int i = 0; i < numJoints(); ++i) model_->dof_damping[dof_adr_[i]] = nominal_damping_[i];
+  mj_forward(m, data_);
+
+  const int n = numJoints();
+  state_.utime = time_offset_us_;
+  state_.q.resize(n);
+  state_.qd.resize(n);
+  state_.tau_measured.assign(n, 0.0);
+  state_.tau_commanded.assign(n, 0.0);
+  state_.drive_state = DriveState::kBraking;
+  for (int i = 0; i < n; ++i) {
+    state_.q[i] = data_->qpos[qpos_adr_[i]];
+    state_.qd[i] = data_->qvel[dof_adr_[i]];
+  }
+  DriveDecision idle;
+  idle.tau_requested.assign(n, 0.0);
+  idle.tau_applied.assign(n, 0.0);
+  qvel_before_.assign(data_->qvel, data_->qvel + m->nv);
+  extract(state_.qd, idle);
+  truth_.impacts.clear();
+  impacts_.resetWith(pairs_);
+}
+
+void Simulator::reset() {
+  truth_.total_bound_violations = 0;
+  time_offset_us_ = state_.utime + toUtime(timestep());
+  ++state_.seq;
+  applyInitialState();
+}
+
+void Simulator::setObjectPose(const std::string& name, const std::array<double, 3>& position,
+                              const std::array<double, 4>& orientation) {
+  const int body = mj_name2id(model_, mjOBJ_BODY, name.c_str());
+  if (body < 0 ||
+      std::find(object_body_ids_.begin(), object_body_ids_.end(), body) == object_body_ids_.end()) {
+    throw std::invalid_argument("set object pose: '" + name + "' is not a free-jointed object");
+  }
+  double norm = 0;
+  for (double c : orientation) norm += c * c;
+  norm = std::sqrt(norm);
+  if (!std::isfinite(norm) || norm < 1e-9) {
+    throw std::invalid_argument("set object pose of '" + name +
+                                "': orientation quaternion has norm " + std::to_string(norm));
+  }
+  for (double c : position) {
+    if (!std::isfinite(c)) {
+      throw std::invalid_argument("set object pose of '" + name + "': position is not finite");
+    }
+  }
+  const int joint = model_->body_jntadr[body];
+  double* qpos = data_->qpos + model_->jnt_qposadr[joint];
+  double* qvel = data_->qvel + model_->jnt_dofadr[joint];
+  for (int k = 0; k < 3; ++k) qpos[k] = position[k];
+  for (int k = 0; k < 4; ++k) qpos[3 + k] = orientation[k] / norm;
+  for (int k = 0; k < 6; ++k) qvel[k] = 0.0;
+  mj_forward(model_, data_);
+}
+
+void Simulator::step(const DriveDecision& decision) {
+  const int n = numJoints();
+  if (static_cast<int>(decision.tau_applied.size()) != n ||
+      static_cast<int>(decision.tau_requested.size()) != n) {
+    throw std::invalid_argument("Simulator::step: decision has " +
+                                std::to_string(decision.tau_applied.size()) +
+                                " torques, the robot has " + std::to_string(n) + " joints");
+  }
+  const bool braking = decision.state == DriveState::kBraking;
+  for (int i = 0; i < n; ++i) {
+    const int u = actuator_ids_[i];
+    data_->ctrl[u] = braking ? 0.0 : decision.tau_applied[i] / model_->actuator_gear[6 * u];
+    // The brake is a joint damper; MuJoCo's Euler integrator treats dof damping implicitly,
+    // so a large brake damping stays stable even on the light wrist links.
+    model_->dof_damping[dof_adr_[i]] =
+        nominal_damping_[i] + (braking ? options_.brake_damping : 0.0);
+  }
+  const std::vector<double> qd_before = state_.qd;
+  qvel_before_.assign(data_->qvel, data_->qvel + model_->nv);
+  const int warnings_before = data_->warning[mjWARN_BADQACC].number;
+  mj_step(model_, data_);
+  if (data_->warning[mjWARN_BADQACC].number != warnings_before) ++instability_count_;
+
+  ++state_.seq;
+  state_.utime = time_offset_us_ + toUtime(data_->time);
+  state_.drive_state = decision.state;
+  for (int i = 0; i < n; ++i) {
+    state_.q[i] = data_->qpos[qpos_adr_[i]];
+    state_.qd[i] = data_->qvel[dof_adr_[i]];
+  }
+  extract(qd_before, decision);
+  truth_.impacts = impacts_.update(state_.utime, timestep(), pairs_, qd_before, body_names_);
+}
+
+void Simulator::extract(const std::vector<double>& qd_before, const DriveDecision& decision) {
+  const mjModel* m = model_;
+  mjData* d = data_;
+  const int n = numJoints();
+  const double dt = m->opt.timestep;
+
+  // Dry friction (frictionloss) is a constraint in MuJoCo: collect its force per dof.
+  std::vector<double> friction(m->nv, 0.0);
+  for (int r = 0; r < d->nefc; ++r) {
+    if (d->efc_type[r] == mjCNSTR_FRICTION_DOF) friction[d->efc_id[r]] += d->efc_force[r];
+  }
+  truth_.tau_actuator.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const int dof = dof_adr_[i];
+    const double damping = m->dof_damping[dof];
+    // qfrc_passive holds -damping * qd_before, but the implicit integration applied
+    // -damping * qd_after: report the damping force that acted.
+    const double passive = d->qfrc_passive[dof] + damping * qd_before[i] - damping * state_.qd[i];
+    const double qdd = (state_.qd[i] - qd_before[i]) / dt;
+    state_.tau_measured[i] =
+        d->qfrc_actuator[dof] + passive + friction[dof] - m->dof_armature[dof] * qdd;
+    state_.tau_commanded[i] = d->qfrc_actuator[dof];
+    truth_.tau_actuator[i] = d->qfrc_actuator[dof];
+  }
+
+  truth_.utime = state_.utime;
+  truth_.seq = state_.seq;
+
+  // Objects at the new state, from the free joints (exact, no stale kinematics).
+  truth_.objects.resize(object_body_ids_.size());
+  for (size_t o = 0; o < object_body_ids_.size(); ++o) {
+    const int body = object_body_ids_[o];
+    const int joint = m->body_jntadr[body];
+    const double* qpos = d->qpos + m->jnt_qposadr[joint];
+    const double* qvel = d->qvel + m->jnt_dofadr[joint];
+    ObjectState& object = truth_.objects[o];
+    object.name = nameOf(m, mjOBJ_BODY, body);
+    for (int k = 0; k < 3; ++k) object.position[k] = qpos[k];
+    for (int k = 0; k < 4; ++k) object.orientation[k] = qpos[3 + k];
+    for (int k = 0; k < 3; ++k) object.linear_velocity[k] = qvel[k];
+    // The free joint's angular velocity is in the body frame: rotate it into the world.
+    double world[3];
+    mju_rotVecQuat(world, qvel + 3, qpos + 3);
+    for (int k = 0; k < 3; ++k) object.angular_velocity[k] = world[k];
+  }
+
+  // Contacts of the step just taken (found at its start, forces that acted over it), with the
+  // relative normal velocity at its start (before the force acted).
+  const std::vector<double>& qvel_before = qvel_before_;
+  truth_.contacts.clear();
+  truth_.tau_contact.assign(n, 0.0);
+  std::vector<PairSample> pairs;
+  std::vector<double> jac1(3 * m->nv), jac2(3 * m->nv);
+  for (int c = 0; c < d->ncon; ++c) {
+    const mjContact& contact = d->contact[c];
+    if (contact.exclude) continue;
+    const int body1 = m->geom_bodyid[contact.geom1];
+    const int body2 = m->geom_bodyid[contact.geom2];
+    mjtNum local[6];
+    mj_contactForce(m, d, c, local);
+    // contact.frame rows: normal, tangent 1, tangent 2 (world); the force is body1 on body2.
+    ContactInfo info;
+    info.body1 = nameOf(m, mjOBJ_BODY, body1);
+    info.body2 = nameOf(m, mjOBJ_BODY, body2);
+    for (int k = 0; k < 3; ++k) {
+      info.position[k] = contact.pos[k];
+      info.normal[k] = contact.frame[k];
+      info.force[k] = contact.frame[k] * local[0] + contact.frame[3 + k] * local[1] +
+                      contact.frame[6 + k] * local[2];
+    }
+    info.distance = contact.dist;
+
+    mj_jac(m, d, jac1.data(), nullptr, contact.pos, body1);
+    mj_jac(m, d, jac2.data(), nullptr, contact.pos, body2);
+    double normal_velocity = 0;
+    for (int k = 0; k < 3; ++k) {
+      for (int v = 0; v < m->nv; ++v) {
+        normal_velocity +=
+            info.normal[k] * (jac2[k * m->nv + v] - jac1[k * m->nv + v]) * qvel_before[v];
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      const int dof = dof_adr_[i];
+      for (int k = 0; k < 3; ++k) {
+        truth_.tau_contact[i] += (jac2[k * m->nv + dof] - jac1[k * m->nv + dof]) * info.force[k];
+      }
+    }
+    auto pair = std::find_if(pairs.begin(), pairs.end(), [&](const PairSample& p) {
+      return p.body1 == body1 && p.body2 == body2;
+    });
+    if (pair == pairs.end()) {
+      PairSample sample;
+      sample.body1 = body1;
+      sample.body2 = body2;
+      sample.position = info.position;
+      sample.normal = info.normal;
+      sample.normal_velocity = normal_velocity;
+      pairs.push_back(sample);
+      pair = pairs.end() - 1;
+    }
+    for (int k = 0; k < 3; ++k) pair->force[k] += info.force[k];
+    pair->normal_force += local[0];
+    truth_.contacts.push_back(std::move(info));
+  }
+  pairs_ = std::move(pairs);
+
+  // Hardware bound flags of this sample.
+  truth_.velocity_bound_exceeded.assign(n, false);
+  truth_.torque_bound_exceeded.assign(n, false);
+  truth_.position_bound_exceeded.assign(n, false);
+  bool any = false;
+  for (int i = 0; i < n; ++i) {
+    truth_.velocity_bound_exceeded[i] = std::abs(state_.qd[i]) > limits_.qd_max[i];
+    truth_.torque_bound_exceeded[i] = std::abs(decision.tau_requested[i]) > limits_.tau_max[i];
+    truth_.position_bound_exceeded[i] =
+        state_.q[i] < limits_.q_min[i] || state_.q[i] > limits_.q_max[i];
+    any |= truth_.velocity_bound_exceeded[i] || truth_.torque_bound_exceeded[i] ||
+           truth_.position_bound_exceeded[i];
+  }
+  if (any) ++truth_.total_bound_violations;
+}
+
+}  // namespace jolt::sim

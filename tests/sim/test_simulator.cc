@@ -1,0 +1,274 @@
+// The MuJoCo wrapper on the Panda scene: loading errors, commands applied (gravity compensation
+// holds the arm), watchdog braking, measured torque, hardware-bound flags, impact records,
+// determinism.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+
+#include "jolt/sim/simulator.h"
+#include "sim_test_util.h"
+
+namespace jolt::sim {
+namespace {
+
+using test::applyTorque;
+using test::pandaOptions;
+
+TEST(Simulator, LoadErrorCarriesMuJoCosMessage) {
+  SimOptions options;
+  options.scene_path = "/nonexistent/scene.xml";
+  try {
+    Simulator sim(options);
+    FAIL() << "loaded a missing file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/scene.xml"), std::string::npos) << e.what();
+  }
+  const std::string broken = testing::TempDir() + "/broken_scene.xml";
+  std::ofstream(broken) << "<mujoco><worldbody><geom type='sphere' size='oops'/></worldbody>"
+                           "</mujoco>";
+  options.scene_path = broken;
+  try {
+    Simulator sim(options);
+    FAIL() << "loaded a broken scene";
+  } catch (const std::runtime_error& e) {
+    // MuJoCo names the bad attribute and the line.
+    EXPECT_NE(std::string(e.what()).find("size"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Simulator, OptionsThatDoNotFitTheSceneAreNamed) {
+  SimOptions options = pandaOptions();
+  options.initial_q = {0, 0};
+  EXPECT_THROW(
+      {
+        try {
+          Simulator sim(options);
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find("initial_q has 2 entries"), std::string::npos)
+              << e.what();
+          throw;
+        }
+      },
+      std::invalid_argument);
+  options = pandaOptions();
+  options.joints = {"panda_joint1", "no_such_joint"};
+  EXPECT_THROW(Simulator{options}, std::invalid_argument);
+  options = pandaOptions();
+  options.timestep = -0.001;
+  EXPECT_THROW(Simulator{options}, std::invalid_argument);
+}
+
+TEST(Simulator, ReadsTheRobotAndItsBoundsFromTheScene) {
+  Simulator sim(pandaOptions());
+  ASSERT_EQ(sim.numJoints(), 7);
+  EXPECT_EQ(sim.jointNames().front(), "panda_joint1");
+  EXPECT_NEAR(sim.limits().tau_max[0], 87.0, 1e-9);
+  EXPECT_NEAR(sim.limits().tau_max[6], 12.0, 1e-9);
+  EXPECT_NEAR(sim.limits().q_min[3], -3.0718, 1e-9);
+  EXPECT_NEAR(sim.limits().q_max[5], 3.7525, 1e-9);
+  ASSERT_EQ(sim.truth().objects.size(), 1u);
+  EXPECT_EQ(sim.truth().objects[0].name, "box");
+  EXPECT_EQ(sim.state().seq, 0);
+  EXPECT_EQ(sim.state().q, test::pandaReady());
+}
+
+TEST(Simulator, GravityCompensationHoldsTheArmStill) {
+  Simulator sim(pandaOptions());
+  test::GravityCompensation gravity(sim);
+  const auto start = test::sitePosition(sim, "ee_contact");
+  double max_drift = 0;
+  for (int k = 0; k < 5000; ++k) {
+    sim.step(applyTorque(gravity.torque()));
+    if (k % 100 == 99) {
+      max_drift = std::max(max_drift, test::distance(start, test::sitePosition(sim, "ee_contact")));
+    }
+  }
+  EXPECT_LT(max_drift, 1e-3) << "end-effector drift over 5 s [m]";
+  EXPECT_EQ(sim.state().seq, 5000);
+  EXPECT_EQ(sim.state().utime, 5'000'000);
+  // At rest the sensor sees the torque that holds the links against gravity.
+  const std::vector<double> tau = gravity.torque();
+  for (int i = 0; i < 7; ++i) EXPECT_NEAR(sim.state().tau_measured[i], tau[i], 0.05) << i;
+  EXPECT_EQ(sim.truth().total_bound_violations, 0);
+}
+
+TEST(Simulator, ZeroTorqueLetsTheArmFallButTheBrakeHoldsIt) {
+  auto drop_after = [](double brake_damping, bool braking) {
+    SimOptions options = pandaOptions();
+    options.brake_damping = brake_damping;
+    Simulator sim(options);
+    const auto start = test::sitePosition(sim, "ee_contact");
+    const DriveDecision decision = braking ? test::brake(7) : applyTorque(std::vector<double>(7));
+    double max_qd = 0;
+    for (int k = 0; k < 1000; ++k) {
+      sim.step(decision);
+      for (double qd : sim.state().qd) max_qd = std::max(max_qd, std::abs(qd));
+    }
+    EXPECT_EQ(sim.state().drive_state, decision.state);
+    return std::make_pair(test::distance(start, test::sitePosition(sim, "ee_contact")), max_qd);
+  };
+  const double brake_damping = SimOptions{}.brake_damping;
+  const auto [fall, fall_qd] = drop_after(brake_damping, false);
+  const auto [braked, braked_qd] = drop_after(brake_damping, true);
+  EXPECT_GT(fall, 0.1) << "without torque or brake the arm falls";
+  EXPECT_LT(braked, 0.02) << "the brake (joint damping) holds the arm within 2 cm over 1 s";
+  EXPECT_LT(braked_qd, 0.1) << "braked joint speed [rad/s]";
+  EXPECT_GT(fall_qd, 1.0);
+}
+
+TEST(Simulator, FlagsTorqueAndVelocityBounds) {
+  Simulator sim(pandaOptions());
+  test::GravityCompensation gravity(sim);
+  std::vector<double> tau = gravity.torque();
+  DriveDecision decision = applyTorque(tau);
+  decision.tau_requested[6] = 20.0;  // over the 12 Nm wrist limit: the drive saturates
+  decision.tau_applied[6] = 12.0;
+  decision.state = DriveState::kClamped;
+  sim.step(decision);
+  EXPECT_TRUE(sim.truth().torque_bound_exceeded[6]);
+  EXPECT_FALSE(sim.truth().torque_bound_exceeded[0]);
+  EXPECT_EQ(sim.truth().total_bound_violations, 1);
+  EXPECT_NEAR(sim.state().tau_commanded[6], 12.0, 1e-9);
+  // Spin the wrist with the full 12 Nm until it exceeds 2.61 rad/s.
+  bool flagged = false;
+  for (int k = 0; k < 2000 && !flagged; ++k) {
+    tau = gravity.torque();
+    tau[6] = 12.0;
+    sim.step(applyTorque(tau));
+    flagged = sim.truth().velocity_bound_exceeded[6];
+    if (flagged) {
+      EXPECT_GT(std::abs(sim.state().qd[6]), 2.61);
+    }
+  }
+  EXPECT_TRUE(flagged);
+}
+
+TEST(Simulator, RecordsTheImpactOfADroppedBox) {
+  Simulator sim(pandaOptions());
+  test::GravityCompensation gravity(sim);
+  // Box bottom 0.1 m above the table: it hits at v = sqrt(2 g h) = 1.40 m/s.
+  const double height = 0.1;
+  sim.setObjectPose("box", {0.55, -0.1, 0.06 + height}, {1, 0, 0, 0});
+  std::vector<ImpactRecord> impacts;
+  for (int k = 0; k < 400; ++k) {
+    sim.step(applyTorque(gravity.torque()));
+    for (const ImpactRecord& r : sim.truth().impacts) impacts.push_back(r);
+  }
+  ASSERT_EQ(impacts.size(), 1u);
+  const ImpactRecord& impact = impacts[0];
+  EXPECT_TRUE((impact.body1 == "world" && impact.body2 == "box") ||
+              (impact.body1 == "box" && impact.body2 == "world"))
+      << impact.body1 << " / " << impact.body2;
+  const double expected = std::sqrt(2 * 9.81 * height);
+  EXPECT_NEAR(impact.normal_velocity_before, -expected, 0.05);
+  EXPECT_GT(impact.normal_velocity_after, -0.05);
+  EXPECT_LT(impact.normal_velocity_after, 0.5 * expected);
+  // Impulse ~ m * (v_after - v_before) (+ gravity over the short phase): box mass 1 kg.
+  EXPECT_NEAR(impact.impulse_normal, impact.normal_velocity_after - impact.normal_velocity_before,
+              0.2);
+  EXPECT_GT(impact.peak_force, 50.0);
+  EXPECT_GT(impact.utime_end, impact.utime_start);
+  EXPECT_LT(impact.utime_end - impact.utime_start, 100'000);
+  EXPECT_EQ(impact.joint_velocity_before.size(), 7u);
+  // The resting box then shows up as a contact with its weight.
+  double normal_force = 0;
+  for (const ContactInfo& c : sim.truth().contacts) {
+    if (c.body1 == "box" || c.body2 == "box") normal_force += std::abs(c.force[2]);
+  }
+  EXPECT_NEAR(normal_force, 9.81, 0.5);
+}
+
+TEST(Simulator, MeasuredTorqueBalancesTheLinkDynamicsWithContactLoads) {
+  // Drop the box onto the arm: while it touches, the sensor torque must satisfy the link
+  // dynamics M qdd + bias = tau_measured + J_c^T f_c (the arm has no armature; joint limits are
+  // not reached), i.e. it carries the contact load.
+  Simulator sim(pandaOptions());
+  test::GravityCompensation gravity(sim);
+  const auto ee = test::sitePosition(sim, "ee_contact");
+  sim.setObjectPose("box", {ee[0], ee[1], ee[2] + 0.25}, {1, 0, 0, 0});
+  const mjModel* m = sim.model();
+  mjData* before = mj_makeData(m);
+  std::vector<double> mass(m->nv * m->nv);
+  int touching_steps = 0;
+  double max_contact_torque = 0;
+  for (int k = 0; k < 600; ++k) {
+    mju_copy(before->qpos, sim.data()->qpos, m->nq);
+    mju_copy(before->qvel, sim.data()->qvel, m->nv);
+    mj_forward(m, before);
+    mj_fullM(m, mass.data(), before->qM);
+    sim.step(applyTorque(gravity.torque()));
+    double contact_norm = 0;
+    for (double t : sim.truth().tau_contact) contact_norm = std::max(contact_norm, std::abs(t));
+    if (contact_norm < 0.5) continue;
+    ++touching_steps;
+    max_contact_torque = std::max(max_contact_torque, contact_norm);
+    for (int i = 0; i < 7; ++i) {
+      const int dof = i;  // the Panda joints are the first seven dofs
+      double inertial = before->qfrc_bias[dof];
+      for (int j = 0; j < 7; ++j) {
+        inertial +=
+            mass[dof * m->nv + j] * (sim.data()->qvel[j] - before->qvel[j]) / m->opt.timestep;
+      }
+      EXPECT_NEAR(sim.state().tau_measured[i] + sim.truth().tau_contact[i], inertial,
+                  1e-6 * (1 + std::abs(inertial)))
+          << "joint " << i << " step " << k;
+    }
+  }
+  mj_deleteData(before);
+  EXPECT_GT(touching_steps, 10) << "the box must land on the arm";
+  EXPECT_GT(max_contact_torque, 1.0);
+}
+
+// Hash of a stream of states (FNV-1a over the raw doubles).
+uint64_t hashStates(const std::function<void(std::function<void(const RobotState&)>)>& run) {
+  uint64_t hash = 1469598103934665603ull;
+  auto mix = [&hash](const void* data, size_t size) {
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < size; ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
+  };
+  run([&](const RobotState& s) {
+    mix(&s.seq, sizeof s.seq);
+    mix(&s.utime, sizeof s.utime);
+    mix(s.q.data(), s.q.size() * sizeof(double));
+    mix(s.qd.data(), s.qd.size() * sizeof(double));
+    mix(s.tau_measured.data(), s.tau_measured.size() * sizeof(double));
+  });
+  return hash;
+}
+
+TEST(Simulator, IsDeterministic) {
+  auto run = [](double amplitude) {
+    return hashStates([amplitude](std::function<void(const RobotState&)> sink) {
+      Simulator sim(pandaOptions());
+      test::GravityCompensation gravity(sim);
+      for (int k = 0; k < 1500; ++k) {
+        std::vector<double> tau = gravity.torque();
+        for (int i = 0; i < 7; ++i) tau[i] += amplitude * std::sin(0.01 * k + i);
+        sim.step(k % 300 < 250 ? applyTorque(tau) : test::brake(7));
+        sink(sim.state());
+      }
+    });
+  };
+  EXPECT_EQ(run(2.0), run(2.0));
+  EXPECT_NE(run(2.0), run(2.001)) << "the hash must see a different command";
+}
+
+TEST(Simulator, ResetKeepsCountingSeqAndTime) {
+  Simulator sim(pandaOptions());
+  for (int k = 0; k < 10; ++k) sim.step(test::brake(7));
+  sim.setObjectPose("box", {0.5, 0.2, 0.3}, {0, 0, 0, 2});
+  EXPECT_NEAR(sim.truth().objects.empty() ? 0 : 1, 1, 0);
+  sim.reset();
+  EXPECT_EQ(sim.state().seq, 11);
+  EXPECT_EQ(sim.state().utime, 11'000);
+  EXPECT_EQ(sim.state().q, test::pandaReady());
+  EXPECT_NEAR(sim.truth().objects[0].position[2], 0.06, 1e-9);
+  EXPECT_THROW(sim.setObjectPose("table", {0, 0, 0}, {1, 0, 0, 0}), std::invalid_argument);
+  EXPECT_THROW(sim.setObjectPose("box", {0, 0, 0}, {0, 0, 0, 0}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace jolt::sim
