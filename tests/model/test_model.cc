@@ -528,6 +528,203 @@ TEST(BadModels, ImpossibleInertiaAndUnsupportedJointAreRejected) {
   ExpectModelError(floating, {"j1", "unsupported"});
 }
 
+// --- Regression tests of the model review ------------------------------------------------------
+
+// One revolute joint j1 (axis z) moving link1, with a configurable <limit> and link1 body.
+std::string OneJointUrdf(const std::string& link1_body, const std::string& limit,
+                         const std::string& extra = "", const std::string& type = "revolute") {
+  return R"(<robot name="t"><link name="base"/>
+    <joint name="j1" type=")" +
+         type + R"("><parent link="base"/><child link="link1"/><axis xyz="0 0 1"/>)" + limit +
+         R"(</joint><link name="link1">)" + link1_body + "</link>" + extra + "</robot>";
+}
+const std::string kGoodLimit = R"(<limit lower="-1" upper="1" effort="10" velocity="2"/>)";
+
+std::string Inertial(const std::string& mass, const std::string& inertia,
+                     const std::string& origin = "0 0 0") {
+  return R"(<inertial><origin xyz=")" + origin + R"("/><mass value=")" + mass + R"("/><inertia )" +
+         inertia + "/></inertial>";
+}
+std::string DiagonalInertia(const std::string& ixx, const std::string& iyy,
+                            const std::string& izz) {
+  return R"(ixx=")" + ixx + R"(" ixy="0" ixz="0" iyy=")" + iyy + R"(" iyz="0" izz=")" + izz +
+         R"(")";
+}
+
+// Defect 1: a massless moving link's rotational inertia was dropped when merging its fixed
+// children (MergeInertia returned early on zero combined mass).
+TEST(InertiaMerge, MasslessLinkKeepsItsRotationalInertia) {
+  const std::string child =
+      R"(<joint name="f" type="fixed"><parent link="link1"/><child link="link2"/>
+      <origin xyz="0.2 0 0"/></joint>
+      <link name="link2">)" +
+      Inertial("1", DiagonalInertia("0.01", "0.01", "0.01")) + "</link>";
+  // Massless link1 with I = 0.1 about an off-origin "COM" (irrelevant for a massless part).
+  const Model model = Model::fromUrdfString(OneJointUrdf(
+      Inertial("0", DiagonalInertia("0.1", "0.1", "0.1"), "0 0.3 0"), kGoodLimit, child));
+  const BodyInertia& body = model.bodyInertias()[0];
+  EXPECT_DOUBLE_EQ(body.mass, 1.0);
+  EXPECT_TRUE(RelativelyNear(body.com, Eigen::Vector3d(0.2, 0, 0), 1e-15, "com"));
+  EXPECT_TRUE(RelativelyNear(body.rotational, 0.11 * Eigen::Matrix3d::Identity(), 1e-15,
+                             "rotational inertia about the COM"));
+  // Joint-space inertia: 0.11 + m d^2 = 0.11 + 0.04.
+  Data data(model);
+  EXPECT_NEAR(massMatrix(model, data, VectorXd::Zero(1))(0, 0), 0.15, 1e-15);
+}
+
+// Companion of the above (passed before the fix too): two massive parts.
+TEST(InertiaMerge, ParallelAxisAboutTheCombinedCom) {
+  // 1 kg at the joint origin, 3 kg 0.4 m along x: COM at 0.3, Izz = 0.1 + 0.02 + 1 * 0.3^2 +
+  // 3 * 0.1^2.
+  const std::string child =
+      R"(<joint name="f" type="fixed"><parent link="link1"/><child link="link2"/>
+      <origin xyz="0.4 0 0"/></joint>
+      <link name="link2">)" +
+      Inertial("3", DiagonalInertia("0.02", "0.02", "0.02")) + "</link>";
+  const Model model = Model::fromUrdfString(
+      OneJointUrdf(Inertial("1", DiagonalInertia("0.1", "0.1", "0.1")), kGoodLimit, child));
+  const BodyInertia& body = model.bodyInertias()[0];
+  EXPECT_DOUBLE_EQ(body.mass, 4.0);
+  EXPECT_NEAR(body.com.x(), 0.3, 1e-15);
+  EXPECT_NEAR(body.rotational(2, 2), 0.12 + 0.09 + 0.03, 1e-14);
+  EXPECT_NEAR(body.rotational(1, 1), 0.12 + 0.09 + 0.03, 1e-14);
+  EXPECT_NEAR(body.rotational(0, 0), 0.12, 1e-14);
+}
+
+// Defect 2: non-finite numbers. urdfdom reads ixx="nan" as an all-zero inertia and mass="nan"
+// as zero mass; every number must be rejected with the link/joint and the attribute named.
+TEST(BadModels, NonFiniteNumbersNameLinkAndAttribute) {
+  const std::string I = DiagonalInertia("0.1", "0.1", "0.1");
+  ExpectModelError(OneJointUrdf(Inertial("1", DiagonalInertia("nan", "0.1", "0.1")), kGoodLimit),
+                   {"link1", "ixx", "nan", "not a finite number"});
+  ExpectModelError(OneJointUrdf(Inertial("1", DiagonalInertia("0.1", "0.1", "inf")), kGoodLimit),
+                   {"link1", "izz", "inf"});
+  ExpectModelError(OneJointUrdf(Inertial("nan", I), kGoodLimit), {"link1", "mass", "nan"});
+  ExpectModelError(OneJointUrdf(Inertial("inf", I), kGoodLimit), {"link1", "mass", "inf"});
+  ExpectModelError(OneJointUrdf(Inertial("1", I, "0 nan 0"), kGoodLimit),
+                   {"link1", "origin", "xyz", "nan"});
+  ExpectModelError(OneJointUrdf(Inertial("-1", I), kGoodLimit), {"link1", "negative mass"});
+  ExpectModelError(
+      OneJointUrdf(Inertial("1", I), R"(<limit lower="nan" upper="1" effort="1" velocity="1"/>)"),
+      {"j1", "lower", "nan"});
+}
+
+TEST(BadModels, ImpossibleInertiaMessageSaysWhichCondition) {
+  // Off-diagonal term larger than the diagonal: not positive semi-definite.
+  ExpectModelError(
+      OneJointUrdf(Inertial("1", R"(ixx="0.1" ixy="0.5" ixz="0" iyy="0.1" iyz="0" izz="0.1")"),
+                   kGoodLimit),
+      {"link1", "positive semi-definite"});
+  ExpectModelError(OneJointUrdf(Inertial("1", DiagonalInertia("0.1", "0.1", "0.3")), kGoodLimit),
+                   {"link1", "triangle inequality"});
+}
+
+// Defect 2: zero inertia with the COM on a revolute axis loaded, then update() threw "mass
+// matrix is not positive definite" in the control cycle. Now rejected at load, naming the joint.
+TEST(BadModels, SingularMassMatrixAtReferenceConfigurationNamesJoint) {
+  const std::string zero = DiagonalInertia("0", "0", "0");
+  ExpectModelError(OneJointUrdf(Inertial("1", zero), kGoodLimit),
+                   {"j1", "link1", "not positive definite", "reference configuration"});
+  // A point mass off the axis, or on a prismatic joint, is a valid model.
+  EXPECT_NO_THROW(Model::fromUrdfString(OneJointUrdf(Inertial("1", zero, "0.1 0 0"), kGoodLimit)));
+  EXPECT_NO_THROW(
+      Model::fromUrdfString(OneJointUrdf(Inertial("1", zero), kGoodLimit, "", "prismatic")));
+}
+
+TEST(BadModels, ReferenceConfigurationIsZeroClampedIntoTheLimits) {
+  // link1: point mass on the j1 axis. j2 (about x) carries a point mass 0.5 m along z, which is
+  // on the j1 axis exactly at q2 = 0: M is singular at q = 0 and regular elsewhere.
+  auto urdf = [](const std::string& j2_limit) {
+    const std::string zero = DiagonalInertia("0", "0", "0");
+    return OneJointUrdf(
+        Inertial("1", zero), kGoodLimit,
+        R"(<joint name="j2" type="revolute"><parent link="link1"/><child link="link2"/>
+        <axis xyz="1 0 0"/>)" +
+            j2_limit + R"(</joint><link name="link2">)" + Inertial("1", zero, "0 0 0.5") +
+            "</link>");
+  };
+  ExpectModelError(urdf(R"(<limit lower="-1" upper="1" effort="1" velocity="1"/>)"),
+                   {"j1", "not positive definite"});
+  // q2 clamped to 0.3: the mass is off the j1 axis.
+  const Model model =
+      Model::fromUrdfString(urdf(R"(<limit lower="0.3" upper="1" effort="1" velocity="1"/>)"));
+  EXPECT_EQ(model.nq(), 2);
+}
+
+// Defect 3: velocity/effort limits <= 0 silently became +inf (unlimited).
+TEST(BadModels, NonPositiveVelocityOrEffortLimitNamesJointAndValue) {
+  const std::string I = Inertial("1", DiagonalInertia("0.1", "0.1", "0.1"));
+  ExpectModelError(OneJointUrdf(I, R"(<limit lower="-1" upper="1" effort="0" velocity="2"/>)"),
+                   {"j1", "effort", "\"0\""});
+  ExpectModelError(OneJointUrdf(I, R"(<limit lower="-1" upper="1" effort="10" velocity="-2"/>)"),
+                   {"j1", "velocity", "-2"});
+  ExpectModelError(OneJointUrdf(I, R"(<limit effort="-5" velocity="1"/>)", "", "continuous"),
+                   {"j1", "effort", "-5"});
+  // A continuous joint without <limit> stays unlimited (documented rule).
+  const Model continuous = Model::fromUrdfString(OneJointUrdf(I, "", "", "continuous"));
+  EXPECT_EQ(continuous.velocityLimits()[0], std::numeric_limits<double>::infinity());
+  EXPECT_EQ(continuous.effortLimits()[0], std::numeric_limits<double>::infinity());
+  const Model limited = Model::fromUrdfString(OneJointUrdf(I, kGoodLimit));
+  EXPECT_EQ(limited.velocityLimits()[0], 2.0);
+  EXPECT_EQ(limited.effortLimits()[0], 10.0);
+}
+
+// operationalSpaceInertia silently returned a huge Lambda for a rank-deficient task.
+TEST(TaskInertia, RankDeficientTaskThrows) {
+  const Model model = Model::fromUrdfFile(kAssets + "panda.urdf");
+  Data data(model);
+  const int contact = model.frameId("panda_contact");
+  Matrix6Xd J(6, 7);
+  MatrixUpTo6d lambda;
+  VectorXd q(7);
+  q << 0.3, -0.5, 0.2, -2.0, 0.4, 1.8, -0.6;
+  update(model, data, q, VectorXd::Zero(7));
+  frameJacobian(model, data, contact, J);
+  EXPECT_NO_THROW(operationalSpaceInertia(model, data, J, lambda));
+  // Dependent rows: the x row twice.
+  MatrixXd dependent(2, 7);
+  dependent << J.row(0), J.row(0);
+  try {
+    operationalSpaceInertia(model, data, dependent, lambda);
+    FAIL() << "expected std::runtime_error, got Lambda =\n" << lambda;
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("rank deficient"), std::string::npos) << e.what();
+  }
+  // Singular configuration: at q = 0 (arm stretched straight up) the 6D contact Jacobian has
+  // rank 5 (one singular value is exactly zero).
+  update(model, data, VectorXd::Zero(7), VectorXd::Zero(7));
+  frameJacobian(model, data, contact, J);
+  EXPECT_THROW(operationalSpaceInertia(model, data, J, lambda), std::runtime_error);
+  // effectiveMass needs no inversion and stays defined.
+  EXPECT_TRUE(std::isfinite(effectiveMass(model, data, J, Eigen::Vector3d(1, 0, 0))));
+}
+
+// Data of another model used to index out of its buffers.
+TEST(ArgumentValidation, DataOfAnotherModelIsRejected) {
+  const Model panda = Model::fromUrdfFile(kAssets + "panda.urdf");
+  const Model mobile = Model::fromUrdfFile(kAssets + "mobile_dual_arm.urdf");
+  Data mobile_data(mobile);
+  Data panda_data(panda);
+  update(panda, panda_data, VectorXd::Zero(7), VectorXd::Zero(7));
+  try {
+    update(panda, mobile_data, VectorXd::Zero(7), VectorXd::Zero(7));
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("Data was built for a model with 12 bodies"),
+              std::string::npos)
+        << e.what();
+  }
+  Matrix6Xd J(6, 7);
+  EXPECT_THROW(frameJacobian(panda, mobile_data, 3, J), std::invalid_argument);
+  EXPECT_THROW(framePose(panda, mobile_data, 0), std::invalid_argument);
+  EXPECT_THROW(frameJdotQd(panda, mobile_data, 3), std::invalid_argument);
+  MatrixXd B = MatrixXd::Zero(7, 1);
+  EXPECT_THROW(solveM(panda, mobile_data, B), std::invalid_argument);
+  MatrixUpTo6d lambda;
+  EXPECT_THROW(operationalSpaceInertia(panda, mobile_data, J, lambda), std::invalid_argument);
+  EXPECT_THROW(factorizeMassMatrix(panda, mobile_data), std::invalid_argument);
+}
+
 TEST(ArgumentValidation, SizesAndNonFiniteValuesAreNamed) {
   const Model model = Model::fromUrdfFile(kAssets + "panda.urdf");
   Data data(model);

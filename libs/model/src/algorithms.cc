@@ -4,6 +4,7 @@
 // motion subspaces need no transforms along the chain, and the Jacobian of any point follows
 // from S by a shift. References: Featherstone, Rigid Body Dynamics Algorithms (RBDA), ch. 5
 // (RNEA), 6.2 (CRBA), 6.5 (L^T D L factorisation of the tree's mass matrix).
+#include <Eigen/Cholesky>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -38,6 +39,17 @@ void Require(const Data& data, std::uint32_t stages, const char* what) {
                             : (stages & Data::kVelocities) ? "forwardKinematics(q, qd)"
                                                            : "forwardKinematics(q)") +
                            " first");
+  }
+}
+
+// Data is sized for one model; a Data of another model would index out of its buffers.
+void CheckData(const Model& model, const Data& data, const char* what) {
+  if (static_cast<int>(data.bodies.size()) != model.nq() || data.mass_matrix.rows() != model.nv() ||
+      data.minv_jt.rows() != model.nv()) {
+    throw std::invalid_argument(std::string(what) + ": Data was built for a model with " +
+                                std::to_string(data.bodies.size()) + " bodies, but model '" +
+                                model.name() + "' has " + std::to_string(model.nq()) +
+                                ": construct Data(model) for this model");
   }
 }
 
@@ -250,12 +262,14 @@ Data::Data(const Model& model)
       minv_jt(Eigen::MatrixXd::Zero(model.nq(), 6)) {}
 
 void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q) {
+  CheckData(model, data, "forwardKinematics");
   CheckVector(q, model.nq(), "q");
   PositionPass(model, data, q);
 }
 
 void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
                        const Eigen::Ref<const Eigen::VectorXd>& qd) {
+  CheckData(model, data, "forwardKinematics");
   CheckVector(q, model.nq(), "q");
   CheckVector(qd, model.nv(), "qd");
   PositionPass(model, data, q);
@@ -272,6 +286,7 @@ void update(const Model& model, Data& data, const Eigen::Ref<const Eigen::Vector
 }
 
 Eigen::Isometry3d framePose(const Model& model, const Data& data, int frame_index) {
+  CheckData(model, data, "framePose");
   CheckFrame(model, frame_index);
   const Frame& frame = model.frames()[frame_index];
   if (frame.body < 0) return frame.placement;
@@ -285,6 +300,7 @@ Eigen::Isometry3d framePose(const Model& model, const Data& data, int frame_inde
 }
 
 Vector6d frameVelocity(const Model& model, const Data& data, int frame_index) {
+  CheckData(model, data, "frameVelocity");
   CheckFrame(model, frame_index);
   const Frame& frame = model.frames()[frame_index];
   Vector6d out = Vector6d::Zero();
@@ -298,6 +314,7 @@ Vector6d frameVelocity(const Model& model, const Data& data, int frame_index) {
 }
 
 void frameJacobian(const Model& model, const Data& data, int frame_index, Eigen::Ref<Matrix6Xd> J) {
+  CheckData(model, data, "frameJacobian");
   CheckFrame(model, frame_index);
   if (J.cols() != model.nv()) {
     throw std::invalid_argument("frameJacobian: J has " + std::to_string(J.cols()) +
@@ -317,6 +334,7 @@ void frameJacobian(const Model& model, const Data& data, int frame_index, Eigen:
 }
 
 Vector6d frameJdotQd(const Model& model, const Data& data, int frame_index) {
+  CheckData(model, data, "frameJdotQd");
   CheckFrame(model, frame_index);
   const Frame& frame = model.frames()[frame_index];
   Vector6d out = Vector6d::Zero();
@@ -360,6 +378,7 @@ const Eigen::VectorXd& inverseDynamics(const Model& model, Data& data,
                                        const Eigen::Ref<const Eigen::VectorXd>& q,
                                        const Eigen::Ref<const Eigen::VectorXd>& qd,
                                        const Eigen::Ref<const Eigen::VectorXd>& qdd) {
+  CheckData(model, data, "inverseDynamics");
   CheckVector(qdd, model.nv(), "qdd");
   forwardKinematics(model, data, q, qd);
   BodyInertiaPass(model, data);
@@ -380,6 +399,7 @@ const Matrix3Xd& comJacobian(const Model& model, Data& data,
 }
 
 void factorizeMassMatrix(const Model& model, Data& data) {
+  CheckData(model, data, "factorizeMassMatrix");
   Require(data, Data::kMassMatrix, "factorizeMassMatrix");
   const int n = model.nq();
   Eigen::MatrixXd& h = data.factor;
@@ -401,6 +421,7 @@ void factorizeMassMatrix(const Model& model, Data& data) {
 }
 
 void solveM(const Model& model, const Data& data, Eigen::Ref<Eigen::MatrixXd> B) {
+  CheckData(model, data, "solveM");
   Require(data, Data::kFactor, "solveM");
   const int n = model.nq();
   if (B.rows() != n) {
@@ -426,6 +447,7 @@ namespace {
 // A = J M^-1 J^T for the given rows of J (1..6), via the factorisation.
 void InverseTaskInertia(const Model& model, Data& data, const Eigen::Ref<const Eigen::MatrixXd>& J,
                         MatrixUpTo6d& inverse_lambda) {
+  CheckData(model, data, "task-space inertia");
   const int rows = static_cast<int>(J.rows());
   if (rows < 1 || rows > 6 || J.cols() != model.nv()) {
     throw std::invalid_argument("task Jacobian is " + std::to_string(J.rows()) + " x " +
@@ -437,6 +459,25 @@ void InverseTaskInertia(const Model& model, Data& data, const Eigen::Ref<const E
   solveM(model, data, minv_jt);
   inverse_lambda.resize(rows, rows);
   inverse_lambda.noalias() = J * minv_jt;
+}
+
+// Rank check of A = J M^-1 J^T before inverting it: the smallest LDLT pivot relative to the
+// largest estimates 1 / cond(A); below kTaskRankTolerance J has (numerically) lost rank and
+// A^-1 would be dominated by rounding (a huge, meaningless Lambda).
+template <typename Ldlt>
+void CheckTaskRank(const Ldlt& ldlt, const char* what) {
+  const auto pivots = ldlt.vectorD();
+  const double largest = pivots.cwiseAbs().maxCoeff();
+  const double smallest = pivots.minCoeff();  // negative: not positive definite at all
+  if (ldlt.info() != Eigen::Success || !(largest > 0.0) ||
+      !(smallest > kTaskRankTolerance * largest)) {
+    std::ostringstream message;
+    message << what << ": task Jacobian is rank deficient (singular configuration or dependent "
+            << "rows): smallest/largest LDLT pivot of J M^-1 J^T = " << smallest << " / " << largest
+            << " is below the tolerance " << kTaskRankTolerance
+            << "; use effectiveMass or drop the dependent task directions";
+    throw std::runtime_error(message.str());
+  }
 }
 
 Eigen::Vector3d UnitDirection(const Eigen::Vector3d& direction) {
@@ -467,6 +508,7 @@ void operationalSpaceInertia(const Model& model, Data& data,
   MatrixUpTo6d inverse_lambda;
   InverseTaskInertia(model, data, J, inverse_lambda);
   const Eigen::LDLT<MatrixUpTo6d> ldlt(inverse_lambda);
+  CheckTaskRank(ldlt, "operationalSpaceInertia");
   lambda = ldlt.solve(MatrixUpTo6d::Identity(J.rows(), J.rows()));
 }
 
@@ -474,9 +516,10 @@ double directionalInertia(const Model& model, Data& data,
                           const Eigen::Ref<const Eigen::MatrixXd>& J,
                           const Eigen::Vector3d& direction) {
   const Eigen::Vector3d h = UnitDirection(direction);
-  const Eigen::Matrix3d inverse_lambda = InverseTranslationalInertia(model, data, J);
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(InverseTranslationalInertia(model, data, J));
+  CheckTaskRank(ldlt, "directionalInertia");
   // lambda_h = h^T Lambda_t h, Lambda_t = (Jv M^-1 Jv^T)^-1 (seed 000 section 6).
-  return h.dot(inverse_lambda.ldlt().solve(h));
+  return h.dot(ldlt.solve(h));
 }
 
 double effectiveMass(const Model& model, Data& data, const Eigen::Ref<const Eigen::MatrixXd>& J,

@@ -7,11 +7,17 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <initializer_list>
+#include <locale>
 #include <map>
 #include <mutex>
 #include <sstream>
+#include <utility>
 
+#include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
 
 namespace jolt::model {
@@ -30,6 +36,58 @@ class CapturingOutputHandler : public console_bridge::OutputHandler {
 const char* Attribute(const TiXmlElement* element, const char* name) {
   const char* value = element ? element->Attribute(name) : nullptr;
   return value ? value : "";
+}
+
+std::string Quoted(const std::string& text) { return "'" + text + "'"; }
+
+// True if `text` is a whitespace-separated list of finite numbers (classic locale, as urdfdom).
+bool AllFinite(const char* text) {
+  std::istringstream stream(text);
+  stream.imbue(std::locale::classic());
+  std::string token;
+  while (stream >> token) {
+    std::istringstream number(token);
+    number.imbue(std::locale::classic());
+    double value = 0.0;
+    if (!(number >> value) || !(number >> std::ws).eof() || !std::isfinite(value)) return false;
+  }
+  return true;
+}
+
+// urdfdom turns some unparsable numbers into defaults instead of errors (ixx="nan" gives an
+// all-zero inertia, mass="nan" a zero mass), so every number the model reads is checked on the
+// raw text: `owner` names the link/joint in the message.
+void CheckNumbers(const TiXmlElement* element, const std::string& owner,
+                  std::initializer_list<const char*> attributes) {
+  if (!element) return;
+  for (const char* attribute : attributes) {
+    const char* value = element->Attribute(attribute);
+    if (value && !AllFinite(value)) {
+      throw ModelError(owner + ": <" + element->Value() + " " + attribute + "=\"" + value +
+                       "\"> is not a finite number");
+    }
+  }
+}
+
+void CheckNumericAttributes(const TiXmlElement* robot) {
+  for (const TiXmlElement* link = robot->FirstChildElement("link"); link;
+       link = link->NextSiblingElement("link")) {
+    const TiXmlElement* inertial = link->FirstChildElement("inertial");
+    if (!inertial) continue;
+    const std::string owner = "link " + Quoted(Attribute(link, "name"));
+    CheckNumbers(inertial->FirstChildElement("origin"), owner, {"xyz", "rpy"});
+    CheckNumbers(inertial->FirstChildElement("mass"), owner, {"value"});
+    CheckNumbers(inertial->FirstChildElement("inertia"), owner,
+                 {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"});
+  }
+  for (const TiXmlElement* joint = robot->FirstChildElement("joint"); joint;
+       joint = joint->NextSiblingElement("joint")) {
+    const std::string owner = "joint " + Quoted(Attribute(joint, "name"));
+    CheckNumbers(joint->FirstChildElement("origin"), owner, {"xyz", "rpy"});
+    CheckNumbers(joint->FirstChildElement("axis"), owner, {"xyz"});
+    CheckNumbers(joint->FirstChildElement("limit"), owner,
+                 {"lower", "upper", "effort", "velocity"});
+  }
 }
 
 // Structural checks of the link/joint graph: unique names, known parent and child links, at
@@ -96,6 +154,7 @@ void CheckTreeStructure(const std::string& xml) {
   if (roots.find(',') != std::string::npos) {
     throw ModelError("URDF has several root links " + roots + ": connect them with joints");
   }
+  CheckNumericAttributes(robot);
 }
 
 Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
@@ -114,11 +173,14 @@ Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
   return out;
 }
 
-// Adds `other` (already expressed in the same frame) to `into` (parallel-axis theorem).
+// Adds `other` (already expressed in the same frame) to `into` (parallel-axis theorem about the
+// combined centre of mass). A massless part still adds its rotational inertia (for it the
+// parallel-axis term is zero); if both are massless the centre of mass stays where it was.
 void MergeInertia(BodyInertia& into, const BodyInertia& other) {
   const double mass = into.mass + other.mass;
-  if (mass <= 0.0) return;
-  const Eigen::Vector3d com = (into.mass * into.com + other.mass * other.com) / mass;
+  const Eigen::Vector3d com =
+      mass > 0.0 ? Eigen::Vector3d((into.mass * into.com + other.mass * other.com) / mass)
+                 : into.com;
   auto about_com = [&](const BodyInertia& part) {
     const Eigen::Matrix3d d = Skew(part.com - com);
     return Eigen::Matrix3d(part.rotational - part.mass * d * d);
@@ -128,23 +190,46 @@ void MergeInertia(BodyInertia& into, const BodyInertia& other) {
   into.mass = mass;
 }
 
+std::string Number(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
+// Empty if `inertia` (about the centre of mass) is physically possible: symmetric positive
+// semi-definite with principal moments satisfying the triangle inequalities; else the reason.
+std::string InertiaProblem(const Eigen::Matrix3d& inertia) {
+  if (!inertia.allFinite()) return "a non-finite rotational inertia";
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(inertia);
+  const Eigen::Vector3d principal = eigen.eigenvalues();  // increasing
+  const double tolerance = 1e-12 * std::max(1.0, principal.maxCoeff());
+  if (principal.minCoeff() < -tolerance) {
+    return "a physically impossible inertia: not positive semi-definite (principal moments " +
+           Number(principal[0]) + ", " + Number(principal[1]) + ", " + Number(principal[2]) + ")";
+  }
+  if (principal[0] + principal[1] < principal[2] - tolerance) {
+    return "a physically impossible inertia: principal moments " + Number(principal[0]) + ", " +
+           Number(principal[1]) + ", " + Number(principal[2]) + " violate the triangle inequality";
+  }
+  return "";
+}
+
 // Link inertia expressed in a frame where the link frame sits at `link_in_frame`.
 BodyInertia LinkInertia(const urdf::Link& link, const Eigen::Isometry3d& link_in_frame) {
   const urdf::Inertial& inertial = *link.inertial;
   Eigen::Matrix3d in_origin;
   in_origin << inertial.ixx, inertial.ixy, inertial.ixz, inertial.ixy, inertial.iyy, inertial.iyz,
       inertial.ixz, inertial.iyz, inertial.izz;
-  if (!(inertial.mass >= 0.0) || !in_origin.allFinite()) {
-    throw ModelError("link '" + link.name + "' has a negative or non-finite mass or inertia");
+  // Non-finite text is rejected on the raw XML already (CheckNumericAttributes).
+  if (!std::isfinite(inertial.mass)) {
+    throw ModelError("link '" + link.name + "': <mass value> is not a finite number");
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(in_origin);
-  const Eigen::Vector3d principal = eigen.eigenvalues();
-  const double tolerance = 1e-12 * std::max(1.0, principal.maxCoeff());
-  if (principal.minCoeff() < -tolerance || principal[0] + principal[1] < principal[2] - tolerance) {
-    throw ModelError("link '" + link.name +
-                     "' has a physically impossible inertia (not positive semi-definite or "
-                     "violating the triangle inequality)");
+  if (inertial.mass < 0.0) {
+    throw ModelError("link '" + link.name + "' has a negative mass (" + Number(inertial.mass) +
+                     ")");
   }
+  const std::string problem = InertiaProblem(in_origin);
+  if (!problem.empty()) throw ModelError("link '" + link.name + "' has " + problem);
   const Eigen::Isometry3d origin = link_in_frame * ToIsometry(inertial.origin);
   BodyInertia out;
   out.mass = inertial.mass;
@@ -223,8 +308,19 @@ struct Model::Builder {
           throw ModelError("joint '" + source.name + "' has lower limit > upper limit");
         }
       }
-      if (source.limits->velocity > 0.0) joint.limits.velocity = source.limits->velocity;
-      if (source.limits->effort > 0.0) joint.limits.effort = source.limits->effort;
+      // A given velocity or effort limit must be a usable bound: 0 or negative is an error, not
+      // "unlimited" (only a continuous joint without <limit> is unlimited).
+      for (const auto& [what, value] :
+           {std::pair<const char*, double>{"velocity", source.limits->velocity},
+            {"effort", source.limits->effort}}) {
+        if (!(value > 0.0) || !std::isfinite(value)) {
+          throw ModelError("joint '" + source.name + "' has <limit " + what + "=\"" +
+                           Number(value) +
+                           "\">: velocity and effort limits must be finite and > 0");
+        }
+      }
+      joint.limits.velocity = source.limits->velocity;
+      joint.limits.effort = source.limits->effort;
     }
     if (!child.inertial) {
       throw ModelError("link '" + child.name + "' (moved by joint '" + source.name +
@@ -235,15 +331,61 @@ struct Model::Builder {
     return model.nq() - 1;
   }
 
-  void CheckMasses() const {
+  // Per body (moving link plus its fixed children): positive mass and a physically possible
+  // rotational inertia about the body's centre of mass.
+  void CheckBodies() const {
     for (int i = 0; i < model.nq(); ++i) {
-      if (!(model.inertias_[i].mass > 0.0)) {
-        throw ModelError("link '" + model.joints_[i].link + "' (moved by joint '" +
-                         model.joints_[i].name + "') has zero mass");
+      const BodyInertia& inertia = model.inertias_[i];
+      const std::string body =
+          "link '" + model.joints_[i].link + "' (moved by joint '" + model.joints_[i].name + "')";
+      if (!(inertia.mass > 0.0)) throw ModelError(body + " has zero mass");
+      const std::string problem = InertiaProblem(inertia.rotational);
+      if (!problem.empty()) {
+        throw ModelError(body + " with its fixed children has " + problem);
       }
     }
   }
 };
+
+namespace {
+
+// M must be positive definite for the controller's solves. A body can have zero inertia about
+// its joint axis (e.g. a zero rotational inertia with the centre of mass on a revolute axis)
+// although every link inertia is valid, so factorise M at a reference configuration (q = 0
+// clamped into the position limits) with the tree L^T D L of factorizeMassMatrix and a relative
+// pivot tolerance; the failing pivot names the joint.
+void CheckMassMatrixAtReference(const Model& model) {
+  if (model.nq() == 0) return;
+  Data data(model);
+  Eigen::VectorXd q(model.nq());
+  for (int i = 0; i < model.nq(); ++i) {
+    const JointLimits& limits = model.joints()[i].limits;
+    q[i] = std::clamp(0.0, limits.lower, limits.upper);
+  }
+  Eigen::MatrixXd h = massMatrix(model, data, q);
+  const double tolerance = 1e-12 * h.diagonal().cwiseAbs().maxCoeff();
+  for (int k = model.nq() - 1; k >= 0; --k) {
+    if (!(h(k, k) > tolerance)) {
+      const Joint& joint = model.joints()[k];
+      std::ostringstream message;
+      message << "mass matrix is not positive definite at the reference configuration q = ["
+              << q.transpose() << "] (0 clamped into the limits): pivot of joint '" << joint.name
+              << "' is " << h(k, k) << " (<= 1e-12 * max diagonal " << tolerance / 1e-12
+              << "): the subtree of link '" << joint.link
+              << "' has no inertia about/along the joint axis there that its ancestor joints do "
+                 "not already move (e.g. centre of mass on a revolute axis with zero rotational "
+                 "inertia)";
+      throw ModelError(message.str());
+    }
+    for (int i = model.parent(k); i >= 0; i = model.parent(i)) {
+      const double a = h(k, i) / h(k, k);
+      for (int j = i; j >= 0; j = model.parent(j)) h(i, j) -= a * h(k, j);
+      h(k, i) = a;
+    }
+  }
+}
+
+}  // namespace
 
 Model Model::fromUrdfString(const std::string& xml) {
   CheckTreeStructure(xml);
@@ -264,7 +406,8 @@ Model Model::fromUrdfString(const std::string& xml) {
   }
   Builder builder(*parsed);
   builder.AddLink(*parsed->getRoot(), -1, Eigen::Isometry3d::Identity());
-  builder.CheckMasses();
+  builder.CheckBodies();
+  CheckMassMatrixAtReference(builder.model);
   return std::move(builder.model);
 }
 

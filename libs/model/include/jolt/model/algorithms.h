@@ -69,8 +69,9 @@ struct Data {
 };
 
 // Arguments are validated at the boundary (sizes, NaN/inf): std::invalid_argument naming the
-// quantity and the offending value. Functions reading earlier results throw std::logic_error if
-// those were not computed.
+// quantity and the offending value; also std::invalid_argument if `data` was not built for a
+// model of this size (Data(model) of another model). Functions reading earlier results throw
+// std::logic_error if those were not computed.
 
 // Body and frame placements (positions only, or positions and velocities).
 void forwardKinematics(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q);
@@ -116,18 +117,28 @@ const Matrix3Xd& comJacobian(const Model& model, Data& data,
 void factorizeMassMatrix(const Model& model, Data& data);
 void solveM(const Model& model, const Data& data, Eigen::Ref<Eigen::MatrixXd> B);
 
+// Rank tolerance of the task-space inversions: they throw std::runtime_error ("rank
+// deficient") when the smallest LDLT pivot of J M^-1 J^T is <= kTaskRankTolerance times the
+// largest (about 1 / its condition number), i.e. J has lost rank at a singular configuration or
+// has dependent rows, instead of returning a huge Lambda dominated by rounding.
+inline constexpr double kTaskRankTolerance = 1e-10;
+
 // Operational-space inertia Lambda = (J M^-1 J^T)^-1 for a task Jacobian J with 1..6 rows
-// (needs the factorisation). J must have full row rank.
+// (needs the factorisation). J must have full row rank (see kTaskRankTolerance).
 void operationalSpaceInertia(const Model& model, Data& data,
                              const Eigen::Ref<const Eigen::MatrixXd>& J, MatrixUpTo6d& lambda);
 // Directional inertia of seed 000 section 6: lambda_h = h^T Lambda_t h, with h the unit hitting
 // direction (normalised here) and Lambda_t = (Jv M^-1 Jv^T)^-1 the translational task-space
 // inertia, Jv the linear (top three) rows of the frame Jacobian J (3 x nv or 6 x nv).
+// Inverts Jv M^-1 Jv^T: throws std::runtime_error at a translational singularity, like
+// operationalSpaceInertia.
 double directionalInertia(const Model& model, Data& data,
                           const Eigen::Ref<const Eigen::MatrixXd>& J,
                           const Eigen::Vector3d& direction);
 // Effective mass along h: 1 / (h^T Lambda_t^-1 h), the mass an impact along h "sees"
 // (equals directionalInertia when h is an eigenvector of Lambda_t, smaller otherwise).
+// Needs no inversion, so it stays finite near singular configurations (it grows without bound
+// only as h approaches the null space of Jv M^-1 Jv^T).
 double effectiveMass(const Model& model, Data& data, const Eigen::Ref<const Eigen::MatrixXd>& J,
                      const Eigen::Vector3d& direction);
 

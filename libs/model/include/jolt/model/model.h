@@ -32,6 +32,8 @@ enum class JointType { kRevolute, kContinuous, kPrismatic };
 struct JointLimits {
   double lower = -std::numeric_limits<double>::infinity();  // rad or m (infinite: continuous)
   double upper = std::numeric_limits<double>::infinity();
+  // From <limit>, always finite and > 0 when given; infinite only for a continuous joint
+  // without <limit> (revolute and prismatic joints must have one).
   double velocity = std::numeric_limits<double>::infinity();  // rad/s or m/s
   double effort = std::numeric_limits<double>::infinity();    // Nm or N
 };
@@ -62,7 +64,11 @@ struct Frame {
 class Model {
  public:
   // Throw ModelError naming the bad link/joint: missing inertia on a moving link, unknown parent
-  // or child link, zero-mass moving link, kinematic loop, unsupported joint type, ...
+  // or child link, zero-mass moving link, kinematic loop, unsupported joint type, a non-finite
+  // number in an inertial/origin/axis/limit attribute (named), a rotational inertia that is not
+  // positive semi-definite or violates the triangle inequalities (per link and per merged body),
+  // a velocity or effort limit <= 0, a mass matrix that is not positive definite at the
+  // reference configuration q = 0 clamped into the limits (names the joint), ...
   static Model fromUrdfFile(const std::string& path);
   static Model fromUrdfString(const std::string& xml);
 
