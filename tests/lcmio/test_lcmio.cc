@@ -88,6 +88,16 @@ TEST(ResolveUrl, RejectsTrafficLeavingTheMachineUnlessAllowed) {
   EXPECT_EQ(resolveUrl("udpm://239.255.76.67:7667?ttl=1", true), "udpm://239.255.76.67:7667?ttl=1");
 }
 
+TEST(ResolveUrl, ReceiveBufferIsAddedToMulticastUrlsOnly) {
+  EXPECT_EQ(withReceiveBuffer("udpm://239.255.76.67:7667?ttl=0", 4096),
+            "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4096");
+  EXPECT_EQ(withReceiveBuffer("udpm://239.255.76.67:7667", 4096),
+            "udpm://239.255.76.67:7667?recv_buf_size=4096");
+  EXPECT_EQ(withReceiveBuffer("udpm://239.255.76.67:7667?recv_buf_size=1", 4096),
+            "udpm://239.255.76.67:7667?recv_buf_size=1");
+  EXPECT_EQ(withReceiveBuffer("memq://", 4096), "memq://");
+}
+
 TEST(Channels, DefaultsToLogicalNameAndHonoursTheMap) {
   const config::Node root = config::loadString(
       "channels: {ROBOT_STATE: ARM_STATE}\nlcm: {url: 'memq://'}\n", "test.yaml");

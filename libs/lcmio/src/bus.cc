@@ -29,6 +29,14 @@ std::string resolveUrl(const std::string& configured, bool allow_remote) {
   return url;
 }
 
+std::string withReceiveBuffer(const std::string& url, int bytes) {
+  if (url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size=") != std::string::npos) {
+    return url;
+  }
+  const char separator = url.find('?') == std::string::npos ? '?' : '&';
+  return url + separator + "recv_buf_size=" + std::to_string(bytes);
+}
+
 Bus::Bus(const std::string& url, bool allow_remote)
     : url_(resolveUrl(url, allow_remote)), lcm_(url_) {
   if (!lcm_.good()) {
@@ -46,13 +54,20 @@ void Bus::RawHandler::onMessage(const lcm::ReceiveBuffer* buffer, const std::str
   callback(buffer->data, static_cast<int>(buffer->data_size), info);
 }
 
-void Bus::subscribeRaw(
-    const std::string& channel,
-    std::function<void(const void* data, int size, const ReceiveInfo&)> handler) {
+void Bus::subscribeRaw(const std::string& channel,
+                       std::function<void(const void* data, int size, const ReceiveInfo&)> handler,
+                       int queue_capacity) {
+  if (queue_capacity < 1) {
+    throw std::invalid_argument("lcmio: queue capacity for '" + channel + "' must be >= 1, got " +
+                                std::to_string(queue_capacity));
+  }
   handlers_.push_back(std::make_unique<RawHandler>(RawHandler{std::move(handler)}));
-  if (lcm_.subscribe(channel, &RawHandler::onMessage, handlers_.back().get()) == nullptr) {
+  lcm::Subscription* subscription =
+      lcm_.subscribe(channel, &RawHandler::onMessage, handlers_.back().get());
+  if (subscription == nullptr) {
     throw std::runtime_error("lcmio: cannot subscribe to channel '" + channel + "'");
   }
+  subscription->setQueueCapacity(queue_capacity);
 }
 
 bool Bus::handleOnce(std::chrono::microseconds timeout) {

@@ -107,20 +107,27 @@ int main(int argc, char** argv) {
     sigemptyset(&action.sa_mask);
     for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &action, nullptr);
 
-    jolt::lcmio::Bus bus(url, allow_remote);
+    // The logger hears every channel: give its socket room for bursts while it is descheduled.
+    jolt::lcmio::Bus bus(
+        jolt::lcmio::withReceiveBuffer(jolt::lcmio::resolveUrl(url, allow_remote), 4 << 20),
+        allow_remote);
     jolt::logger::EventLogWriter writer(output,
                                         static_cast<int64_t>(max_file_mb * 1024.0 * 1024.0));
     jolt::lcmio::Heartbeat heartbeat(bus, name, heartbeat_channel);
     std::string write_error;
-    bus.subscribeRaw(channels,
-                     [&](const void* data, int size, const jolt::lcmio::ReceiveInfo& info) {
-                       if (!write_error.empty()) return;
-                       try {
-                         writer.write(info.channel, data, size, info.receive_utime);
-                       } catch (const std::exception& error) {
-                         write_error = error.what();
-                       }
-                     });
+    bus.subscribeRaw(
+        channels,
+        [&](const void* data, int size, const jolt::lcmio::ReceiveInfo& info) {
+          if (!write_error.empty()) return;
+          try {
+            writer.write(info.channel, data, size, info.receive_utime);
+          } catch (const std::exception& error) {
+            write_error = error.what();
+          }
+        },
+        // LCM drops beyond the queue capacity: a recorder must not (a few seconds
+        // of every channel at 1 kHz while the disk or the CPU is busy).
+        100000);
     std::cerr << "jolt-logger: recording '" << channels << "' from " << bus.url() << " to "
               << writer.files().front() << " (rotating at " << max_file_mb << " MiB)\n";
     heartbeat.setState(jolt_msgs::heartbeat_t::STATE_READY, "recording to " + output);

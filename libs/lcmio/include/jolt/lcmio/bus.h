@@ -23,6 +23,12 @@ inline constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0";
 // and `allow_remote` is false, so traffic cannot leave the machine by accident.
 std::string resolveUrl(const std::string& configured = "", bool allow_remote = false);
 
+// `url` with a kernel receive buffer of `bytes` for udpm URLs (LCM's recv_buf_size option),
+// unless the URL already sets one. For subscribers to busy channels (the logger): the default
+// socket buffer (~200 KiB) overflows within milliseconds at 1 kHz when the process is
+// descheduled. The kernel caps it at net.core.rmem_max.
+std::string withReceiveBuffer(const std::string& url, int bytes);
+
 // Metadata of one received message.
 struct ReceiveInfo {
   std::string channel;
@@ -52,8 +58,12 @@ class Bus {
                  std::function<void(const Msg&, const ReceiveInfo&)> handler);
 
   // Raw subscription (the logger, the spy-like tools): the undecoded bytes.
+  // `queue_capacity`: messages LCM queues for this subscription between handle() calls before
+  // it drops the oldest (LCM's default is 30; a recorder of every channel needs far more).
   void subscribeRaw(const std::string& channel,
-                    std::function<void(const void* data, int size, const ReceiveInfo&)> handler);
+                    std::function<void(const void* data, int size, const ReceiveInfo&)> handler,
+                    int queue_capacity = kDefaultQueueCapacity);
+  static constexpr int kDefaultQueueCapacity = 30;
 
   // Waits up to `timeout` for one message and dispatches it. Returns true if one was handled,
   // false on timeout. Throws std::runtime_error if LCM reports an error.
