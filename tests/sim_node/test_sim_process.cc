@@ -117,11 +117,13 @@ TEST(SimProcess, RealtimeServesAControllerAndStreamsCameras) {
   EXPECT_LT(drift, 0.02) << "gravity compensation over LCM holds the arm [rad]";
   // Rendering never holds physics back: a frame that falls due while the render thread is busy
   // is skipped and counted, never waited for. Large images may also be lost by UDP on the way
-  // (socket buffers), so count what the sim published, and require some to arrive.
+  // (socket buffers), so count what the sim published. How many frames the 2 cores render in
+  // 2 s depends on the load of the machine (a loaded CI run rendered none), so the content and
+  // rate of frames are checked in lock-step (test_sim, test_sim_node), not here.
   const int64_t published = test::heartbeatCounter(last_heartbeat, "camera_frames");
   const int64_t skipped = test::heartbeatCounter(last_heartbeat, "camera_frames_skipped");
-  EXPECT_GE(frames, 2) << "5 Hz camera over 2 s";
   EXPECT_GE(published + skipped, 9) << "every due frame is published or counted as skipped";
+  EXPECT_LE(frames, published) << "frames received that the sim never published";
   EXPECT_EQ(int{last_heartbeat.state}, int{jolt_msgs::heartbeat_t::STATE_STOPPING});
   std::printf(
       "real time: %lld states, %lld braking, %d frames, overruns %lld, frames skipped %lld\n",
