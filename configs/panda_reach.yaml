@@ -1,0 +1,140 @@
+# Default scenario (tools/demo): the torque-controlled Panda in the MuJoCo scene reaches a
+# sequence of end-effector poses with the task-space QP controller (docs/controller.md):
+# reach, press towards the obstacle sphere (the collision CBF stops it at the surface), dash to a
+# target beyond the joint limits far too fast (the joint position/velocity/acceleration and
+# torque constraints clip it), then reach a rotated pose. Real processes over real LCM:
+# simulator, controller, logger, started by jolt-procman; the report comes from the LCM log.
+#   tools/launch configs/panda_reach.yaml [--lockstep|--realtime] [--duration S] [--headless]
+# The controller tests and bench_controller load this file too (they ignore `processes`).
+scenario:
+  name: panda_reach
+  description: Panda task-space QP pose sequence with joint, torque and collision constraints
+
+processes:
+  - name: logger
+    command: ${JOLT_BUILD_DIR}/bin/jolt-logger
+    args: [--config, '${CONFIG}', --output, '${RUN_DIR}/lcmlog']
+    ready: {heartbeat: logger}
+    start_order: 0
+    stop_timeout_s: 3
+  - name: controller
+    command: ${JOLT_BUILD_DIR}/bin/jolt-controller
+    args: [--config, '${CONFIG}', '--${JOLT_MODE:-lockstep}']
+    ready: {heartbeat: controller}
+    start_order: 1
+    restart: {max: 2, backoff_initial_s: 0.5, backoff_max_s: 2}
+  - name: sim
+    command: ${JOLT_BUILD_DIR}/bin/jolt-sim
+    args: [--config, '${CONFIG}', '--${JOLT_MODE:-lockstep}', --duration, '${JOLT_DURATION:-12}']
+    ready: {heartbeat: sim}
+    start_order: 2
+    ends_run: true
+
+logger:
+  max_file_mb: 256
+
+lcm:
+  url: ""            # empty: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0
+
+sim:
+  scene: panda_scene.xml
+  mode: lockstep
+  timestep: 0.001
+  duration: 0
+  initial_q: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]
+  qd_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]   # [rad/s] Panda datasheet
+  tau_max: [87, 87, 87, 87, 12, 12, 12]                     # [Nm]
+  brake_damping: 1000
+  command_timeout_ms: 5
+  lockstep_timeout_ms: 1000
+  lockstep_republish_ms: 100
+  publish_truth: true
+  heartbeat_period_ms: 1000
+
+controller:
+  robot_urdf: panda.urdf
+  law: qp
+  # Damped hold with gravity compensation: the joint_hold law and the QP fallback.
+  joint_hold:
+    stiffness: [0, 0, 0, 0, 0, 0, 0]
+    damping: [20, 20, 20, 20, 5, 5, 2]
+  stale_state_ms: 20        # real-time: a state older than this (wall clock) is rejected
+  cycle_budget_us: 1000     # a cycle over this counts as a deadline miss
+  target_timeout_ms: 200    # TASK_TARGETS older than this (state time) stop overriding
+  workspace: {min: [-0.9, -0.9, 0.0], max: [0.9, 0.9, 1.2]}  # targets outside are rejected
+  qp:
+    period_s: 0.001
+    tasks:
+      ee_pose:
+        type: ee_pose
+        frame: panda_contact
+        stiffness: [900, 900, 900, 2500, 2500, 2500]  # Kp [1/s^2]; damping: 2 sqrt(Kp)
+        weight: 1000
+      ee_velocity:
+        type: ee_velocity
+        frame: panda_contact
+        damping: 30
+        weight: 0             # enabled by the phases that set a contact velocity
+      posture:
+        type: posture
+        stiffness: 10
+        weight: 1
+        target: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+      regularisation:
+        type: joint_regularisation
+        weight: 0.001
+        damping: 1.0
+    constraints:
+      joint_acceleration: {limits: [15, 7.5, 10, 12.5, 15, 20, 20]}
+      joint_position: {margin: 0.05, gain: 3}
+      joint_velocity: {scale: 0.9}
+      torque: {scale: 0.95}
+      torque_rate: {rate: 1000, relaxable: true}
+      collision:
+        influence: 0.15
+        safety: 0.02
+        gain_distance: 100
+        gain_velocity: 20
+        # franka_description capsules (panda.urdf collision geometry), frame coordinates.
+        capsules:
+          - {name: panda_link1, frame: panda_link1, a: [0, 0, -0.333], b: [0, 0, -0.05], radius: 0.06}
+          - {name: panda_link2, frame: panda_link2, a: [0, -0.06, 0], b: [0, 0.06, 0], radius: 0.06}
+          - {name: panda_link3, frame: panda_link3, a: [0, 0, -0.22], b: [0, 0, -0.07], radius: 0.06}
+          - {name: panda_link4, frame: panda_link4, a: [0, -0.06, 0], b: [0, 0.06, 0], radius: 0.06}
+          - {name: panda_link5, frame: panda_link5, a: [0, 0, -0.31], b: [0, 0, -0.21], radius: 0.06}
+          - {name: panda_link5_1, frame: panda_link5, a: [0, 0.08, -0.2], b: [0, 0.08, -0.06], radius: 0.025}
+          - {name: panda_link6, frame: panda_link6, a: [0, 0, -0.07], b: [0, 0, 0.01], radius: 0.05}
+          - {name: panda_link7, frame: panda_link7, a: [0, 0, -0.06], b: [0, 0, 0.08], radius: 0.04}
+          - {name: panda_hand, frame: panda_hand, a: [0, -0.05, 0.04], b: [0, 0.05, 0.04], radius: 0.04}
+          # The 8 x 8 x 2 cm impact pad box, covered by a capsule.
+          - {name: panda_pad, frame: panda_hand, a: [-0.03, 0, 0.0934], b: [0.03, 0, 0.0934], radius: 0.045}
+        # The scene (sim/models/scene/panda_scene.xml).
+        obstacles:
+          - {name: obstacle, type: sphere, center: [0.45, -0.1, 0.45], radius: 0.08}
+          - {name: wall, type: box, position: [0.75, 0.35, 0.25], half_extents: [0.02, 0.25, 0.25]}
+          - {name: table, type: half_space, normal: [0, 0, 1], offset: 0.0}
+        # The base link sits on the table.
+        ignore: [[panda_link1, table]]
+
+  # The scenario: reach, press through the obstacle sphere (the CBF stops the arm at its
+  # surface), dash to a target beyond the joint limits and far too fast (the limits clip it),
+  # then reach a rotated pose. Targets are [x, y, z, qw, qx, qy, qz] of panda_contact (world).
+  sequence:
+    - name: reach_left
+      tasks:
+        ee_pose: {target: [0.40, 0.30, 0.35, 0, 1, 0, 0]}
+      until: {ee_position_error_below: 0.002, ee_orientation_error_below_deg: 1, settle_s: 0.3,
+              timeout_s: 8}
+    - name: through_obstacle
+      tasks:
+        ee_pose: {target: [0.45, -0.10, 0.45, 0, 1, 0, 0], duration_s: 2.0}
+      until: {elapsed_s: 3.0}
+    - name: dash_beyond_limits
+      tasks:
+        ee_pose: {target: [0.30, 0.0, 1.15, 0, 1, 0, 0], duration_s: 0.3}
+      until: {elapsed_s: 2.5}
+    - name: reach_rotated
+      tasks:
+        ee_pose: {target: [0.35, -0.35, 0.50, 0, 0.968863, 0.247597, 0]}
+      until: {ee_position_error_below: 0.002, ee_orientation_error_below_deg: 1, settle_s: 0.3,
+              timeout_s: 8}

@@ -1,0 +1,113 @@
+// Scenario sequencer: a small state machine whose phases set task references, weights and the
+// established contacts, and end on completion criteria, so a scenario is configuration, not
+// code (docs/controller.md has the YAML schema):
+//
+//   sequence:
+//     - name: approach
+//       tasks:
+//         ee_pose: {target: [x, y, z, qw, qx, qy, qz], duration_s: 2.0}
+//         posture: {target: [q1, ..., q7]}
+//       contacts: []
+//       until: {ee_position_error_below: 0.002, ee_orientation_error_below_deg: 1,
+//               settle_s: 0.2, timeout_s: 5}
+//       on_timeout: next        # next | stay | fail
+//
+// Pose and posture targets are reached along min-jerk trajectories starting from the measured
+// state when the phase begins (duration_s, or one derived from the speed limits).
+// Time is the state stamp time, never the wall clock.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "jolt/config/config.h"
+#include "jolt/control/qp_controller.h"
+#include "jolt/control/trajectory.h"
+
+namespace jolt::control {
+
+struct PhaseTaskSetting {
+  std::string task;
+  std::optional<double> weight;
+  std::optional<Eigen::Vector3d> position;  // ee_pose target
+  std::optional<Eigen::Quaterniond> orientation;
+  std::optional<Eigen::VectorXd> posture;   // posture target
+  std::optional<Eigen::Vector3d> velocity;  // ee_velocity target
+  std::optional<Eigen::Vector3d> force;     // contact_force target
+  double duration_s = -1.0;                 // < 0: derived from the speed limits
+};
+
+struct CompletionCriteria {
+  static constexpr double kUnset = std::numeric_limits<double>::quiet_NaN();
+  std::string pose_task;                 // the pose task whose errors the thresholds refer to
+  double position_error_below = kUnset;  // [m]
+  double orientation_error_below_deg = kUnset;  // [deg]
+  double elapsed_s = kUnset;                    // done after this long in the phase
+  double settle_s = 0.0;                        // criteria must hold this long
+  double timeout_s = std::numeric_limits<double>::infinity();
+};
+
+struct Phase {
+  enum class OnTimeout { kNext, kStay, kFail };
+  std::string name;
+  std::vector<PhaseTaskSetting> tasks;
+  std::vector<std::string> contacts;  // established during this phase
+  CompletionCriteria until;
+  OnTimeout on_timeout = OnTimeout::kNext;
+};
+
+struct SequencerLimits {
+  double max_linear_speed = 0.25;  // [m/s] peak, for derived durations
+  double max_angular_speed = 1.0;  // [rad/s] peak
+  double max_joint_speed = 0.5;    // [rad/s] peak, posture trajectories
+  double min_duration = 0.5;       // [s]
+};
+
+class Sequencer {
+ public:
+  // Checks the phases against the controller's tasks (names, kinds) and contacts.
+  Sequencer(std::vector<Phase> phases, const QpController& controller, SequencerLimits limits = {});
+  // Parses `sequence` (a list of phases); ConfigError naming the key on bad values.
+  static Sequencer fromConfig(const config::Node& sequence, const QpController& controller,
+                              SequencerLimits limits = {});
+
+  // Call once per cycle before QpController::compute with the state time and joint positions:
+  // judges the running phase on the task errors of the previous cycle, switches phase when it
+  // is complete, and writes the references for `time`.
+  void update(double time, const Eigen::Ref<const Eigen::VectorXd>& q, QpController& controller);
+
+  const std::string& phaseName() const;
+  int phaseIndex() const { return index_; }
+  bool finished() const { return index_ >= static_cast<int>(phases_.size()); }
+  bool failed() const { return failed_; }
+  int numPhases() const { return static_cast<int>(phases_.size()); }
+  const std::vector<Phase>& phases() const { return phases_; }
+  // Every phase entered so far with its start time [s].
+  const std::vector<std::pair<std::string, double>>& history() const { return history_; }
+
+ private:
+  void enter(int index, double time, const Eigen::Ref<const Eigen::VectorXd>& q,
+             QpController& controller);
+  bool complete(double time, const QpController& controller);
+  void applyReferences(double time, QpController& controller);
+
+  std::vector<Phase> phases_;
+  SequencerLimits limits_;
+  int index_ = -1;
+  bool failed_ = false;
+  double phase_start_ = 0.0;
+  double criteria_since_ = -1.0;  // time the criteria started holding, < 0: not holding
+  // Trajectories of the running phase, parallel to its `tasks`.
+  std::vector<std::optional<PoseTrajectory>> pose_trajectories_;
+  std::vector<std::optional<JointTrajectory>> joint_trajectories_;
+  model::Data data_;
+  std::vector<std::pair<std::string, double>> history_;
+  std::string done_name_ = "done", failed_name_;
+  Eigen::VectorXd joint_position_, joint_velocity_, joint_acceleration_;
+};
+
+}  // namespace jolt::control

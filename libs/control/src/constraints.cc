@@ -1,0 +1,373 @@
+#include "jolt/control/constraints.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "jolt/control/joint_hold.h"
+
+namespace jolt::control {
+
+// --- BoundSet --------------------------------------------------------------------------------
+void BoundSet::reset(int num_variables) {
+  lower_.setConstant(num_variables, -kInfinity);
+  upper_.setConstant(num_variables, kInfinity);
+  lower_name_.assign(num_variables, nullptr);
+  upper_name_.assign(num_variables, nullptr);
+}
+
+void BoundSet::tighten(int variable, double lower, double upper, const std::string* name) {
+  if (lower > lower_[variable]) {
+    lower_[variable] = lower;
+    lower_name_[variable] = name;
+  }
+  if (upper < upper_[variable]) {
+    upper_[variable] = upper;
+    upper_name_[variable] = name;
+  }
+}
+
+int BoundSet::firstEmpty() const {
+  for (int i = 0; i < lower_.size(); ++i) {
+    if (lower_[i] > upper_[i]) return i;
+  }
+  return -1;
+}
+
+// --- helpers ---------------------------------------------------------------------------------
+std::vector<std::string> jointRowNames(const model::Model& model, const std::string& prefix) {
+  std::vector<std::string> names;
+  for (const model::Joint& joint : model.joints()) names.push_back(prefix + "[" + joint.name + "]");
+  return names;
+}
+
+namespace {
+void requirePositive(const Eigen::VectorXd& values, int size, const std::string& what) {
+  requireFiniteVector(values, size, what.c_str());
+  for (int i = 0; i < values.size(); ++i) {
+    if (!(values[i] > 0.0)) {
+      throw std::invalid_argument(what + "[" + std::to_string(i) + "] must be > 0, got " +
+                                  std::to_string(values[i]));
+    }
+  }
+}
+}  // namespace
+
+// --- joint limits ----------------------------------------------------------------------------
+JointPositionLimit::JointPositionLimit(const model::Model& model, double margin, double gain,
+                                       const Eigen::VectorXd& max_deceleration)
+    : Constraint("joint_position"),
+      q_min_(model.lowerPositionLimits().array() + margin),
+      q_max_(model.upperPositionLimits().array() - margin),
+      max_deceleration_(max_deceleration),
+      gain_(gain),
+      bound_names_(jointRowNames(model, "joint_position")) {
+  if (!std::isfinite(margin) || margin < 0.0) {
+    throw std::invalid_argument("joint_position margin must be >= 0, got " +
+                                std::to_string(margin));
+  }
+  if (!(gain > 0.0) || !std::isfinite(gain)) {
+    throw std::invalid_argument("joint_position gain must be > 0, got " + std::to_string(gain));
+  }
+  requirePositive(max_deceleration_, model.nv(), "joint_position max deceleration");
+  for (int i = 0; i < model.nv(); ++i) {
+    if (std::isfinite(q_min_[i]) && std::isfinite(q_max_[i]) && q_min_[i] >= q_max_[i]) {
+      throw std::invalid_argument("joint_position margin " + std::to_string(margin) +
+                                  " leaves no range for " + model.joints()[i].name);
+    }
+  }
+}
+
+void JointPositionLimit::update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd>,
+                                Eigen::Ref<Eigen::VectorXd>, Eigen::Ref<Eigen::VectorXd>,
+                                BoundSet& bounds) {
+  const double dt = context.dt;
+  const double denominator = dt + 0.5 * gain_ * dt * dt;
+  const Eigen::VectorXd& q = context.q();
+  const Eigen::VectorXd& qd = context.qd();
+  for (int i = 0; i < q.size(); ++i) {
+    const double q_next_without_qdd = q[i] + dt * qd[i];
+    // Infinite limits (continuous joints) give infinite bounds, as they should.
+    double upper = (-qd[i] - gain_ * (q_next_without_qdd - q_max_[i])) / denominator;
+    double lower = (-qd[i] - gain_ * (q_next_without_qdd - q_min_[i])) / denominator;
+    upper = std::max(upper, -max_deceleration_[i]);
+    lower = std::min(lower, max_deceleration_[i]);
+    bounds.tighten(i, lower, upper, &bound_names_[i]);
+  }
+}
+
+JointVelocityLimit::JointVelocityLimit(const model::Model& model,
+                                       const Eigen::VectorXd& velocity_limits,
+                                       const Eigen::VectorXd& max_deceleration)
+    : Constraint("joint_velocity"),
+      velocity_limits_(velocity_limits),
+      max_deceleration_(max_deceleration),
+      bound_names_(jointRowNames(model, "joint_velocity")) {
+  requirePositive(velocity_limits_, model.nv(), "joint_velocity limits");
+  requirePositive(max_deceleration_, model.nv(), "joint_velocity max deceleration");
+}
+
+void JointVelocityLimit::update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd>,
+                                Eigen::Ref<Eigen::VectorXd>, Eigen::Ref<Eigen::VectorXd>,
+                                BoundSet& bounds) {
+  const Eigen::VectorXd& qd = context.qd();
+  for (int i = 0; i < qd.size(); ++i) {
+    const double upper =
+        std::max((velocity_limits_[i] - qd[i]) / context.dt, -max_deceleration_[i]);
+    const double lower =
+        std::min((-velocity_limits_[i] - qd[i]) / context.dt, max_deceleration_[i]);
+    bounds.tighten(i, lower, upper, &bound_names_[i]);
+  }
+}
+
+JointAccelerationLimit::JointAccelerationLimit(const model::Model& model,
+                                               const Eigen::VectorXd& limits)
+    : Constraint("joint_acceleration"),
+      limits_(limits),
+      bound_names_(jointRowNames(model, "joint_acceleration")) {
+  requirePositive(limits_, model.nv(), "joint_acceleration limits");
+}
+
+void JointAccelerationLimit::update(const ControlContext&, Eigen::Ref<Eigen::MatrixXd>,
+                                    Eigen::Ref<Eigen::VectorXd>, Eigen::Ref<Eigen::VectorXd>,
+                                    BoundSet& bounds) {
+  for (int i = 0; i < limits_.size(); ++i) {
+    bounds.tighten(i, -limits_[i], limits_[i], &bound_names_[i]);
+  }
+}
+
+// --- torque ----------------------------------------------------------------------------------
+TorqueLimit::TorqueLimit(const model::Model& model, const Eigen::VectorXd& torque_limits)
+    : Constraint("torque"), torque_limits_(torque_limits) {
+  requirePositive(torque_limits_, model.nv(), "torque limits");
+  row_names_ = jointRowNames(model, "torque");
+}
+
+namespace {
+// Rows of tau = [M, -Jc^T G] x + h.
+void writeTorqueRows(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A) {
+  const int nv = context.nv();
+  A.leftCols(nv) = context.data->mass_matrix;
+  if (context.numLambda() > 0) A.rightCols(context.numLambda()) = -context.contact_torque_map;
+}
+}  // namespace
+
+void TorqueLimit::update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
+                         Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper,
+                         BoundSet&) {
+  writeTorqueRows(context, A);
+  lower = -torque_limits_ - context.data->bias;
+  upper = torque_limits_ - context.data->bias;
+}
+
+TorqueRateLimit::TorqueRateLimit(const model::Model& model, const Eigen::VectorXd& rate_limits)
+    : Constraint("torque_rate"), rate_limits_(rate_limits) {
+  requirePositive(rate_limits_, model.nv(), "torque_rate limits");
+  row_names_ = jointRowNames(model, "torque_rate");
+  setRelaxable(true);
+}
+
+void TorqueRateLimit::update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
+                             Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper,
+                             BoundSet&) {
+  if (!context.has_tau_previous) return;  // rows stay inactive
+  writeTorqueRows(context, A);
+  lower = context.tau_previous - context.dt * rate_limits_ - context.data->bias;
+  upper = context.tau_previous + context.dt * rate_limits_ - context.data->bias;
+}
+
+// --- collision -------------------------------------------------------------------------------
+collision::DistanceResult obstacleDistance(const collision::Capsule& capsule,
+                                           const Obstacle& obstacle, double influence) {
+  switch (obstacle.kind) {
+    case Obstacle::Kind::kSphere:
+      return collision::distance(capsule, obstacle.sphere, influence);
+    case Obstacle::Kind::kCapsule:
+      return collision::distance(capsule, obstacle.capsule, influence);
+    case Obstacle::Kind::kBox:
+      return collision::distance(capsule, obstacle.box, influence);
+    case Obstacle::Kind::kHalfSpace:
+      return collision::distance(capsule, obstacle.half_space, influence);
+  }
+  return {};
+}
+
+CollisionAvoidance::CollisionAvoidance(
+    const model::Model& model, std::vector<RobotCapsule> capsules, std::vector<Obstacle> obstacles,
+    CollisionGains gains, const std::vector<std::pair<std::string, std::string>>& ignored_pairs)
+    : Constraint("collision"),
+      capsules_(std::move(capsules)),
+      obstacles_(std::move(obstacles)),
+      gains_(gains),
+      frame_jacobian_(6, model.nv()) {
+  if (!(gains_.influence > gains_.safety) || gains_.safety < 0.0 ||
+      !std::isfinite(gains_.influence)) {
+    throw std::invalid_argument("collision: need 0 <= safety < influence (finite), got safety " +
+                                std::to_string(gains_.safety) + ", influence " +
+                                std::to_string(gains_.influence));
+  }
+  if (!(gains_.gain_distance > 0.0) || !(gains_.gain_velocity > 0.0)) {
+    throw std::invalid_argument("collision: gains must be > 0");
+  }
+  for (const RobotCapsule& capsule : capsules_) {
+    if (capsule.frame < 0 || capsule.frame >= static_cast<int>(model.frames().size())) {
+      throw std::invalid_argument("collision capsule '" + capsule.name + "': bad frame index");
+    }
+    collision::validate(collision::Capsule{capsule.a, capsule.b, capsule.radius},
+                        "collision capsule '" + capsule.name + "'");
+  }
+  for (const Obstacle& obstacle : obstacles_) {
+    const std::string what = "obstacle '" + obstacle.name + "'";
+    switch (obstacle.kind) {
+      case Obstacle::Kind::kSphere:
+        collision::validate(obstacle.sphere, what);
+        break;
+      case Obstacle::Kind::kCapsule:
+        collision::validate(obstacle.capsule, what);
+        break;
+      case Obstacle::Kind::kBox:
+        collision::validate(obstacle.box, what);
+        break;
+      case Obstacle::Kind::kHalfSpace:
+        collision::validate(obstacle.half_space, what);
+        break;
+    }
+  }
+  auto ignored = [&](const std::string& capsule, const std::string& obstacle) {
+    for (const auto& pair : ignored_pairs) {
+      if (pair.first == capsule && pair.second == obstacle) return true;
+    }
+    return false;
+  };
+  for (int c = 0; c < static_cast<int>(capsules_.size()); ++c) {
+    for (int o = 0; o < static_cast<int>(obstacles_.size()); ++o) {
+      if (ignored(capsules_[c].name, obstacles_[o].name)) continue;
+      pairs_.push_back({c, o});
+      row_names_.push_back("collision[" + capsules_[c].name + "-" + obstacles_[o].name + "]");
+    }
+  }
+}
+
+bool CollisionAvoidance::setObstaclePose(const std::string& name, const Eigen::Isometry3d& pose) {
+  for (Obstacle& obstacle : obstacles_) {
+    if (obstacle.name != name) continue;
+    switch (obstacle.kind) {
+      case Obstacle::Kind::kSphere:
+        obstacle.sphere.center = pose.translation();
+        break;
+      case Obstacle::Kind::kBox:
+        obstacle.box.pose = pose;
+        break;
+      case Obstacle::Kind::kCapsule: {
+        const Eigen::Vector3d half = 0.5 * (obstacle.capsule.b - obstacle.capsule.a);
+        const double half_length = half.norm();
+        const Eigen::Vector3d axis = pose.linear() * Eigen::Vector3d::UnitZ();
+        obstacle.capsule.a = pose.translation() - half_length * axis;
+        obstacle.capsule.b = pose.translation() + half_length * axis;
+        break;
+      }
+      case Obstacle::Kind::kHalfSpace: {
+        obstacle.half_space.normal = pose.linear() * Eigen::Vector3d::UnitZ();
+        obstacle.half_space.offset = obstacle.half_space.normal.dot(pose.translation());
+        break;
+      }
+    }
+    return true;
+  }
+  return false;
+}
+
+collision::Capsule CollisionAvoidance::worldCapsule(const model::Model& model,
+                                                    const model::Data& data, int index) const {
+  const RobotCapsule& capsule = capsules_[index];
+  const Eigen::Isometry3d pose = model::framePose(model, data, capsule.frame);
+  return {pose * capsule.a, pose * capsule.b, capsule.radius};
+}
+
+void CollisionAvoidance::update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
+                                Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd>,
+                                BoundSet&) {
+  const model::Model& model = *context.model;
+  const model::Data& data = *context.data;
+  const int nv = context.nv();
+  minimum_distance_ = kInfinity;
+  int last_capsule = -1;
+  collision::Capsule world;
+  Eigen::Isometry3d frame_pose;
+  model::Vector6d frame_velocity, frame_bias;
+  for (int row = 0; row < static_cast<int>(pairs_.size()); ++row) {
+    const Pair& pair = pairs_[row];
+    if (pair.capsule != last_capsule) {  // pairs are grouped by capsule
+      last_capsule = pair.capsule;
+      const RobotCapsule& capsule = capsules_[pair.capsule];
+      frame_pose = model::framePose(model, data, capsule.frame);
+      world = {frame_pose * capsule.a, frame_pose * capsule.b, capsule.radius};
+      frame_velocity.setZero();  // computed lazily below, only for pairs within influence
+      frame_bias.setConstant(std::nan(""));
+    }
+    const collision::DistanceResult result =
+        obstacleDistance(world, obstacles_[pair.obstacle], gains_.influence);
+    if (!result.within_influence) continue;
+    minimum_distance_ = std::min(minimum_distance_, result.distance);
+    if (std::isnan(frame_bias[0])) {
+      model::frameJacobian(model, data, capsules_[pair.capsule].frame, frame_jacobian_);
+      frame_velocity = frame_jacobian_ * data.qd;
+      frame_bias = model::frameJdotQd(model, data, capsules_[pair.capsule].frame);
+    }
+    // Point p on the link: v_p = v_o + w x r, so n^T v_p = n^T v_o + (r x n)^T w.
+    const Eigen::Vector3d& n = result.normal;
+    const Eigen::Vector3d r = result.robot_point - frame_pose.translation();
+    const Eigen::Vector3d r_cross_n = r.cross(n);
+    A.row(row).head(nv) = n.transpose() * frame_jacobian_.topRows<3>() +
+                          r_cross_n.transpose() * frame_jacobian_.bottomRows<3>();
+    const Eigen::Vector3d w = frame_velocity.tail<3>();
+    const double normal_bias = n.dot(frame_bias.head<3>()) + r_cross_n.dot(frame_bias.tail<3>()) +
+                               n.dot(w.cross(w.cross(r)));
+    const double distance_rate = A.row(row).head(nv).dot(data.qd);
+    lower[row] = -normal_bias - gains_.gain_velocity * distance_rate -
+                 gains_.gain_distance * (result.distance - gains_.safety);
+  }
+}
+
+// --- contacts --------------------------------------------------------------------------------
+ContactConstraint::ContactConstraint(const model::Model& model, std::vector<ContactPoint> points)
+    : Constraint("contact"), points_(std::move(points)) {
+  for (const ContactPoint& point : points_) {
+    if (point.frame < 0 || point.frame >= static_cast<int>(model.frames().size())) {
+      throw std::invalid_argument("contact '" + point.name + "': bad frame index");
+    }
+    frictionConeGenerators(point.normal, point.friction);  // validates
+    if (!(point.max_normal_force > 0.0)) {
+      throw std::invalid_argument("contact '" + point.name + "': max_normal_force must be > 0");
+    }
+    for (const char* axis : {"x", "y", "z"}) {
+      row_names_.push_back("contact[" + point.name + "]." + axis);
+    }
+    row_names_.push_back("contact_force[" + point.name + "]");
+    bound_names_.push_back("friction_cone[" + point.name + "]");
+  }
+}
+
+void ContactConstraint::update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
+                               Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper,
+                               BoundSet& bounds) {
+  const int nv = context.nv();
+  for (const EstablishedContact& contact : context.contacts) {
+    int index = -1;
+    for (int i = 0; i < static_cast<int>(points_.size()); ++i) {
+      if (points_[i].name == contact.point->name) index = i;
+    }
+    if (index < 0) continue;  // not one of ours
+    const int row = 4 * index;
+    A.block(row, 0, 3, nv) = contact.jacobian;
+    lower.segment<3>(row) = -contact.jdot_qd;
+    upper.segment<3>(row) = -contact.jdot_qd;
+    A.row(row + 3).segment(nv + contact.lambda_offset, kGeneratorsPerContact).setOnes();
+    upper[row + 3] = contact.point->max_normal_force;
+    for (int g = 0; g < kGeneratorsPerContact; ++g) {
+      bounds.tighten(nv + contact.lambda_offset + g, 0.0, kInfinity, &bound_names_[index]);
+    }
+  }
+}
+
+}  // namespace jolt::control

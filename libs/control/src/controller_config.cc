@@ -1,0 +1,301 @@
+#include "jolt/control/controller_config.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "jolt/control/constraints.h"
+#include "jolt/control/tasks.h"
+
+namespace jolt::control {
+namespace {
+
+Eigen::VectorXd toEigen(const std::vector<double>& v) {
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+// A scalar or a list of `size` numbers (each >= 0).
+Eigen::VectorXd scalarOrVector(const config::Node& node, const std::string& key, int size,
+                               std::optional<double> fallback = std::nullopt) {
+  const config::Node child = node[key];
+  if (!child.isDefined()) {
+    if (!fallback) node.fail("missing required key '" + key + "'");
+    return Eigen::VectorXd::Constant(size, *fallback);
+  }
+  Eigen::VectorXd values;
+  if (child.isSequence()) {
+    values = toEigen(node.getVector(key, size));
+  } else {
+    values = Eigen::VectorXd::Constant(size, child.as<double>());
+  }
+  for (int i = 0; i < size; ++i) {
+    if (!std::isfinite(values[i]) || values[i] < 0.0) {
+      child.fail("expected finite values >= 0, got " + std::to_string(values[i]));
+    }
+  }
+  return values;
+}
+
+int frameOf(const model::Model& model, const config::Node& node, const std::string& key) {
+  const std::string name = node.get<std::string>(key);
+  try {
+    return model.frameId(name);
+  } catch (const std::out_of_range& error) {
+    node[key].fail(std::string("unknown frame: ") + error.what());
+  }
+}
+
+Eigen::Vector3d vector3(const config::Node& node, const std::string& key) {
+  const std::vector<double> v = node.getVector(key, 3);
+  return {v[0], v[1], v[2]};
+}
+
+Eigen::Isometry3d poseOf(const config::Node& node) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = vector3(node, "position");
+  if (node.has("orientation")) {
+    const std::vector<double> q = node.getVector("orientation", 4);
+    const Eigen::Quaterniond rotation(q[0], q[1], q[2], q[3]);
+    if (!(rotation.norm() > 1e-6)) node["orientation"].fail("zero quaternion");
+    pose.linear() = rotation.normalized().toRotationMatrix();
+  }
+  return pose;
+}
+
+void addTasks(const model::Model& model, const config::Node& tasks, QpController& controller) {
+  if (!tasks.isMap()) tasks.fail("expected a map of task name -> settings");
+  const int nv = model.nv();
+  for (const std::string& name : tasks.keys()) {
+    const config::Node node = tasks[name];
+    const std::string type = node.getChoice(
+        "type", {"ee_pose", "ee_velocity", "posture", "joint_regularisation", "contact_force"});
+    std::unique_ptr<Task> task;
+    if (type == "ee_pose") {
+      node.checkKeys({"type", "frame", "stiffness", "damping", "weight", "selection"});
+      auto pose = std::make_unique<EndEffectorPoseTask>(name, model, frameOf(model, node, "frame"));
+      const Eigen::VectorXd stiffness = scalarOrVector(node, "stiffness", 6, 100.0);
+      // Default damping: critical, 2 sqrt(K).
+      const Eigen::VectorXd damping = node.has("damping")
+                                          ? scalarOrVector(node, "damping", 6)
+                                          : Eigen::VectorXd(2.0 * stiffness.cwiseSqrt());
+      pose->setGains(stiffness, damping);
+      task = std::move(pose);
+      task->setWeights(scalarOrVector(node, "weight", 6, 1.0));
+      if (node.has("selection")) task->setSelection(toEigen(node.getVector("selection", 6)));
+    } else if (type == "ee_velocity") {
+      node.checkKeys({"type", "frame", "damping", "weight", "selection"});
+      auto velocity =
+          std::make_unique<EndEffectorVelocityTask>(name, model, frameOf(model, node, "frame"));
+      velocity->setGain(scalarOrVector(node, "damping", 3, 20.0));
+      task = std::move(velocity);
+      task->setWeights(scalarOrVector(node, "weight", 3, 0.0));
+      if (node.has("selection")) task->setSelection(toEigen(node.getVector("selection", 3)));
+    } else if (type == "posture") {
+      node.checkKeys({"type", "stiffness", "damping", "weight", "target"});
+      auto posture = std::make_unique<PostureTask>(name, model);
+      const Eigen::VectorXd stiffness = scalarOrVector(node, "stiffness", nv, 10.0);
+      const Eigen::VectorXd damping = node.has("damping")
+                                          ? scalarOrVector(node, "damping", nv, 0.0)
+                                          : Eigen::VectorXd(2.0 * stiffness.cwiseSqrt());
+      posture->setGains(stiffness, damping);
+      if (node.has("target")) posture->setReference(toEigen(node.getVector("target", nv)));
+      task = std::move(posture);
+      task->setWeights(scalarOrVector(node, "weight", nv, 1.0));
+    } else if (type == "joint_regularisation") {
+      node.checkKeys({"type", "weight", "damping"});
+      task = std::make_unique<JointRegularisationTask>(name, model,
+                                                       node.getInRange("damping", 0, 1e6, 0.0));
+      task->setWeights(scalarOrVector(node, "weight", nv, 1e-3));
+    } else {  // contact_force
+      node.checkKeys({"type", "contact", "weight", "target"});
+      auto force =
+          std::make_unique<ContactForceTask>(name, model, node.get<std::string>("contact"));
+      if (node.has("target")) force->setTarget(vector3(node, "target"));
+      task = std::move(force);
+      task->setWeights(scalarOrVector(node, "weight", 3, 1e-3));
+    }
+    controller.addTask(std::move(task));
+  }
+}
+
+std::vector<RobotCapsule> capsulesFrom(const model::Model& model, const config::Node& list) {
+  if (!list.isSequence()) list.fail("expected a list of capsules");
+  std::vector<RobotCapsule> capsules;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const config::Node node = list[i];
+    node.checkKeys({"name", "frame", "a", "b", "radius"});
+    RobotCapsule capsule;
+    capsule.frame = frameOf(model, node, "frame");
+    capsule.name = node.get<std::string>("name", node.get<std::string>("frame"));
+    capsule.a = vector3(node, "a");
+    capsule.b = vector3(node, "b");
+    capsule.radius = node.getInRange("radius", 0.0, 1.0);
+    capsules.push_back(capsule);
+  }
+  return capsules;
+}
+
+std::vector<Obstacle> obstaclesFrom(const config::Node& list) {
+  if (!list.isSequence()) list.fail("expected a list of obstacles");
+  std::vector<Obstacle> obstacles;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const config::Node node = list[i];
+    Obstacle obstacle;
+    obstacle.name = node.get<std::string>("name");
+    const std::string type = node.getChoice("type", {"sphere", "capsule", "box", "half_space"});
+    if (type == "sphere") {
+      node.checkKeys({"name", "type", "center", "radius"});
+      obstacle.kind = Obstacle::Kind::kSphere;
+      obstacle.sphere = {vector3(node, "center"), node.getInRange("radius", 0.0, 100.0)};
+    } else if (type == "capsule") {
+      node.checkKeys({"name", "type", "a", "b", "radius"});
+      obstacle.kind = Obstacle::Kind::kCapsule;
+      obstacle.capsule = {vector3(node, "a"), vector3(node, "b"),
+                          node.getInRange("radius", 0.0, 100.0)};
+    } else if (type == "box") {
+      node.checkKeys({"name", "type", "position", "orientation", "half_extents"});
+      obstacle.kind = Obstacle::Kind::kBox;
+      obstacle.box.pose = poseOf(node);
+      obstacle.box.half_extents = vector3(node, "half_extents");
+    } else {
+      node.checkKeys({"name", "type", "normal", "offset"});
+      obstacle.kind = Obstacle::Kind::kHalfSpace;
+      obstacle.half_space.normal = vector3(node, "normal");
+      if (!(obstacle.half_space.normal.norm() > 1e-9)) node["normal"].fail("zero normal");
+      obstacle.half_space.normal.normalize();
+      obstacle.half_space.offset = node.get<double>("offset", 0.0);
+    }
+    obstacles.push_back(obstacle);
+  }
+  return obstacles;
+}
+
+void addConstraints(const model::Model& model, const config::Node& constraints,
+                    QpController& controller) {
+  constraints.checkKeys({"joint_position", "joint_velocity", "joint_acceleration", "torque",
+                         "torque_rate", "collision", "contact"});
+  const int nv = model.nv();
+  // Acceleration limits are not in the URDF; the position and velocity limits brake with them.
+  Eigen::VectorXd acceleration_limits = Eigen::VectorXd::Constant(nv, 10.0);
+  const config::Node acceleration = constraints["joint_acceleration"];
+  if (acceleration.isDefined()) {
+    acceleration.checkKeys({"limits", "scale", "enabled"});
+    acceleration_limits = scalarOrVector(acceleration, "limits", nv) *
+                          acceleration.getInRange("scale", 0.01, 1.0, 1.0);
+  }
+  auto enabled = [](const config::Node& node) { return node.get<bool>("enabled", true); };
+  auto add = [&](const config::Node& node, std::unique_ptr<Constraint> constraint) {
+    constraint->setEnabled(enabled(node));
+    if (node.has("relaxable")) constraint->setRelaxable(node.get<bool>("relaxable"));
+    controller.addConstraint(std::move(constraint));
+  };
+  for (const std::string& name : constraints.keys()) {
+    const config::Node node = constraints[name];
+    try {
+      if (name == "joint_position") {
+        node.checkKeys({"margin", "gain", "enabled"});
+        add(node, std::make_unique<JointPositionLimit>(model, node.getInRange("margin", 0, 1, 0.05),
+                                                       node.getInRange("gain", 1e-3, 1e4, 5.0),
+                                                       acceleration_limits));
+      } else if (name == "joint_velocity") {
+        node.checkKeys({"scale", "limits", "enabled"});
+        const Eigen::VectorXd limits =
+            node.has("limits") ? scalarOrVector(node, "limits", nv) : model.velocityLimits();
+        add(node,
+            std::make_unique<JointVelocityLimit>(
+                model, limits * node.getInRange("scale", 0.01, 1.0, 0.9), acceleration_limits));
+      } else if (name == "joint_acceleration") {
+        add(node, std::make_unique<JointAccelerationLimit>(model, acceleration_limits));
+      } else if (name == "torque") {
+        node.checkKeys({"scale", "enabled"});
+        add(node, std::make_unique<TorqueLimit>(
+                      model, model.effortLimits() * node.getInRange("scale", 0.01, 1.0, 0.95)));
+      } else if (name == "torque_rate") {
+        node.checkKeys({"rate", "relaxable", "enabled"});
+        add(node, std::make_unique<TorqueRateLimit>(model, scalarOrVector(node, "rate", nv, 1000)));
+      } else if (name == "collision") {
+        node.checkKeys({"influence", "safety", "gain_distance", "gain_velocity", "capsules",
+                        "obstacles", "ignore", "enabled"});
+        CollisionGains gains;
+        gains.influence = node.getInRange("influence", 1e-3, 10.0, gains.influence);
+        gains.safety = node.getInRange("safety", 0.0, 10.0, gains.safety);
+        gains.gain_distance = node.getInRange("gain_distance", 1e-3, 1e6, gains.gain_distance);
+        gains.gain_velocity =
+            node.getInRange("gain_velocity", 1e-3, 1e6, 2.0 * std::sqrt(gains.gain_distance));
+        std::vector<std::pair<std::string, std::string>> ignored;
+        const config::Node ignore = node["ignore"];
+        for (size_t i = 0; ignore.isDefined() && i < ignore.size(); ++i) {
+          if (!ignore[i].isSequence() || ignore[i].size() != 2) {
+            ignore[i].fail("expected [capsule, obstacle]");
+          }
+          ignored.emplace_back(ignore[i][size_t{0}].as<std::string>(),
+                               ignore[i][size_t{1}].as<std::string>());
+        }
+        add(node,
+            std::make_unique<CollisionAvoidance>(model, capsulesFrom(model, node["capsules"]),
+                                                 obstaclesFrom(node["obstacles"]), gains, ignored));
+      } else if (name == "contact") {
+        node.checkKeys({"contacts", "enabled"});
+        std::vector<ContactPoint> points;
+        const config::Node list = node["contacts"];
+        if (!list.isSequence()) list.fail("expected a list of contacts");
+        for (size_t i = 0; i < list.size(); ++i) {
+          const config::Node entry = list[i];
+          entry.checkKeys({"name", "frame", "normal", "friction", "max_normal_force"});
+          ContactPoint point;
+          point.name = entry.get<std::string>("name");
+          point.frame = frameOf(model, entry, "frame");
+          point.normal = vector3(entry, "normal");
+          if (!(point.normal.norm() > 1e-9)) entry["normal"].fail("zero normal");
+          point.normal.normalize();
+          point.friction = entry.getInRange("friction", 1e-3, 10.0, 0.5);
+          point.max_normal_force = entry.getInRange("max_normal_force", 1e-3, 1e6, 100.0);
+          points.push_back(point);
+        }
+        controller.setContactPoints(points);
+        add(node, std::make_unique<ContactConstraint>(model, points));
+      }
+    } catch (const std::invalid_argument& error) {
+      node.fail(error.what());
+    }
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<QpController> buildQpController(const model::Model& model, const config::Node& qp,
+                                                const JointHoldGains& fallback_gains) {
+  qp.checkKeys({"period_s", "force_regularisation", "warm_start", "tasks", "constraints",
+                "sequencer_limits", "max_iterations"});
+  QpControllerOptions options;
+  options.dt = qp.getInRange("period_s", 1e-5, 1.0, 0.001);
+  options.force_regularisation = qp.getInRange("force_regularisation", 1e-12, 1.0, 1e-6);
+  options.warm_start = qp.get<bool>("warm_start", true);
+  options.solver.max_iterations = static_cast<int>(qp.getInRange("max_iterations", 0, 1e6, 0));
+  options.fallback_gains = fallback_gains;
+  auto controller = std::make_unique<QpController>(model, options);
+  const config::Node tasks = qp["tasks"];
+  if (!tasks.isDefined()) qp.fail("missing required key 'tasks'");
+  try {
+    addTasks(model, tasks, *controller);
+  } catch (const std::invalid_argument& error) {
+    tasks.fail(error.what());
+  }
+  const config::Node constraints = qp["constraints"];
+  if (constraints.isDefined()) addConstraints(model, constraints, *controller);
+  return controller;
+}
+
+SequencerLimits sequencerLimitsFromConfig(const config::Node& qp) {
+  SequencerLimits limits;
+  const config::Node node = qp["sequencer_limits"];
+  if (!node.isDefined()) return limits;
+  node.checkKeys({"max_linear_speed", "max_angular_speed", "max_joint_speed", "min_duration"});
+  limits.max_linear_speed = node.getInRange("max_linear_speed", 1e-3, 10, limits.max_linear_speed);
+  limits.max_angular_speed =
+      node.getInRange("max_angular_speed", 1e-3, 20, limits.max_angular_speed);
+  limits.max_joint_speed = node.getInRange("max_joint_speed", 1e-3, 20, limits.max_joint_speed);
+  limits.min_duration = node.getInRange("min_duration", 0.0, 100, limits.min_duration);
+  return limits;
+}
+
+}  // namespace jolt::control

@@ -1,0 +1,282 @@
+#include "jolt/control/sequencer.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "jolt/control/tasks.h"
+
+namespace jolt::control {
+namespace {
+
+bool isSet(double value) { return !std::isnan(value); }
+
+Eigen::Quaterniond quaternionFrom(const std::vector<double>& v, size_t offset,
+                                  const config::Node& where) {
+  const Eigen::Quaterniond q(v[offset], v[offset + 1], v[offset + 2], v[offset + 3]);
+  if (!(q.norm() > 1e-6)) where.fail("quaternion (w, x, y, z) has zero norm");
+  return q.normalized();
+}
+
+}  // namespace
+
+Sequencer::Sequencer(std::vector<Phase> phases, const QpController& controller,
+                     SequencerLimits limits)
+    : phases_(std::move(phases)), limits_(limits), data_(controller.model()) {
+  auto& mutable_controller = const_cast<QpController&>(controller);  // lookups only
+  for (const Phase& phase : phases_) {
+    const std::string where = "phase '" + phase.name + "'";
+    for (const PhaseTaskSetting& setting : phase.tasks) {
+      Task* task = mutable_controller.task(setting.task);
+      if (!task) throw std::invalid_argument(where + ": unknown task '" + setting.task + "'");
+      const bool is_pose = dynamic_cast<EndEffectorPoseTask*>(task) != nullptr;
+      const bool is_posture = dynamic_cast<PostureTask*>(task) != nullptr;
+      const bool is_velocity = dynamic_cast<EndEffectorVelocityTask*>(task) != nullptr;
+      const bool is_force = dynamic_cast<ContactForceTask*>(task) != nullptr;
+      if ((setting.position && !is_pose) || (setting.posture && !is_posture) ||
+          (setting.velocity && !is_velocity) || (setting.force && !is_force)) {
+        throw std::invalid_argument(where + ": the target given for task '" + setting.task +
+                                    "' does not fit its kind");
+      }
+      if (setting.posture && setting.posture->size() != controller.model().nv()) {
+        throw std::invalid_argument(where + ": posture target of task '" + setting.task +
+                                    "' needs " + std::to_string(controller.model().nv()) +
+                                    " values");
+      }
+    }
+    for (const std::string& contact : phase.contacts) {
+      bool known = false;
+      for (const ContactPoint& point : controller.contactPoints()) known |= point.name == contact;
+      if (!known) throw std::invalid_argument(where + ": unknown contact '" + contact + "'");
+    }
+    const bool uses_pose_errors =
+        isSet(phase.until.position_error_below) || isSet(phase.until.orientation_error_below_deg);
+    if (uses_pose_errors &&
+        !dynamic_cast<EndEffectorPoseTask*>(mutable_controller.task(phase.until.pose_task))) {
+      throw std::invalid_argument(where + ": completion criteria need the pose task '" +
+                                  phase.until.pose_task + "'");
+    }
+  }
+}
+
+Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController& controller,
+                                SequencerLimits limits) {
+  if (!sequence.isSequence()) sequence.fail("expected a list of phases");
+  std::vector<Phase> phases;
+  for (size_t p = 0; p < sequence.size(); ++p) {
+    const config::Node node = sequence[p];
+    node.checkKeys({"name", "tasks", "contacts", "until", "on_timeout"});
+    Phase phase;
+    phase.name = node.get<std::string>("name");
+    const config::Node tasks = node["tasks"];
+    if (tasks.isDefined()) {
+      if (!tasks.isMap()) tasks.fail("expected a map of task name -> settings");
+      for (const std::string& name : tasks.keys()) {
+        const config::Node entry = tasks[name];
+        entry.checkKeys({"target", "weight", "duration_s"});
+        PhaseTaskSetting setting;
+        setting.task = name;
+        if (entry.has("weight")) setting.weight = entry.getInRange("weight", 0.0, 1e12);
+        setting.duration_s = entry.get<double>("duration_s", -1.0);
+        if (entry.has("duration_s") && !(setting.duration_s > 0.0)) {
+          entry["duration_s"].fail("duration_s must be > 0");
+        }
+        if (entry.has("target")) {
+          Task* task = const_cast<QpController&>(controller).task(name);
+          if (!task) entry.fail("unknown task '" + name + "'");
+          const std::vector<double> target = entry.getVector("target");
+          for (size_t i = 0; i < target.size(); ++i) {
+            if (!std::isfinite(target[i])) entry["target"][i].fail("target is not finite");
+          }
+          if (dynamic_cast<EndEffectorPoseTask*>(task)) {
+            if (target.size() != 7 && target.size() != 3) {
+              entry["target"].fail("pose target needs [x, y, z] or [x, y, z, qw, qx, qy, qz]");
+            }
+            setting.position = Eigen::Vector3d(target[0], target[1], target[2]);
+            if (target.size() == 7)
+              setting.orientation = quaternionFrom(target, 3, entry["target"]);
+          } else if (dynamic_cast<PostureTask*>(task)) {
+            if (static_cast<int>(target.size()) != controller.model().nv()) {
+              entry["target"].fail("posture target needs " +
+                                   std::to_string(controller.model().nv()) + " values");
+            }
+            setting.posture = Eigen::Map<const Eigen::VectorXd>(target.data(), target.size());
+          } else if (dynamic_cast<EndEffectorVelocityTask*>(task)) {
+            if (target.size() != 3) entry["target"].fail("velocity target needs [vx, vy, vz]");
+            setting.velocity = Eigen::Vector3d(target[0], target[1], target[2]);
+          } else if (dynamic_cast<ContactForceTask*>(task)) {
+            if (target.size() != 3) entry["target"].fail("force target needs [fx, fy, fz]");
+            setting.force = Eigen::Vector3d(target[0], target[1], target[2]);
+          } else {
+            entry["target"].fail("task '" + name + "' takes no target");
+          }
+        }
+        phase.tasks.push_back(setting);
+      }
+    }
+    if (node.has("contacts")) phase.contacts = node.getStrings("contacts");
+    const config::Node until = node["until"];
+    if (until.isDefined()) {
+      until.checkKeys({"ee_position_error_below", "ee_orientation_error_below_deg", "settle_s",
+                       "timeout_s", "elapsed_s", "pose_task"});
+      CompletionCriteria& c = phase.until;
+      c.pose_task = until.get<std::string>("pose_task", "ee_pose");
+      if (until.has("ee_position_error_below")) {
+        c.position_error_below = until.getInRange("ee_position_error_below", 0.0, 10.0);
+      }
+      if (until.has("ee_orientation_error_below_deg")) {
+        c.orientation_error_below_deg = until.getInRange("ee_orientation_error_below_deg", 0, 180);
+      }
+      if (until.has("elapsed_s")) c.elapsed_s = until.getInRange("elapsed_s", 0.0, 1e9);
+      c.settle_s = until.getInRange("settle_s", 0.0, 1e9, 0.0);
+      c.timeout_s = until.getInRange("timeout_s", 0.0, 1e9, c.timeout_s);
+    } else {
+      phase.until.pose_task = "ee_pose";
+    }
+    const std::string on_timeout = node.getChoice("on_timeout", {"next", "stay", "fail"}, "next");
+    phase.on_timeout = on_timeout == "next"   ? Phase::OnTimeout::kNext
+                       : on_timeout == "stay" ? Phase::OnTimeout::kStay
+                                              : Phase::OnTimeout::kFail;
+    phases.push_back(std::move(phase));
+  }
+  try {
+    return Sequencer(std::move(phases), controller, limits);
+  } catch (const std::invalid_argument& error) {
+    sequence.fail(error.what());
+  }
+}
+
+const std::string& Sequencer::phaseName() const {
+  if (failed_) return failed_name_;
+  static const std::string kIdle = "idle";
+  if (index_ < 0) return kIdle;
+  if (finished()) return done_name_;
+  return phases_[index_].name;
+}
+
+void Sequencer::enter(int index, double time, const Eigen::Ref<const Eigen::VectorXd>& q,
+                      QpController& controller) {
+  index_ = index;
+  phase_start_ = time;
+  criteria_since_ = -1.0;
+  if (finished()) return;  // the last references stay
+  const Phase& phase = phases_[index_];
+  history_.emplace_back(phase.name, time);
+  controller.setEstablishedContacts(phase.contacts);
+  pose_trajectories_.assign(phase.tasks.size(), std::nullopt);
+  joint_trajectories_.assign(phase.tasks.size(), std::nullopt);
+  model::forwardKinematics(controller.model(), data_, q);
+  for (size_t i = 0; i < phase.tasks.size(); ++i) {
+    const PhaseTaskSetting& setting = phase.tasks[i];
+    Task* task = controller.task(setting.task);
+    if (setting.weight) task->setWeight(*setting.weight);
+    if (setting.position) {
+      auto* pose_task = static_cast<EndEffectorPoseTask*>(task);
+      const Eigen::Isometry3d start =
+          model::framePose(controller.model(), data_, pose_task->frame());
+      const Eigen::Quaterniond start_rotation(start.linear());
+      const Eigen::Quaterniond goal_rotation = setting.orientation.value_or(start_rotation);
+      const double duration =
+          setting.duration_s > 0.0
+              ? setting.duration_s
+              : PoseTrajectory::durationFor(start.translation(), start_rotation, *setting.position,
+                                            goal_rotation, limits_.max_linear_speed,
+                                            limits_.max_angular_speed, limits_.min_duration);
+      pose_trajectories_[i].emplace(start.translation(), start_rotation, *setting.position,
+                                    goal_rotation, duration);
+    }
+    if (setting.posture) {
+      const double largest_step = (*setting.posture - q).cwiseAbs().maxCoeff();
+      const double duration =
+          setting.duration_s > 0.0
+              ? setting.duration_s
+              : std::max(limits_.min_duration, 1.875 * largest_step / limits_.max_joint_speed);
+      joint_trajectories_[i].emplace(q, *setting.posture, duration);
+    }
+    if (setting.velocity) {
+      static_cast<EndEffectorVelocityTask*>(task)->setReference(*setting.velocity);
+    }
+    if (setting.force) static_cast<ContactForceTask*>(task)->setTarget(*setting.force);
+  }
+}
+
+bool Sequencer::complete(double time, const QpController& controller) {
+  const Phase& phase = phases_[index_];
+  const CompletionCriteria& until = phase.until;
+  const double elapsed = time - phase_start_;
+  bool holding = true;
+  bool any_criterion = false;
+  if (isSet(until.elapsed_s)) {
+    any_criterion = true;
+    holding = holding && elapsed >= until.elapsed_s;
+  }
+  if (isSet(until.position_error_below) || isSet(until.orientation_error_below_deg)) {
+    any_criterion = true;
+    // Judge against the goal, not the moving reference: the trajectory must have ended.
+    for (size_t i = 0; i < phase.tasks.size(); ++i) {
+      if (phase.tasks[i].task == until.pose_task && pose_trajectories_[i]) {
+        holding = holding && elapsed >= pose_trajectories_[i]->duration();
+      }
+    }
+    for (const auto& task : controller.tasks()) {
+      if (task->name() != until.pose_task) continue;
+      const auto* pose_task = static_cast<const EndEffectorPoseTask*>(task.get());
+      if (isSet(until.position_error_below)) {
+        holding = holding && pose_task->positionError() < until.position_error_below;
+      }
+      if (isSet(until.orientation_error_below_deg)) {
+        holding = holding && pose_task->orientationErrorDeg() < until.orientation_error_below_deg;
+      }
+    }
+  }
+  if (!any_criterion) holding = false;  // only the timeout ends such a phase
+  if (holding) {
+    if (criteria_since_ < 0.0) criteria_since_ = time;
+    if (time - criteria_since_ >= until.settle_s) return true;
+  } else {
+    criteria_since_ = -1.0;
+  }
+  return false;
+}
+
+void Sequencer::update(double time, const Eigen::Ref<const Eigen::VectorXd>& q,
+                       QpController& controller) {
+  if (index_ < 0) {
+    enter(0, time, q, controller);
+  } else if (!finished() && !failed_) {
+    if (complete(time, controller)) {
+      enter(index_ + 1, time, q, controller);
+    } else if (time - phase_start_ >= phases_[index_].until.timeout_s) {
+      switch (phases_[index_].on_timeout) {
+        case Phase::OnTimeout::kNext:
+          enter(index_ + 1, time, q, controller);
+          break;
+        case Phase::OnTimeout::kStay:
+          break;
+        case Phase::OnTimeout::kFail:
+          failed_ = true;
+          failed_name_ = "failed:" + phases_[index_].name;
+          break;
+      }
+    }
+  }
+  if (!finished()) applyReferences(time, controller);
+}
+
+void Sequencer::applyReferences(double time, QpController& controller) {
+  const Phase& phase = phases_[index_];
+  const double elapsed = time - phase_start_;
+  for (size_t i = 0; i < phase.tasks.size(); ++i) {
+    if (pose_trajectories_[i]) {
+      static_cast<EndEffectorPoseTask*>(controller.task(phase.tasks[i].task))
+          ->setReference(pose_trajectories_[i]->sample(elapsed));
+    }
+    if (joint_trajectories_[i]) {
+      joint_trajectories_[i]->sample(elapsed, &joint_position_, &joint_velocity_,
+                                     &joint_acceleration_);
+      static_cast<PostureTask*>(controller.task(phase.tasks[i].task))
+          ->setReference(joint_position_, joint_velocity_, joint_acceleration_);
+    }
+  }
+}
+
+}  // namespace jolt::control

@@ -1,0 +1,92 @@
+// bench_controller: one full QP controller cycle (model update + task/constraint build + solve +
+// torque) for the Panda with every constraint of configs/panda_reach.yaml (joint position,
+// velocity, acceleration, torque, torque rate, 29 collision pairs with the obstacle sphere in
+// influence). Prints median and p99 over states sampled along a reaching motion, warm-started
+// as in the running controller.
+//   build/bin/bench_controller [--cycles N] [--config configs/panda_reach.yaml]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "jolt/config/config.h"
+#include "jolt/control/constraints.h"
+#include "jolt/control/controller_config.h"
+#include "jolt/control/tasks.h"
+
+int main(int argc, char** argv) {
+  std::string config_path = std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml";
+  int cycles = 20000;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--cycles") == 0 && i + 1 < argc) {
+      cycles = std::stoi(argv[++i]);
+    } else if (std::strcmp(argv[i], "--config") == 0 && i + 1 < argc) {
+      config_path = argv[++i];
+    } else {
+      std::cerr << "usage: bench_controller [--cycles N] [--config file.yaml]\n";
+      return 2;
+    }
+  }
+  using namespace jolt;
+  const config::Node root = config::loadFile(config_path);
+  const config::Node section = root["controller"];
+  const model::Model model =
+      model::Model::fromUrdfFile(config::resolveAssetPath(section.get<std::string>("robot_urdf")));
+  control::JointHoldGains gains{Eigen::VectorXd::Zero(7), Eigen::VectorXd::Constant(7, 10.0)};
+  auto controller = control::buildQpController(model, section["qp"], gains);
+  auto* pose = controller->taskAs<control::EndEffectorPoseTask>("ee_pose");
+  auto* collision = controller->constraintAs<control::CollisionAvoidance>("collision");
+
+  // Closed loop on the model's own dynamics with a target moving through the obstacle sphere,
+  // so the collision rows are live and the active set changes during the timed cycles.
+  Eigen::VectorXd q(7), qd = Eigen::VectorXd::Zero(7), tau_previous;
+  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  model::Data plant(model);
+  control::PoseReference target;
+  target.orientation = Eigen::Quaterniond(0, 1, 0, 0);
+  std::vector<double> cycle_us, solve_us, build_us;
+  cycle_us.reserve(cycles);
+  int active_collision_cycles = 0, fallbacks = 0, max_iterations = 0;
+  const int warmup = 500;
+  for (int k = 0; k < cycles + warmup; ++k) {
+    // The target circles through the sphere at 0.5 Hz: the active set keeps changing.
+    const double phase = 2.0 * M_PI * 0.5 * k * 1e-3;
+    target.position << 0.45 + 0.1 * std::cos(phase), -0.1 + 0.25 * std::sin(phase), 0.45;
+    if (k > 0) pose->setReference(target);
+    const auto start = std::chrono::steady_clock::now();
+    const control::ControlResult& result = controller->compute(k * 1e-3, q, qd, tau_previous);
+    const double elapsed =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
+    if (k >= warmup) {
+      cycle_us.push_back(elapsed);
+      solve_us.push_back(result.solve_time_us);
+      build_us.push_back(result.build_time_us);
+      active_collision_cycles += collision->minimumDistance() < 0.15;
+      fallbacks += result.fallback_active;
+      max_iterations = std::max(max_iterations, result.iterations);
+    }
+    model::update(model, plant, q, qd);
+    const Eigen::VectorXd qdd = plant.mass_matrix.ldlt().solve(result.tau - plant.bias);
+    qd += 1e-3 * qdd;
+    q += 1e-3 * qd;
+    tau_previous = result.tau;
+  }
+  auto percentile = [](std::vector<double> v, double p) {
+    std::sort(v.begin(), v.end());
+    return v[static_cast<size_t>(p * (v.size() - 1))];
+  };
+  std::cout << "bench_controller: " << cycles << " cycles, " << controller->numRows()
+            << " constraint rows + " << controller->problem().numVariables()
+            << " bounded variables, collision pairs in influence in " << active_collision_cycles
+            << " cycles, max iterations " << max_iterations << ", fallbacks " << fallbacks
+            << "\n  full cycle  median " << percentile(cycle_us, 0.5) << " us, p99 "
+            << percentile(cycle_us, 0.99) << " us, max " << percentile(cycle_us, 1.0) << " us"
+            << "\n  build       median " << percentile(build_us, 0.5) << " us, p99 "
+            << percentile(build_us, 0.99) << " us"
+            << "\n  solve       median " << percentile(solve_us, 0.5) << " us, p99 "
+            << percentile(solve_us, 0.99) << " us" << std::endl;
+  return 0;
+}

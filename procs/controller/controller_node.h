@@ -1,0 +1,120 @@
+// The controller process logic: answers every ROBOT_STATE with one ROBOT_COMMAND and a
+// CONTROL_STATUS. Two laws: `joint_hold` (damped hold with gravity compensation) and `qp`
+// (the task-space QP of seed 000 section 2 with the scenario sequencer; docs/controller.md).
+// Tests drive it directly through onState() / onTargets() / onObjectPose() without a network.
+#pragma once
+
+#include <jolt_msgs/control_status_t.hpp>
+#include <jolt_msgs/object_pose_t.hpp>
+#include <jolt_msgs/robot_command_t.hpp>
+#include <jolt_msgs/robot_state_t.hpp>
+#include <jolt_msgs/task_targets_t.hpp>
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "jolt/config/config.h"
+#include "jolt/control/joint_hold.h"
+#include "jolt/control/qp_controller.h"
+#include "jolt/control/sequencer.h"
+#include "jolt/control/tasks.h"
+#include "jolt/lcmio/bus.h"
+#include "jolt/lcmio/heartbeat.h"
+#include "jolt/model/model.h"
+
+namespace jolt::controller {
+
+// The `controller:` section of a scenario config.
+struct ControllerConfig {
+  std::string robot_urdf;  // resolved path
+  std::string law;         // "joint_hold" | "qp"
+  control::JointHoldGains hold_gains;
+  double stale_state_ms = 20.0;      // real time: reject states older than this (0: off)
+  double cycle_budget_us = 1000.0;   // a cycle over this is a deadline miss
+  double target_timeout_ms = 200.0;  // TASK_TARGETS older than this (state time) are ignored
+  Eigen::Vector3d workspace_min{-0.9, -0.9, 0.0}, workspace_max{0.9, 0.9, 1.2};
+  static ControllerConfig fromConfig(const config::Node& section, int nv_hint = -1);
+};
+
+class ControllerNode {
+ public:
+  // Reads `root["controller"]` (ConfigError naming the key on bad values) and loads the model.
+  ControllerNode(const config::Node& root, lcmio::Bus& bus);
+
+  // The command answering `state`, or nothing when the state is rejected (counted by reason on
+  // the heartbeat: joint_count, out_of_order, stale_utime, non_finite, stale_wall). A re-sent
+  // state (same seq and utime, e.g. the lock-step re-publish) gets the same command again.
+  // Never returns a non-finite torque or one beyond the effort limits.
+  std::optional<jolt_msgs::robot_command_t> onState(const jolt_msgs::robot_state_t& state);
+  // Planner targets for the QP tasks; each bad target (unknown task, wrong size, NaN, pose out
+  // of the workspace) is rejected and counted (rejected_target_<reason>). Returns the number
+  // accepted.
+  int onTargets(const jolt_msgs::task_targets_t& targets);
+  // Vision: moves the collision obstacle of the same name (status OK, finite pose only).
+  bool onObjectPose(const jolt_msgs::object_pose_t& pose);
+
+  const jolt_msgs::control_status_t& lastStatus() const { return status_; }
+
+  // Lock-step: time comes from message stamps only, so the wall-clock staleness checks are off
+  // (a state that waited in the queue is still the one the simulator waits an answer for).
+  void useLockStepTiming() { config_.stale_state_ms = 0.0; }
+
+  // Subscribes and serves until `stop` is set. Publishes the heartbeat at 1 Hz.
+  void run(const std::atomic<bool>& stop);
+
+  const lcmio::Heartbeat& heartbeat() const { return heartbeat_; }
+  const model::Model& model() const { return *model_; }
+  const ControllerConfig& config() const { return config_; }
+  // QP law only (nullptr otherwise).
+  control::QpController* qp() { return qp_.get(); }
+  const control::Sequencer* sequencer() const { return sequencer_.get(); }
+  int64_t deadlineMisses() const { return deadline_misses_; }
+
+ private:
+  void reject(const std::string& reason, const std::string& detail);
+  void rejectTarget(const std::string& reason, const std::string& detail);
+  bool computeHold(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau);
+  bool computeQp(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau);
+  void applyTargets(int64_t state_utime);
+  void fillQpStatus(const control::ControlResult& result);
+
+  lcmio::Bus& bus_;
+  std::string state_channel_, command_channel_, status_channel_, targets_channel_, object_channel_;
+  ControllerConfig config_;
+  std::unique_ptr<model::Model> model_;
+  std::unique_ptr<control::JointHold> hold_;
+  std::unique_ptr<control::QpController> qp_;
+  std::unique_ptr<control::Sequencer> sequencer_;
+  lcmio::Heartbeat heartbeat_;
+  jolt_msgs::control_status_t status_{};
+  jolt_msgs::robot_command_t last_command_{};
+  int64_t last_seq_ = -1;
+  int64_t last_utime_ = -1;
+  int64_t first_utime_ = -1;
+  int64_t rejected_ = 0;
+  int64_t deadline_misses_ = 0;
+  Eigen::VectorXd q_, qd_, tau_previous_;
+  bool has_previous_command_ = false;
+
+  // Planner overrides, by task name, with the state utime they were computed from.
+  struct PoseOverride {
+    control::PoseReference reference;
+    int64_t utime = 0;
+  };
+  struct PostureOverride {
+    Eigen::VectorXd position, velocity, acceleration;
+    int64_t utime = 0;
+  };
+  struct VelocityOverride {
+    Eigen::Vector3d velocity, acceleration;
+    int64_t utime = 0;
+  };
+  std::map<std::string, PoseOverride> pose_overrides_;
+  std::map<std::string, PostureOverride> posture_overrides_;
+  std::map<std::string, VelocityOverride> velocity_overrides_;
+};
+
+}  // namespace jolt::controller

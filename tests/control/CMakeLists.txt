@@ -1,0 +1,5 @@
+jolt_add_test(NAME test_control SOURCES test_control.cc LIBS jolt::control LABELS unit TIMEOUT 60)
+add_dependencies(test_control jolt_assets)
+jolt_add_test(NAME test_qp_controller SOURCES test_qp_controller.cc LIBS jolt::control
+              LABELS unit TIMEOUT 120)
+add_dependencies(test_qp_controller jolt_assets)

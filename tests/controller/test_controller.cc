@@ -1,0 +1,97 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "controller_node.h"
+
+namespace jolt::controller {
+namespace {
+
+const char* kConfig = R"(
+lcm: {url: "memq://"}
+controller:
+  robot_urdf: panda.urdf
+  law: joint_hold
+  joint_hold:
+    stiffness: [50, 50, 50, 50, 20, 20, 10]
+    damping: [5, 5, 5, 5, 2, 2, 1]
+)";
+
+jolt_msgs::robot_state_t state(int64_t seq, int joints = 7) {
+  jolt_msgs::robot_state_t msg{};
+  msg.utime = seq * 1000;
+  msg.seq = seq;
+  msg.num_joints = joints;
+  msg.q.assign(joints, 0.0);
+  msg.q[1] = -0.5;
+  msg.q[3] = -2.0;
+  msg.q[5] = 1.6;
+  msg.qd.assign(joints, 0.0);
+  msg.tau_measured.assign(joints, 0.0);
+  msg.tau_commanded.assign(joints, 0.0);
+  return msg;
+}
+
+TEST(ControllerNode, AnswersEachStateWithAFiniteCommand) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(config::loadString(kConfig, "test.yaml"), bus);
+  const auto command = node.onState(state(3));
+  ASSERT_TRUE(command.has_value());
+  EXPECT_EQ(command->state_seq, 3);
+  EXPECT_EQ(command->utime, 3000);
+  EXPECT_EQ(command->mode, int8_t{jolt_msgs::robot_command_t::MODE_TORQUE});
+  ASSERT_EQ(command->tau_feedforward.size(), 7u);
+  double norm = 0;
+  for (double tau : command->tau_feedforward) {
+    EXPECT_TRUE(std::isfinite(tau));
+    norm += tau * tau;
+  }
+  EXPECT_GT(norm, 1.0);  // gravity compensation is not zero at this posture
+  EXPECT_EQ(node.lastStatus().state_seq, 3);
+}
+
+TEST(ControllerNode, RejectsAndCountsBadStates) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(config::loadString(kConfig, "test.yaml"), bus);
+  EXPECT_FALSE(node.onState(state(1, 6)).has_value());
+  jolt_msgs::robot_state_t nan_state = state(2);
+  nan_state.qd[4] = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(node.onState(nan_state).has_value());
+  EXPECT_TRUE(node.onState(state(5)).has_value());
+  EXPECT_FALSE(node.onState(state(4)).has_value());  // older than the last answered
+  EXPECT_TRUE(node.onState(state(5)).has_value());   // a re-sent state is answered again
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_joint_count"), 1);
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_non_finite"), 1);
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_out_of_order"), 1);
+  EXPECT_EQ(node.lastStatus().rejected_messages, 3);
+}
+
+TEST(ControllerNode, ConfigErrorsNameTheKey) {
+  lcmio::Bus bus("memq://");
+  const std::string bad_gain = std::string(kConfig).replace(
+      std::string(kConfig).find("[5, 5, 5, 5, 2, 2, 1]"), 21, "[5, 5, 5, -5, 2, 2, 1]");
+  try {
+    ControllerNode node(config::loadString(bad_gain, "bad.yaml"), bus);
+    FAIL() << "negative damping accepted";
+  } catch (const config::ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("controller.joint_hold.damping[3]"), std::string::npos)
+        << error.what();
+  }
+  const std::string short_gain = std::string(kConfig).replace(
+      std::string(kConfig).find("[50, 50, 50, 50, 20, 20, 10]"), 28, "[50, 50]");
+  EXPECT_THROW(ControllerNode(config::loadString(short_gain, "short.yaml"), bus),
+               config::ConfigError);
+  const std::string missing_urdf =
+      std::string(kConfig).replace(std::string(kConfig).find("panda.urdf"), 10, "nope.urdf");
+  try {
+    ControllerNode node(config::loadString(missing_urdf, "urdf.yaml"), bus);
+    FAIL() << "missing URDF accepted";
+  } catch (const config::ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("controller.robot_urdf"), std::string::npos)
+        << error.what();
+  }
+}
+
+}  // namespace
+}  // namespace jolt::controller

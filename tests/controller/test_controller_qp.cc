@@ -1,0 +1,120 @@
+// ControllerNode with the `qp` law: CONTROL_STATUS contents, stale/re-sent states, planner
+// target validation, OBJECT_POSE updates of the collision obstacles.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "controller_node.h"
+#include "jolt/control/constraints.h"
+
+namespace jolt::controller {
+namespace {
+
+config::Node qpConfig() {
+  return config::loadFile(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml");
+}
+
+jolt_msgs::robot_state_t state(int64_t seq, int64_t utime) {
+  jolt_msgs::robot_state_t msg{};
+  msg.utime = utime;
+  msg.seq = seq;
+  msg.num_joints = 7;
+  msg.q = {0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785};
+  msg.qd.assign(7, 0.0);
+  msg.tau_measured.assign(7, 0.0);
+  msg.tau_commanded.assign(7, 0.0);
+  return msg;
+}
+
+jolt_msgs::task_target_t poseTarget(double x, double y, double z) {
+  jolt_msgs::task_target_t target{};
+  target.task = "ee_pose";
+  target.position = {x, y, z, 0, 1, 0, 0};
+  target.num_position = 7;
+  target.num_velocity = 0;
+  return target;
+}
+
+TEST(ControllerNodeQp, AnswersWithTheQpAndReportsStatus) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(qpConfig(), bus);
+  ASSERT_NE(node.qp(), nullptr);
+  const auto command = node.onState(state(1, 1000));
+  ASSERT_TRUE(command.has_value());
+  EXPECT_EQ(command->state_seq, 1);
+  for (double tau : command->tau_feedforward) EXPECT_TRUE(std::isfinite(tau));
+  const jolt_msgs::control_status_t& status = node.lastStatus();
+  EXPECT_EQ(status.qp_status, int8_t{jolt_msgs::control_status_t::QP_OPTIMAL});
+  EXPECT_FALSE(status.fallback_active);
+  EXPECT_EQ(status.phase, "reach_left");
+  EXPECT_GT(status.cycle_time_us, 0.0);
+  ASSERT_EQ(status.num_tasks, static_cast<int>(status.task_names.size()));
+  EXPECT_EQ(status.task_names[0], "ee_pose.position_m");
+  EXPECT_EQ(status.num_active, static_cast<int>(status.active_rows.size()));
+}
+
+TEST(ControllerNodeQp, ResendsTheSameAnswerAndRejectsStaleStamps) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(qpConfig(), bus);
+  const auto first = node.onState(state(1, 1000));
+  const auto resent = node.onState(state(1, 1000));
+  ASSERT_TRUE(first && resent);
+  EXPECT_EQ(first->tau_feedforward, resent->tau_feedforward);
+  EXPECT_FALSE(node.onState(state(2, 1000)).has_value());  // utime did not advance
+  EXPECT_FALSE(node.onState(state(0, 500)).has_value());   // seq went back
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_stale_utime"), 1);
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_out_of_order"), 1);
+  EXPECT_TRUE(node.onState(state(2, 2000)).has_value());
+}
+
+TEST(ControllerNodeQp, RejectsBadPlannerTargets) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(qpConfig(), bus);
+  jolt_msgs::task_targets_t targets{};
+  targets.utime = 0;
+  targets.targets.push_back(poseTarget(0.4, 0.1, 0.4));           // fine
+  targets.targets.push_back(poseTarget(std::nan(""), 0.1, 0.4));  // NaN
+  targets.targets.push_back(poseTarget(2.0, 0.0, 0.4));           // outside
+  jolt_msgs::task_target_t unknown = poseTarget(0.4, 0.1, 0.4);
+  unknown.task = "no_such_task";
+  targets.targets.push_back(unknown);
+  jolt_msgs::task_target_t short_pose = poseTarget(0.4, 0.1, 0.4);
+  short_pose.position.resize(3);
+  short_pose.num_position = 3;
+  targets.targets.push_back(short_pose);
+  targets.num_targets = static_cast<int>(targets.targets.size());
+  EXPECT_EQ(node.onTargets(targets), 1);
+  EXPECT_EQ(node.heartbeat().counter("rejected_target_non_finite"), 1);
+  EXPECT_EQ(node.heartbeat().counter("rejected_target_out_of_workspace"), 1);
+  EXPECT_EQ(node.heartbeat().counter("rejected_target_unknown_task"), 1);
+  EXPECT_EQ(node.heartbeat().counter("rejected_target_size"), 1);
+  // The accepted target overrides the sequencer reference.
+  ASSERT_TRUE(node.onState(state(1, 1000)).has_value());
+  const auto* pose = node.qp()->taskAs<control::EndEffectorPoseTask>("ee_pose");
+  EXPECT_TRUE(pose->reference().position.isApprox(Eigen::Vector3d(0.4, 0.1, 0.4)));
+  EXPECT_EQ(node.lastStatus().rejected_messages, 4);
+}
+
+TEST(ControllerNodeQp, ObjectPoseMovesTheObstacle) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(qpConfig(), bus);
+  jolt_msgs::object_pose_t pose{};
+  pose.object_name = "obstacle";
+  pose.position[0] = 0.1;
+  pose.position[1] = 0.2;
+  pose.position[2] = 0.3;
+  pose.orientation[0] = 1.0;
+  pose.status = jolt_msgs::object_pose_t::STATUS_OK;
+  EXPECT_TRUE(node.onObjectPose(pose));
+  const auto* collision = node.qp()->constraintAs<control::CollisionAvoidance>("collision");
+  EXPECT_TRUE(collision->obstacles()[0].sphere.center.isApprox(Eigen::Vector3d(0.1, 0.2, 0.3)));
+  pose.status = jolt_msgs::object_pose_t::STATUS_NOT_SEEN;
+  EXPECT_FALSE(node.onObjectPose(pose));
+  pose.status = jolt_msgs::object_pose_t::STATUS_OK;
+  pose.object_name = "unknown";
+  EXPECT_FALSE(node.onObjectPose(pose));
+}
+
+}  // namespace
+}  // namespace jolt::controller

@@ -1,0 +1,168 @@
+// Lock-step closed loop "QP controller + MuJoCo Panda" on configs/panda_reach.yaml:
+// a pose sequence with a target through the obstacle sphere and a dash beyond the joint limits.
+// Judged on the simulator's ground truth (SIM_TRUTH bound flags, the MuJoCo collision geoms).
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <iostream>
+#include <map>
+
+#include "controller_node.h"
+#include "jolt/collision/distance.h"
+#include "jolt/control/constraints.h"
+#include "jolt/lcmio/bus.h"
+#include "sim_node.h"
+
+namespace jolt {
+namespace {
+
+const std::string kConfig = std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml";
+
+// Smallest signed distance between the robot's collision geoms (capsules and the pad box, as
+// MuJoCo places them) and the obstacle sphere.
+double obstacleClearance(const mjModel* m, const mjData* d) {
+  const int sphere = mj_name2id(m, mjOBJ_GEOM, "obstacle");
+  const Eigen::Vector3d center(d->geom_xpos[3 * sphere], d->geom_xpos[3 * sphere + 1],
+                               d->geom_xpos[3 * sphere + 2]);
+  const double sphere_radius = m->geom_size[3 * sphere];
+  double clearance = std::numeric_limits<double>::infinity();
+  for (int g = 0; g < m->ngeom; ++g) {
+    const char* name = mj_id2name(m, mjOBJ_GEOM, g);
+    if (!name) continue;
+    const std::string geom_name = name;
+    if (geom_name.rfind("panda", 0) != 0 && geom_name != "impact_pad") continue;
+    const Eigen::Vector3d position(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1],
+                                   d->geom_xpos[3 * g + 2]);
+    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> rotation(d->geom_xmat +
+                                                                                  9 * g);
+    const double* size = m->geom_size + 3 * g;
+    double distance = std::numeric_limits<double>::infinity();
+    if (m->geom_type[g] == mjGEOM_CAPSULE) {
+      const Eigen::Vector3d axis = rotation.col(2) * size[1];
+      const collision::Capsule capsule{position - axis, position + axis, size[0]};
+      distance = collision::distance(capsule, collision::Sphere{center, sphere_radius},
+                                     std::numeric_limits<double>::infinity())
+                     .distance;
+    } else if (m->geom_type[g] == mjGEOM_BOX) {
+      const Eigen::Vector3d local = rotation.transpose() * (center - position);
+      const Eigen::Vector3d outside =
+          (local.cwiseAbs() - Eigen::Vector3d(size[0], size[1], size[2])).cwiseMax(0.0);
+      distance = outside.norm() - sphere_radius;  // > 0 whenever the centre is outside the box
+    } else {
+      continue;
+    }
+    clearance = std::min(clearance, distance);
+  }
+  return clearance;
+}
+
+TEST(ControllerLockstep, ReachesPosesWithinBoundsAndAroundTheObstacle) {
+  const config::Node root = config::loadFile(kConfig);
+  sim_node::SimNodeConfig sim_config = sim_node::parseConfig(root);
+  sim::Simulator simulator(sim_config.sim);
+  sim::CommandGate gate(simulator.limits(), sim::GatePolicy{});  // lock-step: max age 0
+  lcmio::Bus bus("memq://");
+  controller::ControllerNode node(root, bus);
+  control::QpController& qp = *node.qp();
+  const auto* pose = qp.taskAs<control::EndEffectorPoseTask>("ee_pose");
+  ASSERT_NE(pose, nullptr);
+  ASSERT_NE(node.sequencer(), nullptr);
+
+  std::map<std::string, int64_t> bound_flags;
+  double min_clearance = std::numeric_limits<double>::infinity();
+  int fallback_cycles = 0, relaxed_cycles = 0;
+  std::map<std::string, int> active_counts;
+  double max_speed_ratio = 0.0, max_torque_ratio = 0.0;
+  const std::vector<double>& qd_max = simulator.limits().qd_max;
+  const std::vector<double>& tau_max = simulator.limits().tau_max;
+  const int max_steps = 40000;  // 40 s of sim time; the sequence needs about 15
+  int step = 0;
+  for (; step < max_steps && !node.sequencer()->finished(); ++step) {
+    const jolt_msgs::robot_state_t state = sim_node::toMessage(simulator.state());
+    const auto command = node.onState(state);
+    ASSERT_TRUE(command.has_value()) << "state " << state.seq << " rejected";
+    const jolt_msgs::control_status_t& status = node.lastStatus();
+    fallback_cycles += status.fallback_active;
+    relaxed_cycles += qp.result().relaxed;
+    for (const std::string& row : status.active_rows) {
+      // Count kinds, not joints: "joint_velocity[panda_joint2]" -> "joint_velocity".
+      ++active_counts[row.substr(0, row.find('['))];
+    }
+    ASSERT_FALSE(gate.offer(sim_node::fromMessage(*command), simulator.seq()).has_value())
+        << gate.lastReason();
+    const sim::DriveDecision decision =
+        gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd);
+    ASSERT_EQ(decision.state, sim::DriveState::kOk) << "step " << step;
+    simulator.step(decision);
+    const sim::SimTruth& truth = simulator.truth();
+    for (size_t j = 0; j < truth.velocity_bound_exceeded.size(); ++j) {
+      bound_flags["velocity"] += truth.velocity_bound_exceeded[j];
+      bound_flags["torque"] += truth.torque_bound_exceeded[j];
+      bound_flags["position"] += truth.position_bound_exceeded[j];
+      max_speed_ratio = std::max(max_speed_ratio, std::abs(simulator.state().qd[j]) / qd_max[j]);
+      max_torque_ratio =
+          std::max(max_torque_ratio, std::abs(decision.tau_requested[j]) / tau_max[j]);
+    }
+    min_clearance = std::min(min_clearance, obstacleClearance(simulator.model(), simulator.data()));
+  }
+  std::cout << "steps " << step << ", fallback cycles " << fallback_cycles << ", relaxed cycles "
+            << relaxed_cycles << ", min obstacle clearance " << min_clearance
+            << " m, peak |qd|/qd_max " << max_speed_ratio << ", peak |tau|/tau_max "
+            << max_torque_ratio << "\nphases:";
+  for (const auto& [name, start] : node.sequencer()->history()) {
+    std::cout << " " << name << "@" << start << "s";
+  }
+  std::cout << "\nactive rows (cycles):";
+  for (const auto& [name, count] : active_counts) std::cout << " " << name << "=" << count;
+  std::cout << "\nfinal errors: " << pose->positionError() * 1000 << " mm, "
+            << pose->orientationErrorDeg() << " deg" << std::endl;
+
+  ASSERT_TRUE(node.sequencer()->finished()) << "stuck in " << node.sequencer()->phaseName();
+  EXPECT_FALSE(node.sequencer()->failed());
+  // All four phases ran; the two reach phases ended on their criteria, not on timeouts.
+  const auto& history = node.sequencer()->history();
+  ASSERT_EQ(history.size(), 4u);
+  EXPECT_LT(history[1].second - history[0].second, 8.0);
+  EXPECT_LT(step * 1e-3 - history[3].second, 8.0);
+  // At rest on the last pose: < 2 mm and < 1 deg, as measured by the simulator's joints.
+  EXPECT_LT(pose->positionError(), 0.002);
+  EXPECT_LT(pose->orientationErrorDeg(), 1.0);
+  // Hardware bounds never exceeded (SIM_TRUTH flags) although targets pushed beyond them.
+  EXPECT_EQ(bound_flags["velocity"], 0);
+  EXPECT_EQ(bound_flags["torque"], 0);
+  EXPECT_EQ(bound_flags["position"], 0);
+  EXPECT_EQ(simulator.truth().total_bound_violations, 0);
+  // The limits were actually reached (the test pushes against them).
+  EXPECT_GT(active_counts["joint_position"] + active_counts["joint_velocity"] +
+                active_counts["joint_acceleration"] + active_counts["torque"],
+            0);
+  EXPECT_GT(active_counts["collision"], 0);
+  // The obstacle sphere was never penetrated.
+  EXPECT_GT(min_clearance, 0.0);
+  EXPECT_EQ(fallback_cycles, 0);
+}
+
+// The same run twice gives the same torques (time from stamps only, no wall clock).
+TEST(ControllerLockstep, IsDeterministic) {
+  auto run = [](int steps) {
+    const config::Node root = config::loadFile(kConfig);
+    sim::Simulator simulator(sim_node::parseConfig(root).sim);
+    sim::CommandGate gate(simulator.limits(), sim::GatePolicy{});
+    lcmio::Bus bus("memq://");
+    controller::ControllerNode node(root, bus);
+    std::vector<double> torques;
+    for (int k = 0; k < steps; ++k) {
+      const auto command = node.onState(sim_node::toMessage(simulator.state()));
+      torques.insert(torques.end(), command->tau_feedforward.begin(),
+                     command->tau_feedforward.end());
+      gate.offer(sim_node::fromMessage(*command), simulator.seq());
+      simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
+    }
+    return torques;
+  };
+  EXPECT_EQ(run(1500), run(1500));
+}
+
+}  // namespace
+}  // namespace jolt
