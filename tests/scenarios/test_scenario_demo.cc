@@ -1,0 +1,132 @@
+// The default scenario (configs/panda_reach.yaml, what tools/demo runs) end to end: tools/launch
+// starts logger, QP controller and simulator through jolt-procman in lock-step; the run must answer
+// every state, violate no bound, and two runs must log identical ROBOT_STATE streams (the design's
+// lock-step determinism).
+#include <gtest/gtest.h>
+#include <jolt_msgs/robot_state_t.hpp>
+#include <lcm/lcm-cpp.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+
+#include <sys/wait.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct LaunchResult {
+  int exit_status = -1;
+  std::string report;
+  fs::path folder;
+};
+
+LaunchResult launchDemo(const std::string& name, double duration_s) {
+  LaunchResult run;
+  run.folder = fs::path(JOLT_BINARY_DIR) / "test-runs" / name;
+  fs::remove_all(run.folder);
+  const std::string command = std::string("JOLT_BUILD_DIR=") + JOLT_BINARY_DIR + " " +
+                              JOLT_SOURCE_DIR + "/tools/launch " + JOLT_SOURCE_DIR +
+                              "/configs/panda_reach.yaml --lockstep --headless --duration " +
+                              std::to_string(duration_s) + " --run-dir " + run.folder.string() +
+                              " > " + run.folder.string() + ".out 2>&1";
+  fs::create_directories(run.folder.parent_path());
+  run.exit_status = std::system(command.c_str());
+  std::ifstream report(run.folder / "report.txt");
+  std::stringstream text;
+  text << report.rdbuf();
+  run.report = text.str();
+  return run;
+}
+
+// Hash and count of the ROBOT_STATE payloads in the run's log, in log order. A state the
+// simulator re-published while waiting (same seq) is counted once, so a slow answer does not
+// change the stream.
+std::pair<size_t, int> robotStateStream(const fs::path& folder) {
+  size_t hash = 0;
+  int count = 0;
+  int64_t last_seq = -1;
+  for (int index = 0;; ++index) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "lcmlog.%02d", index);
+    if (!fs::exists(folder / name)) break;
+    lcm::LogFile log((folder / name).string(), "r");
+    EXPECT_TRUE(log.good()) << folder / name;
+    while (const lcm::LogEvent* event = log.readNextEvent()) {
+      if (event->channel != "ROBOT_STATE") continue;
+      jolt_msgs::robot_state_t state;
+      if (state.decode(event->data, 0, event->datalen) != event->datalen) {
+        ADD_FAILURE() << "undecodable ROBOT_STATE in " << folder;
+        continue;
+      }
+      if (state.seq <= last_seq) continue;
+      last_seq = state.seq;
+      const std::string payload(static_cast<const char*>(event->data), event->datalen);
+      hash = hash * 1000003u ^ std::hash<std::string>()(payload);
+      ++count;
+    }
+  }
+  return {hash, count};
+}
+
+TEST(ScenarioDemo, LockStepRunIsCompleteSafeAndDeterministic) {
+  const LaunchResult first = launchDemo("demo_a", 3.0);
+  ASSERT_EQ(first.exit_status, 0) << "see " << first.folder.string() << ".out";
+  EXPECT_NE(first.report.find("states never answered 0"), std::string::npos) << first.report;
+  EXPECT_NE(first.report.find("no bound violated"), std::string::npos) << first.report;
+  EXPECT_NE(first.report.find("fallback cycles 0"), std::string::npos) << first.report;
+
+  const LaunchResult second = launchDemo("demo_b", 3.0);
+  ASSERT_EQ(second.exit_status, 0) << "see " << second.folder.string() << ".out";
+  const auto [hash_a, count_a] = robotStateStream(first.folder);
+  const auto [hash_b, count_b] = robotStateStream(second.folder);
+  // 3 s at 1 kHz: states 0..3000.
+  EXPECT_GE(count_a, 3000);
+  EXPECT_EQ(count_a, count_b);
+  EXPECT_EQ(hash_a, hash_b) << "two lock-step runs logged different ROBOT_STATE streams";
+}
+
+// Replays the logged ROBOT_STATE stream of `run` into a fresh jolt-controller started with
+// `config` and returns jolt-log replay's exit status (0: every command matched the log).
+int replayInto(const LaunchResult& run, const fs::path& config, const std::string& tag) {
+  const std::string bin = std::string(JOLT_BINARY_DIR) + "/bin/";
+  const std::string out = run.folder.string() + "." + tag;
+  // Wait for the controller's start-up line (model loaded, bus open), then give it 0.2 s to
+  // subscribe before the first state goes out.
+  const std::string script =
+      bin + "jolt-controller --lockstep --config " + config.string() + " > " + out +
+      ".controller.out 2>&1 & pid=$!; for i in $(seq 100); do grep -q lcm " + out +
+      ".controller.out 2>/dev/null && break; sleep 0.05; done; sleep 0.2; " + bin +
+      "jolt-log replay " + run.folder.string() + " --lcm > " + out +
+      ".replay.out 2>&1; rc=$?; kill -INT $pid; wait $pid; exit $rc";
+  const int status = std::system(("bash -c '" + script + "'").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(ScenarioDemo, ReplayRegressionPassesUnchangedAndFailsOnAChangedGain) {
+  const LaunchResult run = launchDemo("demo_replay", 1.0);
+  ASSERT_EQ(run.exit_status, 0) << "see " << run.folder.string() << ".out";
+  const fs::path config = run.folder / "config.yaml";  // the launch's snapshot
+  EXPECT_EQ(replayInto(run, config, "unchanged"), 0)
+      << "see " << run.folder.string() << ".unchanged.replay.out";
+
+  // The same scenario with the posture task's stiffness changed by 5 % must be caught.
+  std::ifstream in(config);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string changed = text.str();
+  const std::string gains = "type: posture\n        stiffness: 10\n";
+  const size_t at = changed.find(gains);
+  ASSERT_NE(at, std::string::npos) << "panda_reach.yaml changed its posture gain; update this test";
+  changed.replace(at, gains.size(), "type: posture\n        stiffness: 10.5\n");
+  const fs::path changed_config = run.folder / "changed_gain.yaml";
+  std::ofstream(changed_config) << changed;
+  EXPECT_EQ(replayInto(run, changed_config, "changed"), 1)
+      << "see " << run.folder.string() << ".changed.replay.out";
+}
+
+}  // namespace
