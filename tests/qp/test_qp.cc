@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -738,6 +739,394 @@ TEST(QpSoftConstraints, RejectsInvalidRequests) {
   EXPECT_NE(error.find("invalid weights"), std::string::npos) << error;
   EXPECT_FALSE(softenConstraints(hard, {{0, 1.0, 0.0}, {0, 1.0, 0.0}}, &soft, &error));
   EXPECT_NE(error.find("listed twice"), std::string::npos) << error;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Regression tests from the review's fuzzers (/tmp/review/fuzz_qp.cc, fuzz2.cc): the generator
+// below reproduces their problems seed for seed. Families: 0 many equalities, 1 nearly parallel
+// rows, 2 scaling (H, variables, rows; cond(H) up to ~1e13), 3 duplicates, 4 everything mixed.
+// Every problem is feasible by construction (all rows hold at x0).
+
+struct ReviewCase {
+  Problem p;
+  Eigen::VectorXd x0;
+};
+
+// `mask` selects the scalings of families 2 and 4: 1 overall H scale, 2 variable scaling,
+// 4 solution scale, 8 row scaling.
+ReviewCase reviewCase(int family, unsigned seed, int mask = 15) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  int n = 1 + static_cast<int>(rng() % 25);
+  int n_eq = 0;
+  int n_ineq = 0;
+  if (family == 0) {
+    n = 2 + static_cast<int>(rng() % 25);
+    n_eq = std::max(0, n - static_cast<int>(rng() % 3));
+    if (rng() % 4 == 0) n_eq = n + 1 + static_cast<int>(rng() % 2);
+    n_ineq = static_cast<int>(rng() % (2 * n + 2));
+  } else {
+    n_eq = static_cast<int>(rng() % (n / 2 + 1));
+    n_ineq = static_cast<int>(rng() % (3 * n + 2));
+  }
+  const bool bounds = rng() % 2;
+  const bool scaled = family == 2 || family == 4;
+  ReviewCase c;
+  Problem& p = c.p;
+  p.resize(n, n_eq, n_ineq, bounds);
+  Eigen::MatrixXd M(n, n);
+  for (int i = 0; i < M.size(); ++i) M(i) = normal(rng);
+  p.H = M * M.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+  double h_scale = 1.0;
+  if (scaled) {
+    h_scale = std::pow(10.0, -6 + 12 * uniform(rng));
+    Eigen::VectorXd D(n);
+    for (int i = 0; i < n; ++i) D[i] = std::pow(10.0, -3 + 6 * uniform(rng));
+    if ((mask & 2) && rng() % 2) p.H = D.asDiagonal() * p.H * D.asDiagonal();
+    if (!(mask & 1)) h_scale = 1;
+    p.H *= h_scale;
+    p.H = 0.5 * (p.H + p.H.transpose()).eval();
+  }
+  for (int i = 0; i < n; ++i) p.g[i] = 5 * h_scale * normal(rng);
+  c.x0.resize(n);
+  double x_scale = scaled ? std::pow(10.0, -3 + 6 * uniform(rng)) : 1.0;
+  if (!(mask & 4)) x_scale = 1;
+  for (int i = 0; i < n; ++i) c.x0[i] = x_scale * (2 * uniform(rng) - 1);
+  for (int i = 0; i < p.A_eq.size(); ++i) p.A_eq(i) = normal(rng);
+  for (int i = 0; i < p.C.size(); ++i) p.C(i) = normal(rng);
+  if (family == 1 || family == 4) {
+    for (int i = 1; i < n_ineq; ++i) {
+      if (uniform(rng) < 0.5) {
+        const int j = static_cast<int>(rng() % i);
+        const double eps = std::pow(10.0, -12 + 10 * uniform(rng));
+        for (int k = 0; k < n; ++k) p.C(i, k) = p.C(j, k) + eps * normal(rng);
+      }
+    }
+    for (int i = 0; i < n_ineq && n_eq > 0; ++i) {
+      if (uniform(rng) < 0.2) {
+        const int j = static_cast<int>(rng() % n_eq);
+        const double eps = std::pow(10.0, -12 + 10 * uniform(rng));
+        for (int k = 0; k < n; ++k) p.C(i, k) = p.A_eq(j, k) + eps * normal(rng);
+      }
+    }
+  }
+  if (scaled) {
+    for (int i = 0; i < n_ineq; ++i) {
+      const double f = std::pow(10.0, -6 + 12 * uniform(rng));
+      if (mask & 8) p.C.row(i) *= f;
+    }
+    for (int i = 0; i < n_eq; ++i) {
+      const double f = std::pow(10.0, -6 + 12 * uniform(rng));
+      if (mask & 8) p.A_eq.row(i) *= f;
+    }
+  }
+  if (family == 3 || family == 4) {
+    for (int i = 1; i < n_ineq; ++i) {
+      const double r = uniform(rng);
+      if (r < 0.3) {
+        p.C.row(i) = p.C.row(rng() % i);
+      } else if (r < 0.4) {
+        p.C.row(i) = -p.C.row(rng() % i);
+      } else if (r < 0.5 && n_eq > 0) {
+        p.C.row(i) = p.A_eq.row(rng() % n_eq);
+      }
+    }
+    for (int i = 1; i < n_eq; ++i) {
+      if (uniform(rng) < 0.2) p.A_eq.row(i) = p.A_eq.row(rng() % i) * (1 + rng() % 3);
+    }
+  }
+  p.b_eq = p.A_eq * c.x0;
+  const Eigen::VectorXd cx = p.C * c.x0;
+  for (int i = 0; i < n_ineq; ++i) {
+    const double kind = uniform(rng);
+    const double width = p.C.row(i).norm() * x_scale;
+    const double lower = cx[i] - 0.5 * width * uniform(rng);
+    const double upper = cx[i] + 0.5 * width * uniform(rng);
+    if (kind < 0.5) {
+      p.l[i] = lower;
+      p.u[i] = upper;
+    } else if (kind < 0.65) {
+      p.u[i] = upper;
+    } else if (kind < 0.8) {
+      p.l[i] = lower;
+    } else if (kind < 0.95) {
+      p.l[i] = p.u[i] = cx[i];
+    }
+    if ((family == 3 || family == 4) && i > 0 && uniform(rng) < 0.3) {
+      for (int j = 0; j < i; ++j) {
+        if (p.C.row(j) == p.C.row(i)) {
+          p.l[i] = p.l[j];
+          p.u[i] = p.u[j];
+          break;
+        }
+      }
+    }
+  }
+  if (bounds) {
+    for (int k = 0; k < n; ++k) {
+      if (uniform(rng) < 0.7) p.x_lower[k] = c.x0[k] - x_scale * uniform(rng);
+      if (uniform(rng) < 0.7) p.x_upper[k] = c.x0[k] + x_scale * uniform(rng);
+      if (uniform(rng) < 0.1) p.x_lower[k] = p.x_upper[k] = c.x0[k];
+    }
+  }
+  if (rng() % 4 == 0) {
+    const Eigen::MatrixXd R = p.H.llt().matrixU();
+    p.H = R;
+    p.hessian_is_cholesky_factor = true;
+  }
+  return c;
+}
+
+// The review fuzzer's scale-aware KKT check: the largest of the relative stationarity error
+// (`strict`: relative to 1 + |H x| + |g|, otherwise to the largest term |H||x| + |g| + |N^T||y|),
+// relative equality / row / bound violations and relative complementarity gaps.
+double reviewKktError(const Problem& p, const Result& r, bool strict) {
+  const int n = p.numVariables();
+  Eigen::MatrixXd H = p.H;
+  if (p.hessian_is_cholesky_factor) {
+    const Eigen::MatrixXd factor = p.H.triangularView<Eigen::Upper>();
+    H = factor.transpose() * factor;
+  }
+  const Eigen::VectorXd& x = r.x;
+  Eigen::VectorXd stationarity = H * x + p.g + r.y_bounds;
+  Eigen::VectorXd scale = (H.cwiseAbs() * x.cwiseAbs()) + p.g.cwiseAbs() + r.y_bounds.cwiseAbs();
+  if (p.numEqualities() > 0) {
+    stationarity += p.A_eq.transpose() * r.y_eq;
+    scale += p.A_eq.cwiseAbs().transpose() * r.y_eq.cwiseAbs();
+  }
+  if (p.numInequalities() > 0) {
+    stationarity += p.C.transpose() * r.y_ineq;
+    scale += p.C.cwiseAbs().transpose() * r.y_ineq.cwiseAbs();
+  }
+  double worst = 0.0;
+  auto update = [&](double e) { worst = std::isnan(e) ? kInf : std::max(worst, e); };
+  const double stationarity_scale =
+      strict ? 1.0 + (H * x).cwiseAbs().maxCoeff() + p.g.cwiseAbs().maxCoeff()
+             : scale.maxCoeff() + 1e-300;
+  update(stationarity.cwiseAbs().maxCoeff() / stationarity_scale);
+  for (int i = 0; i < p.numEqualities(); ++i) {
+    const double s = p.A_eq.row(i).cwiseAbs().dot(x.cwiseAbs()) + std::abs(p.b_eq[i]) + 1e-300;
+    update(std::abs(p.A_eq.row(i).dot(x) - p.b_eq[i]) / s);
+  }
+  double y_scale = 1e-300;
+  if (p.numEqualities() > 0) y_scale = std::max(y_scale, r.y_eq.cwiseAbs().maxCoeff());
+  if (p.numInequalities() > 0) y_scale = std::max(y_scale, r.y_ineq.cwiseAbs().maxCoeff());
+  if (n > 0) y_scale = std::max(y_scale, r.y_bounds.cwiseAbs().maxCoeff());
+  auto finite_abs = [](double v) { return std::isfinite(v) ? std::abs(v) : 0.0; };
+  auto row = [&](double value, double s, double lower, double upper, double y) {
+    s += 1e-300;
+    update(std::max(lower - value, value - upper) / s);
+    if (y > 0) update(std::isfinite(upper) ? y * (upper - value) / (y_scale * s + 1e-300) : kInf);
+    if (y < 0) update(std::isfinite(lower) ? -y * (value - lower) / (y_scale * s + 1e-300) : kInf);
+  };
+  for (int i = 0; i < p.numInequalities(); ++i) {
+    const double s =
+        p.C.row(i).cwiseAbs().dot(x.cwiseAbs()) + std::max(finite_abs(p.l[i]), finite_abs(p.u[i]));
+    row(p.C.row(i).dot(x), s, p.l[i], p.u[i], r.y_ineq[i]);
+  }
+  for (int k = 0; k < n; ++k) {
+    const double lower = sideValue(p.x_lower, k, -kInf);
+    const double upper = sideValue(p.x_upper, k, kInf);
+    row(x[k], std::abs(x[k]) + std::max(finite_abs(lower), finite_abs(upper)), lower, upper,
+        r.y_bounds[k]);
+  }
+  return worst;
+}
+
+// Defect 1: the feasibility tolerance was absolute, so the dependent one of four consistent
+// l == u rows through a point with |x| ~ 1e7 kept a residual ~eps cond |x| above it and the
+// problem was reported infeasible (357 of these 1000 at 1e7, 2 at 1e6).
+TEST(QpReview, FeasibilityToleranceScalesWithTheSolution) {
+  for (const double x_scale : {1e6, 1e7}) {
+    int non_optimal = 0;
+    for (int seed = 0; seed < 1000; ++seed) {
+      std::mt19937 rng(seed);
+      std::normal_distribution<double> normal(0.0, 1.0);
+      Problem p(3, 0, 4, false);
+      Eigen::Vector3d x0(normal(rng), normal(rng), normal(rng));
+      x0 *= x_scale;
+      for (int i = 0; i < 4; ++i) {
+        for (int k = 0; k < 3; ++k) p.C(i, k) = normal(rng);
+        p.l[i] = p.u[i] = p.C.row(i).dot(x0);
+      }
+      Solver solver(3, 0, 4);
+      const Result& r = solver.solve(p);
+      if (r.status != Status::kOptimal) {
+        ++non_optimal;
+        continue;
+      }
+      EXPECT_LT((r.x - x0).norm(), 1e-6 * x0.norm()) << "seed " << seed;
+    }
+    EXPECT_EQ(non_optimal, 0) << "|x*| ~ " << x_scale;
+  }
+}
+
+// Defect 1 with cond(H) ~ 1e13 (variable scaling): false infeasibility at |x| ~ 100
+// (`fuzz_qp 1 3000 2 1e-6 6`).
+TEST(QpReview, IllConditionedScaledProblemsAreFeasible) {
+  for (const unsigned seed : {100u, 789u, 1451u, 2509u}) {
+    const ReviewCase c = reviewCase(2, seed, 6);
+    Solver solver(c.p.numVariables(), c.p.numEqualities(), c.p.numInequalities());
+    const Result& r = solver.solve(c.p);
+    ASSERT_EQ(r.status, Status::kOptimal) << "seed " << seed << ": " << r.message;
+    EXPECT_LT(reviewKktError(c.p, r, false), 1e-6) << "seed " << seed;
+  }
+}
+
+// Defect 2: nearly parallel active rows (smallest singular value ~1e-9, multipliers ~1e9) were
+// accepted as independent and kOptimal came with a stationarity error of up to 9%
+// (`STRICT=1 fuzz_qp 1 5000 1`; 727 is `diag2 1 727`).
+TEST(QpReview, NearlyParallelActiveRowsGiveAccurateMultipliers) {
+  for (const unsigned seed : {727u, 1644u, 2042u, 2170u, 2696u}) {
+    const ReviewCase c = reviewCase(1, seed);
+    Solver solver(c.p.numVariables(), c.p.numEqualities(), c.p.numInequalities());
+    const Result& r = solver.solve(c.p);
+    ASSERT_EQ(r.status, Status::kOptimal) << "seed " << seed << ": " << r.message;
+    EXPECT_LT(reviewKktError(c.p, r, true), 1e-6) << "seed " << seed;
+  }
+}
+
+// Defect 3: a garbage warm start (the review's fuzz2 set for family 4 seed 1438) made a
+// feasible problem infeasible: a nearly dependent warm row was accepted and the skipped
+// duplicate equality was checked at the intermediate point with an absolute tolerance.
+TEST(QpReview, GarbageWarmStartNeverChangesTheAnswer) {
+  const int family = 4;
+  const unsigned seed = 1438;
+  const ReviewCase c = reviewCase(family, seed);
+  const Problem& p = c.p;
+  std::mt19937 rng(seed * 7 + family);
+  std::vector<ActiveConstraint> garbage;
+  const int count = static_cast<int>(rng() % (p.numVariables() + 3));
+  for (int t = 0; t < count; ++t) {
+    ActiveConstraint a;
+    const int type = static_cast<int>(rng() % 3);
+    a.type = static_cast<ConstraintType>(type);
+    const int limit = type == 0   ? p.numEqualities()
+                      : type == 1 ? p.numInequalities()
+                                  : p.numVariables();
+    a.index = static_cast<int>(rng() % (limit + 2)) - 1;
+    a.side = static_cast<Side>(rng() % 3);
+    garbage.push_back(a);
+  }
+  Solver solver(p.numVariables(), p.numEqualities(), p.numInequalities());
+  const Result cold = solver.solve(p);
+  ASSERT_EQ(cold.status, Status::kOptimal) << cold.message;
+  const Result& warm = solver.solve(p, Options(), garbage);
+  ASSERT_EQ(warm.status, Status::kOptimal) << warm.message;
+  EXPECT_LT(reviewKktError(p, warm, false), 1e-6);
+  EXPECT_LT((warm.x - cold.x).cwiseAbs().maxCoeff(), 1e-6 * (1.0 + cold.x.cwiseAbs().maxCoeff()));
+}
+
+// Defect 4: rows ~1e-8 apart with cond(H) ~ 1e11 looked dependent in the J metric and the
+// problem was reported infeasible (`diag 4 22`).
+TEST(QpReview, NearlyParallelRowsWithIllConditionedHessianAreFeasible) {
+  const ReviewCase c = reviewCase(4, 22);
+  Solver solver(c.p.numVariables(), c.p.numEqualities(), c.p.numInequalities());
+  const Result& r = solver.solve(c.p);
+  ASSERT_EQ(r.status, Status::kOptimal) << r.message;
+  EXPECT_LT(reviewKktError(c.p, r, false), 1e-6);
+}
+
+// Broad sweep over the review's families: families 0-3 always solve to the fuzzer's strict
+// KKT check. The pathological family 4 (cond(H) ~ 1e13, rows scaled by 1e+-6 and nearly
+// parallel) had 59 of these 1000 feasible problems reported infeasible; a few remain (a
+// violation at the tolerance on a row dependent in both metrics) plus numerical failures, and
+// every reported optimum passes the KKT check.
+TEST(QpReview, ReviewFuzzFamilies) {
+  Solver solver;
+  for (int family = 0; family < 5; ++family) {
+    int infeasible = 0;
+    int numerical_failures = 0;
+    for (unsigned seed = 1; seed <= 1000; ++seed) {
+      const ReviewCase c = reviewCase(family, seed);
+      solver.resize(c.p.numVariables(), c.p.numEqualities(), c.p.numInequalities());
+      const Result& r = solver.solve(c.p);
+      if (family == 4 && r.status == Status::kInfeasible) {
+        ++infeasible;
+        continue;
+      }
+      if (family == 4 && r.status == Status::kIterationLimit) {
+        EXPECT_NE(r.message.find("numerical failure"), std::string::npos) << r.message;
+        ++numerical_failures;
+        continue;
+      }
+      ASSERT_EQ(r.status, Status::kOptimal)
+          << "family " << family << " seed " << seed << ": " << r.message;
+      const double error = reviewKktError(c.p, r, family != 4);
+      if (error > 1e-6) {
+        ADD_FAILURE() << "family " << family << " seed " << seed << ": KKT error " << error;
+      }
+    }
+    EXPECT_LE(infeasible, 4) << "family " << family;
+    EXPECT_LE(numerical_failures, 2) << "family " << family;
+  }
+}
+
+// An inconsistent equality reports the equality rows it is a combination of, not every active
+// row.
+TEST(QpReview, InconsistentEqualityListsOnlyTheConflictingRows) {
+  Problem p(3, 3, 0);
+  p.A_eq << 1, 2, 3, 0, 1, 0, 2, 4, 6;
+  p.b_eq << 1, 5, 3;  // row 2 = 2 * row 0, right-hand side 3 != 2
+  Solver solver(3, 3, 0);
+  const Result& r = solver.solve(p);
+  ASSERT_EQ(r.status, Status::kInfeasible) << r.message;
+  EXPECT_NE(r.message.find("equality row 2"), std::string::npos) << r.message;
+  const std::vector<ActiveConstraint> expected = {{ConstraintType::kEquality, 2, Side::kEqual},
+                                                  {ConstraintType::kEquality, 0, Side::kEqual}};
+  EXPECT_EQ(r.active_set, expected);
+  // Consistent again: the dependent row is redundant.
+  p.b_eq[2] = 2.0;
+  ASSERT_TRUE(satisfiesKkt(p, solver.solve(p)));
+}
+
+// The symmetry check is relative to max |H| (it was relative to max(1, max |H|), so a tiny H
+// could be far from symmetric).
+TEST(QpReview, SymmetryToleranceIsRelative) {
+  Problem p(3, 0, 0);
+  p.H *= 1e-6;
+  p.H(0, 1) = 1e-13;  // relative asymmetry 1e-7
+  Solver solver(3, 0, 0);
+  const Result& r = solver.solve(p);
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("H is not symmetric"), std::string::npos) << r.message;
+  p.H(0, 1) = 1e-16;  // relative 1e-10: accepted
+  EXPECT_EQ(solver.solve(p).status, Status::kOptimal);
+}
+
+// Defect 5: softenConstraints allocated a marker vector on every call, and did not check the
+// sizes of x_lower / x_upper.
+TEST(QpSoftConstraints, ReuseDoesNotAllocateAndBoundSizesAreChecked) {
+  std::mt19937 rng(53);
+  RandomSpec spec{6, 1, 12, true};
+  Problem hard = randomProblem(spec, rng);
+  const std::vector<SoftConstraint> soft_rows = {{1, 1.0, 1e3}, {4, 2.0, 0.0}, {7, 1.0, 10.0}};
+  SoftenedProblem soft;
+  ASSERT_TRUE(softenConstraints(hard, soft_rows, &soft));
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int step = 0; step < 10; ++step) {
+    hard.g[0] += 1e-3;
+    if (!softenConstraints(hard, soft_rows, &soft)) break;
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(soft.soft_rows, (std::vector<int>{1, 4, 7}));
+  EXPECT_EQ(soft.lower_side_rows.size(), 3u);
+
+  std::string error;
+  Problem bad = hard;
+  bad.x_lower.resize(2);
+  EXPECT_FALSE(softenConstraints(bad, soft_rows, &soft, &error));
+  EXPECT_NE(error.find("x_lower has size 2"), std::string::npos) << error;
+  bad = hard;
+  bad.x_upper.resize(7);
+  EXPECT_FALSE(softenConstraints(bad, soft_rows, &soft, &error));
+  EXPECT_NE(error.find("x_upper has size 7"), std::string::npos) << error;
+  bad = hard;
+  bad.x_upper.resize(0);  // no upper bounds is fine
+  EXPECT_TRUE(softenConstraints(bad, soft_rows, &soft, &error)) << error;
 }
 
 }  // namespace

@@ -24,7 +24,18 @@ bool softenConstraints(const Problem& hard, const std::vector<SoftConstraint>& s
       (n_eq > 0 && (hard.A_eq.rows() != n_eq || hard.A_eq.cols() != n))) {
     return reject("qp: softenConstraints: inconsistent problem sizes");
   }
-  std::vector<char> seen(m, 0);
+  for (const Eigen::VectorXd* bound : {&hard.x_lower, &hard.x_upper}) {
+    if (bound->size() != 0 && bound->size() != n) {
+      return reject(std::string("qp: softenConstraints: ") +
+                    (bound == &hard.x_lower ? "x_lower" : "x_upper") + " has size " +
+                    std::to_string(bound->size()) + ", expected " + std::to_string(n) +
+                    " or 0 (no bounds)");
+    }
+  }
+  // Duplicate detection without a per-call allocation: lower_side_rows (resized to k_soft below)
+  // serves as the row -> "listed" marker; its capacity is kept across calls.
+  std::vector<int>& seen = softened->lower_side_rows;
+  seen.assign(m, 0);
   int extra_rows = 0;
   for (int k = 0; k < k_soft; ++k) {
     const SoftConstraint& s = soft[k];

@@ -62,6 +62,30 @@ int findFailingPivot(const Eigen::MatrixXd& H, double relative_tolerance, Eigen:
 
 // Pivots below this fraction of their diagonal entry count as singular.
 constexpr double kPivotTolerance = 1e-14;
+// Warm-start rows are skipped when dependent to this tolerance (in either metric): a skipped
+// row costs at most a step of the main loop, a nearly dependent one spoils the factorisation.
+constexpr double kWarmDependencyTolerance = 1e-7;
+// Row violations below this times |x| (per unit row norm) are rounding noise of n^T x.
+constexpr double kRoundingTolerance = 32 * std::numeric_limits<double>::epsilon();
+// A row that is dependent in the J metric only, with no blocking row, is still added when its
+// primal step is at most this times max(1, |x|).
+constexpr double kMaxRescueStep = 1e3;
+// Relative stationarity residual |H x + g + A_eq^T y_eq + C^T y_ineq + y_bounds|_inf /
+// (max(|H x|_inf, |g|_inf) + kMultiplierWeight max_k |y_k| |row_k|) of the final point. Above
+// kRefreshTolerance, x and the multipliers are recomputed on the final active set (up to
+// kRefreshPasses times) and the multipliers refined. Above kStationarityTolerance the problem is
+// solved again with the larger dependency tolerances below, and reported as a numerical failure if
+// it stays inaccurate. Rounding alone leaves a residual of order eps * max_k |u_k n_k|, so huge
+// multipliers (tiny or nearly parallel rows) enter the scale with weight kMultiplierWeight (~5e10
+// eps).
+constexpr double kMultiplierWeight = 1e-5;
+constexpr double kRefreshTolerance = 1e-9;
+constexpr double kStationarityTolerance = 1e-5;
+constexpr int kRefreshPasses = 2;
+// Above this many entries of C, stationarityError uses one dense product C^T y.
+constexpr long kStridedRowLimit = 8192;
+constexpr double kRetryDependencyTolerance = 1e-8;
+constexpr double kLastDependencyTolerance = 1e-6;
 
 }  // namespace
 
@@ -145,6 +169,7 @@ void Solver::resize(int n, int n_eq, int n_ineq) {
   work_.setZero(n_);
   cx_.setZero(n_ineq_);
   row_norm_inverse_.setOnes(n_ineq_);
+  normal_norm_eq_.setOnes(n_eq_);
   active_id_.assign(n_, -1);
   active_sign_.assign(n_, 0);
   position_.assign(num_ids, -1);
@@ -281,7 +306,7 @@ bool Solver::validate(const Problem& p, const Options& options) {
     if (!check_interval(lower, upper, "variable", k)) return false;
   }
   if (!p.hessian_is_cholesky_factor && n > 0) {
-    const double limit = options.symmetry_tolerance * std::max(1.0, p.H.cwiseAbs().maxCoeff());
+    const double limit = options.symmetry_tolerance * p.H.cwiseAbs().maxCoeff();
     for (int j = 0; j < n; ++j) {
       for (int i = 0; i < j; ++i) {
         if (std::abs(p.H(i, j) - p.H(j, i)) > limit) {
@@ -480,24 +505,52 @@ void Solver::computeEqualityConstrainedPoint(const Problem& p) {
   R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(u);
 }
 
+double Solver::normalNorm(int id) const {
+  if (id < n_eq_) return normal_norm_eq_[id];
+  if (id < bound_offset_) return 1.0 / row_norm_inverse_[id - n_eq_];
+  return 1.0;
+}
+
+bool Solver::isDependent(double outside, double normal_norm, double tolerance,
+                         bool require_both) const {
+  // |d2| small against |d| = |J^T n|: R would get a tiny diagonal entry (huge multipliers).
+  const bool in_j_metric = outside <= tolerance * tolerance * d_.squaredNorm();
+  if (in_j_metric != require_both) return in_j_metric;
+  // n^T z = |d2|^2 small against |n| |z|: the step z barely moves the row, i.e. the row is
+  // (nearly) parallel to the active rows in the original metric. With an ill-conditioned H the
+  // J metric alone makes distinct rows look dependent.
+  return outside <= tolerance * normal_norm * z_.norm();
+}
+
 bool Solver::chooseViolated(const Problem& p, double tolerance, int* id, int* sign) {
-  double worst = tolerance;
+  // Violations are divided by the row norm and compared against max(tolerance * max(1,
+  // |b| / |row|), kRoundingTolerance * |x|): the residual n^T x - b of a dependent row at a vertex
+  // with more active rows than variables is of order eps cond |b|. A term proportional to |x| at
+  // the size of the tolerance would excuse real violations once the iterate runs far away along
+  // nearly parallel rows of an infeasible problem.
+  const double base = std::max(tolerance, kRoundingTolerance * x_.norm());
+  double worst = base;
   *id = -1;
   if (n_ineq_ > 0) {
     cx_.noalias() = p.C * x_;
     for (int i = 0; i < n_ineq_; ++i) {
       if (position_[n_eq_ + i] >= 0) continue;
       const double value = cx_[i];
-      const double below = (p.l[i] - value) * row_norm_inverse_[i];
-      const double above = (value - p.u[i]) * row_norm_inverse_[i];
+      const double inverse = row_norm_inverse_[i];
+      const double below = (p.l[i] - value) * inverse;
+      const double above = (value - p.u[i]) * inverse;
       if (below > worst) {
-        worst = below;
-        *id = n_eq_ + i;
-        *sign = 1;
+        if (below > tolerance * std::abs(p.l[i]) * inverse) {
+          worst = below;
+          *id = n_eq_ + i;
+          *sign = 1;
+        }
       } else if (above > worst) {
-        worst = above;
-        *id = n_eq_ + i;
-        *sign = -1;
+        if (above > tolerance * std::abs(p.u[i]) * inverse) {
+          worst = above;
+          *id = n_eq_ + i;
+          *sign = -1;
+        }
       }
     }
   }
@@ -509,17 +562,92 @@ bool Solver::chooseViolated(const Problem& p, double tolerance, int* id, int* si
       const double below = has_lower ? p.x_lower[k] - x_[k] : -kInfinity;
       const double above = has_upper ? x_[k] - p.x_upper[k] : -kInfinity;
       if (below > worst) {
-        worst = below;
-        *id = bound_offset_ + k;
-        *sign = 1;
+        if (below > tolerance * std::abs(p.x_lower[k])) {
+          worst = below;
+          *id = bound_offset_ + k;
+          *sign = 1;
+        }
       } else if (above > worst) {
-        worst = above;
-        *id = bound_offset_ + k;
-        *sign = -1;
+        if (above > tolerance * std::abs(p.x_upper[k])) {
+          worst = above;
+          *id = bound_offset_ + k;
+          *sign = -1;
+        }
       }
     }
   }
   return *id >= 0;
+}
+
+double Solver::stationarityError(const Problem& p) {
+  // work_ = H x + g - sum u_k n_k with the multipliers as reported (inequalities clamped >= 0).
+  const int n = n_;
+  Eigen::VectorXd& hx = normal_;
+  if (p.hessian_is_cholesky_factor) {
+    work_.noalias() = p.H.triangularView<Eigen::Upper>() * x_;
+    hx.noalias() = p.H.triangularView<Eigen::Upper>().transpose() * work_;
+  } else {
+    hx.noalias() = p.H * x_;
+  }
+  double scale = 0.0;
+  for (int j = 0; j < n; ++j) {
+    scale = std::max({scale, std::abs(hx[j]), std::abs(p.g[j])});
+    work_[j] = hx[j] + p.g[j];
+  }
+  double largest_term = 0.0;  // max_k |u_k| |n_k|
+  double* residual = work_.data();
+  // A large C (beyond the L1/L2 cache) is read once, contiguously, as C^T y (y in cx_, which is
+  // free here); walking its strided rows costs a cache miss per entry.
+  const bool dense_product = static_cast<long>(n_ineq_) * n > kStridedRowLimit;
+  if (dense_product) cx_.setZero();
+  for (int k = 0; k < num_active_; ++k) {
+    const int id = active_id_[k];
+    const double u = id < n_eq_ ? u_[k] : std::max(u_[k], 0.0);
+    const double coefficient = active_sign_[k] * u;
+    if (dense_product && id >= n_eq_ && id < bound_offset_) {
+      cx_[id - n_eq_] = coefficient;
+      largest_term = std::max(largest_term, u / row_norm_inverse_[id - n_eq_]);
+    } else if (id < bound_offset_) {
+      // Rows of the column-major A_eq / C are strided.
+      const bool equality = id < n_eq_;
+      const Eigen::MatrixXd& m = equality ? p.A_eq : p.C;
+      const int row = equality ? id : id - n_eq_;
+      const Eigen::Index stride = m.rows();
+      const double* entry = m.data() + row;
+      for (int j = 0; j < n; ++j) residual[j] -= coefficient * entry[j * stride];
+      largest_term =
+          std::max(largest_term,
+                   std::abs(u) * (equality ? normal_norm_eq_[row] : 1.0 / row_norm_inverse_[row]));
+    } else {
+      residual[id - bound_offset_] -= coefficient;
+      largest_term = std::max(largest_term, u);
+    }
+  }
+  if (dense_product) work_.noalias() -= p.C.transpose() * cx_;
+  scale += kMultiplierWeight * largest_term;
+  double largest_residual = 0.0;
+  for (int j = 0; j < n; ++j) largest_residual = std::max(largest_residual, std::abs(residual[j]));
+  if (largest_residual == 0.0) return 0.0;
+  return scale > 0.0 ? largest_residual / scale : kInfinity;
+}
+
+void Solver::listEqualityConflict(const Problem& p, int id) {
+  // Equalities come first in the active set and are never dropped, so the leading block of J
+  // and R is the one they were added with: a_id = N_eq r with r = R_eq^-1 (J^T a_id)_eq.
+  const int q = num_active_equalities_;
+  result_.active_set.clear();
+  result_.active_set.push_back(describe(id, 1));
+  if (q == 0) return;
+  computeStepBasis(p, id, 1);
+  auto r = r_.head(q);
+  r = d_.head(q);
+  R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(r);
+  const double scale = r.cwiseAbs().maxCoeff();
+  for (int k = 0; k < q; ++k) {
+    if (std::abs(r[k]) > 1e-12 * scale) {
+      result_.active_set.push_back(describe(active_id_[k], active_sign_[k]));
+    }
+  }
 }
 
 ActiveConstraint Solver::describe(int id, int sign) const {
@@ -540,7 +668,7 @@ ActiveConstraint Solver::describe(int id, int sign) const {
   return c;
 }
 
-void Solver::fillResult(const Problem& p, Status status) {
+void Solver::fillResult(const Problem& p, Status status, bool hx_ready) {
   result_.status = status;
   result_.x = x_;
   result_.y_eq.setZero();
@@ -563,7 +691,9 @@ void Solver::fillResult(const Problem& p, Status status) {
     }
     result_.active_set.push_back(describe(id, sign));
   }
-  if (p.hessian_is_cholesky_factor) {
+  if (hx_ready) {
+    result_.objective = 0.5 * x_.dot(normal_) + p.g.dot(x_);
+  } else if (p.hessian_is_cholesky_factor) {
     work_.noalias() = p.H.triangularView<Eigen::Upper>() * x_;
     result_.objective = 0.5 * work_.squaredNorm() + p.g.dot(x_);
   } else {
@@ -589,9 +719,6 @@ const Result& Solver::solveImpl(const Problem& p, const Options& options, bool w
     result_.active_set.clear();
     return result_;
   }
-  const int n = n_;
-  const double dependency2 = options.dependency_tolerance * options.dependency_tolerance;
-  const double tolerance = options.feasibility_tolerance;
   const int max_iterations = options.max_iterations > 0
                                  ? options.max_iterations
                                  : 10 * (n_ + n_eq_ + n_ineq_ + (p.hasBounds() ? n_ : 0)) + 10;
@@ -599,22 +726,95 @@ const Result& Solver::solveImpl(const Problem& p, const Options& options, bool w
     const double norm = p.C.row(i).norm();
     row_norm_inverse_[i] = norm > 0.0 ? 1.0 / norm : 1.0;
   }
+  for (int i = 0; i < n_eq_; ++i) {
+    const double norm = p.A_eq.row(i).norm();
+    normal_norm_eq_[i] = norm > 0.0 ? norm : 1.0;
+  }
+
+  const double dependency_tolerance = options.dependency_tolerance;
+  Attempt outcome = attempt(p, options, warm, true, dependency_tolerance, max_iterations);
+  int iterations = result_.iterations;
+  // A warm start must never change the answer: anything but an optimum is confirmed cold.
+  if (warm && outcome != Attempt::kOptimal) {
+    outcome = attempt(p, options, false, false, dependency_tolerance, max_iterations);
+    iterations += result_.iterations;
+  }
+  // Inaccurate optimum (nearly dependent active rows with huge multipliers): solve again with
+  // nearly dependent rows treated as dependent. Such a retry can end infeasible although the
+  // first attempt found a feasible point; then the first attempt is reported as a failure.
+  if (outcome == Attempt::kInaccurate) {
+    bool retried = false;
+    for (const double larger : {kRetryDependencyTolerance, kLastDependencyTolerance}) {
+      if (larger <= options.dependency_tolerance) continue;
+      retried = true;
+      outcome = attempt(p, options, false, false, larger, max_iterations);
+      iterations += result_.iterations;
+      if (outcome != Attempt::kInaccurate) break;
+    }
+    if (retried && outcome != Attempt::kOptimal) {
+      outcome = attempt(p, options, false, false, options.dependency_tolerance, max_iterations);
+      iterations += result_.iterations;
+    }
+  }
+  result_.iterations = iterations;
+  if (outcome == Attempt::kInaccurate) {
+    fail(Status::kIterationLimit,
+         format("qp: numerical failure: relative stationarity residual %.3g > %.3g with %d "
+                "active rows (nearly dependent rows; also tried dependency_tolerance %g, %g)",
+                stationarityError(p), kStationarityTolerance, num_active_,
+                kRetryDependencyTolerance, kLastDependencyTolerance));
+  }
+  return result_;
+}
+
+Solver::Attempt Solver::attempt(const Problem& p, const Options& options, bool warm, bool fresh,
+                                double dependency_tolerance, int max_iterations) {
+  const int n = n_;
+  result_.message.clear();
+  result_.iterations = 0;
+  if (!fresh) {
+    // A previous attempt changed J: start again from the factorisation.
+    for (int k = 0; k < num_active_; ++k) position_[active_id_[k]] = -1;
+    num_active_ = 0;
+    num_active_equalities_ = 0;
+    factorizeHessian(p);  // succeeded before on the same H
+  }
+  const double tolerance = options.feasibility_tolerance;
+  // Failure messages allocate; a failed warm attempt is retried cold, so it reports none.
+  auto report = [&](Status status, auto&& make_message) {
+    if (warm) {
+      result_.status = status;
+    } else {
+      fail(status, make_message());
+    }
+  };
 
   // Adds a row to the factorisation without moving x; false if it depends on the active rows.
-  auto try_add = [&](int id, int sign) {
+  // Warm-start rows are only a guess, so they are skipped already when nearly dependent.
+  const double warm_tolerance = std::max(dependency_tolerance, kWarmDependencyTolerance);
+  auto try_add = [&](int id, int sign, bool guess) {
     computeStepBasis(p, id, sign);
-    const double outside = num_active_ < n ? d_.tail(n - num_active_).squaredNorm() : 0.0;
-    if (outside <= dependency2 * d_.squaredNorm()) return false;
-    z_.noalias() = J_.rightCols(n - num_active_) * d_.tail(n - num_active_);
+    const int tail = n - num_active_;
+    const double outside = tail > 0 ? d_.tail(tail).squaredNorm() : 0.0;
+    if (tail > 0) {
+      z_.noalias() = J_.rightCols(tail) * d_.tail(tail);
+    } else {
+      z_.setZero();
+    }
+    const double norm = normalNorm(id);
+    if (guess ? isDependent(outside, norm, warm_tolerance, false)
+              : isDependent(outside, norm, dependency_tolerance, true)) {
+      return false;
+    }
     addActive(id, sign, 0.0);
     return true;
   };
 
   // Equalities are always active. A dependent equality is redundant if consistent with the
-  // others (checked below, once x is known) and makes the problem infeasible otherwise.
+  // others (checked at the solution) and makes the problem infeasible otherwise.
   bool any_skipped_equality = false;
   for (int i = 0; i < n_eq_; ++i) {
-    skipped_equality_[i] = !try_add(i, 1);
+    skipped_equality_[i] = !try_add(i, 1, false);
     any_skipped_equality |= skipped_equality_[i] != 0;
   }
   if (warm) {
@@ -631,12 +831,13 @@ const Result& Solver::solveImpl(const Problem& p, const Options& options, bool w
         if (bound.size() != 0 && std::isfinite(bound[c.index])) id = bound_offset_ + c.index;
       }
       if (id < 0 || position_[id] >= 0 || num_active_ == n) continue;
-      try_add(id, sign);
+      try_add(id, sign, true);
     }
   }
-  computeEqualityConstrainedPoint(p);
-  if (warm) {
-    // Keep dual feasibility: drop the most negative inequality multiplier until none is left.
+  // Closed-form point and multipliers of the current active set; dual feasibility restored by
+  // dropping the most negative inequality multiplier until none is left.
+  auto restart_from_active_set = [&] {
+    computeEqualityConstrainedPoint(p);
     while (true) {
       int worst = -1;
       double most_negative = 0.0;
@@ -650,99 +851,154 @@ const Result& Solver::solveImpl(const Problem& p, const Options& options, bool w
       dropActive(worst);
       computeEqualityConstrainedPoint(p);
     }
-  }
-  if (any_skipped_equality) {
-    for (int i = 0; i < n_eq_; ++i) {
-      if (!skipped_equality_[i]) continue;
-      const double residual = slack(p, i, 1);
-      const double scale = std::max(1.0, p.A_eq.row(i).norm());
-      if (std::abs(residual) > tolerance * scale) {
-        fillResult(p, Status::kInfeasible);
-        fail(Status::kInfeasible,
-             format("qp: infeasible: equality row %d is a combination of the other equality "
-                    "rows but its right-hand side is off by %g",
-                    i, residual));
-        return result_;
-      }
-    }
+  };
+  if (warm) {
+    restart_from_active_set();
+  } else {
+    computeEqualityConstrainedPoint(p);
   }
 
   int iterations = 0;
   int id = -1;
   int sign = 1;
-  while (chooseViolated(p, tolerance, &id, &sign)) {
-    double new_multiplier = 0.0;
-    while (true) {
-      if (iterations >= max_iterations) {
-        result_.iterations = iterations;
-        fillResult(p, Status::kIterationLimit);
-        fail(Status::kIterationLimit,
-             format("qp: iteration limit %d reached with %d active rows (last row added: %s %d)",
-                    max_iterations, num_active_, constraintTypeName(describe(id, sign).type),
-                    describe(id, sign).index));
-        return result_;
-      }
-      ++iterations;
-      computeStepBasis(p, id, sign);
-      computeSteps();
-      const int q = num_active_;
-      const double outside = q < n ? d_.tail(n - q).squaredNorm() : 0.0;
-      const bool dependent = outside <= dependency2 * d_.squaredNorm();
-
-      // Largest dual step keeping the active inequality multipliers nonnegative.
-      double partial_step = kInfinity;
-      int blocking = -1;
-      for (int k = num_active_equalities_; k < q; ++k) {
-        if (r_[k] > 0.0) {
-          const double ratio = u_[k] / r_[k];
-          if (ratio < partial_step) {
-            partial_step = ratio;
-            blocking = k;
-          }
-        }
-      }
-      if (dependent) {
-        if (blocking < 0) {
-          // n = N r with r <= 0 on inequalities: the row cannot be satisfied with the others.
-          fillResult(p, Status::kInfeasible);
+  double error = 0.0;
+  for (int pass = 0;; ++pass) {
+    while (chooseViolated(p, tolerance, &id, &sign)) {
+      double new_multiplier = 0.0;
+      while (true) {
+        if (iterations >= max_iterations) {
           result_.iterations = iterations;
-          result_.active_set.clear();
-          result_.active_set.push_back(describe(id, sign));
-          const double scale = std::max(1.0, r_.head(q).cwiseAbs().maxCoeff());
-          for (int k = 0; k < q; ++k) {
-            if (std::abs(r_[k]) > 1e-12 * scale) {
-              result_.active_set.push_back(describe(active_id_[k], active_sign_[k]));
+          fillResult(p, Status::kIterationLimit);
+          report(Status::kIterationLimit, [&] {
+            return format(
+                "qp: iteration limit %d reached with %d active rows (last row added: %s %d)",
+                max_iterations, num_active_, constraintTypeName(describe(id, sign).type),
+                describe(id, sign).index);
+          });
+          return Attempt::kIterationLimit;
+        }
+        ++iterations;
+        computeStepBasis(p, id, sign);
+        computeSteps();
+        const int q = num_active_;
+        const double outside = q < n ? d_.tail(n - q).squaredNorm() : 0.0;
+        // Degenerate (dual) step when the row depends on the active rows in the J metric.
+        bool dependent = outside <= dependency_tolerance * dependency_tolerance * d_.squaredNorm();
+
+        // Largest dual step keeping the active inequality multipliers nonnegative.
+        double partial_step = kInfinity;
+        int blocking = -1;
+        for (int k = num_active_equalities_; k < q; ++k) {
+          if (r_[k] > 0.0) {
+            const double ratio = std::max(u_[k], 0.0) / r_[k];
+            if (ratio < partial_step) {
+              partial_step = ratio;
+              blocking = k;
             }
           }
-          const ActiveConstraint row = describe(id, sign);
-          fail(Status::kInfeasible,
-               format("qp: infeasible: %s %d (%s side) conflicts with %d active rows (listed "
-                      "in active_set)",
-                      constraintTypeName(row.type), row.index, sideName(row.side),
-                      static_cast<int>(result_.active_set.size()) - 1));
-          return result_;
         }
-        // Dual step only, then drop the blocking row and retry.
-        u_.head(q).noalias() -= partial_step * r_.head(q);
-        new_multiplier += partial_step;
+        if (dependent && blocking < 0 && outside > 0.0 &&
+            !isDependent(outside, normalNorm(id), dependency_tolerance, true)) {
+          // No row blocks, so this would be infeasible; but with an ill-conditioned H the J
+          // metric makes distinct rows look dependent. The row is independent in the original
+          // metric: take the primal step if it is moderate (a step far beyond |x| means that the
+          // row can only be met at infinity, i.e. the problem is numerically infeasible).
+          const double step_length = std::abs(slack(p, id, sign)) / outside * z_.norm();
+          dependent = !(step_length <= kMaxRescueStep * std::max(1.0, x_.norm()));
+        }
+        if (dependent) {
+          if (blocking < 0) {
+            // n = N r with r <= 0 on inequalities: the row cannot be satisfied with the others.
+            fillResult(p, Status::kInfeasible);
+            result_.iterations = iterations;
+            result_.active_set.clear();
+            result_.active_set.push_back(describe(id, sign));
+            const double scale = std::max(1.0, r_.head(q).cwiseAbs().maxCoeff());
+            for (int k = 0; k < q; ++k) {
+              if (std::abs(r_[k]) > 1e-12 * scale) {
+                result_.active_set.push_back(describe(active_id_[k], active_sign_[k]));
+              }
+            }
+            report(Status::kInfeasible, [&] {
+              const ActiveConstraint row = describe(id, sign);
+              return format(
+                  "qp: infeasible: %s %d (%s side) conflicts with %d active rows (listed in "
+                  "active_set)",
+                  constraintTypeName(row.type), row.index, sideName(row.side),
+                  static_cast<int>(result_.active_set.size()) - 1);
+            });
+            return Attempt::kInfeasible;
+          }
+          // Dual step only, then drop the blocking row and retry.
+          u_.head(q).noalias() -= partial_step * r_.head(q);
+          new_multiplier += partial_step;
+          dropActive(blocking);
+          continue;
+        }
+        const double full_step = -slack(p, id, sign) / outside;
+        const double step = std::min(full_step, partial_step);
+        x_.noalias() += step * z_;
+        u_.head(q).noalias() -= step * r_.head(q);
+        new_multiplier += step;
+        if (full_step <= partial_step) {
+          addActive(id, sign, new_multiplier);
+          break;
+        }
         dropActive(blocking);
-        continue;
       }
-      const double full_step = -slack(p, id, sign) / outside;
-      const double step = std::min(full_step, partial_step);
-      x_.noalias() += step * z_;
-      u_.head(q).noalias() -= step * r_.head(q);
-      new_multiplier += step;
-      if (full_step <= partial_step) {
-        addActive(id, sign, new_multiplier);
-        break;
+    }
+    result_.iterations = iterations;
+    // x and u accumulated over many steps with nearly dependent active rows can lose accuracy:
+    // recompute them in closed form on the final active set and resume if that moved anything.
+    error = stationarityError(p);
+    if (error <= kRefreshTolerance || pass == kRefreshPasses) break;
+    restart_from_active_set();
+  }
+
+  // Skipped (dependent) equalities are checked at the solution, with the scaled tolerance.
+  if (any_skipped_equality) {
+    const double x_norm = x_.norm();
+    for (int i = 0; i < n_eq_; ++i) {
+      if (!skipped_equality_[i]) continue;
+      const double norm = normalNorm(i);
+      const double residual = slack(p, i, 1);
+      const double limit = std::max(tolerance * std::max(norm, std::abs(p.b_eq[i])),
+                                    kRoundingTolerance * norm * x_norm);
+      if (std::abs(residual) > limit) {
+        fillResult(p, Status::kInfeasible);
+        listEqualityConflict(p, i);
+        report(Status::kInfeasible, [&] {
+          return format(
+              "qp: infeasible: equality row %d is a combination of %d other equality rows "
+              "(listed in active_set) but its right-hand side is off by %g",
+              i, static_cast<int>(result_.active_set.size()) - 1, residual);
+        });
+        return Attempt::kInfeasible;
       }
-      dropActive(blocking);
     }
   }
-  result_.iterations = iterations;
-  fillResult(p, Status::kOptimal);
-  return result_;
+  // Last resort: refine the multipliers on the final active set (R du = J1^T residual).
+  for (int refinement = 0; refinement < 3 && error > kRefreshTolerance && num_active_ > 0;
+       ++refinement) {
+    const int q = num_active_;
+    auto du = r_.head(q);
+    du.noalias() = J_.leftCols(q).transpose() * work_;
+    R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(du);
+    u_.head(q) += du;
+    const double refined = stationarityError(p);
+    if (!(refined < error)) {  // no progress: keep the previous multipliers
+      u_.head(q) -= du;
+      error = stationarityError(p);
+      break;
+    }
+    error = refined;
+  }
+  fillResult(p, Status::kOptimal, true);  // stationarityError left H x in normal_
+  if (error > kStationarityTolerance) {
+    result_.status = Status::kIterationLimit;
+    return Attempt::kInaccurate;
+  }
+  return Attempt::kOptimal;
 }
 
 }  // namespace jolt::qp

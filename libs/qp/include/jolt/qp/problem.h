@@ -27,10 +27,13 @@
 namespace jolt::qp {
 
 enum class Status : std::uint8_t {
-  kOptimal,         // x satisfies the KKT conditions within the tolerances.
-  kInfeasible,      // No x satisfies the constraints; active_set lists the conflicting rows.
-  kIterationLimit,  // Options::max_iterations reached; x is not optimal (and may be infeasible).
-  kInvalidInput,    // Wrong sizes, NaN/inf data, l > u, H not positive definite, ...
+  kOptimal,     // x satisfies the KKT conditions within the tolerances.
+  kInfeasible,  // No x satisfies the constraints; active_set lists the conflicting rows.
+  // Options::max_iterations reached, or (message "qp: numerical failure: ...") the final
+  // stationarity check failed even after the retries (nearly dependent active rows); x is not
+  // optimal (and may be infeasible).
+  kIterationLimit,
+  kInvalidInput,  // Wrong sizes, NaN/inf data, l > u, H not positive definite, ...
 };
 
 // "optimal", "infeasible", "iteration_limit", "invalid_input".
@@ -86,13 +89,20 @@ struct Problem {
 struct Options {
   // Maximum number of primal/dual steps. 0 selects 10 * (n + n_eq + n_ineq + n_bounds) + 10.
   int max_iterations = 0;
-  // A row counts as violated when its violation, divided by the row's Euclidean norm, exceeds
-  // this. The returned x satisfies every row to this (scaled) tolerance.
+  // A row n^T x >= b (a side of an equality, inequality or bound row) counts as violated when
+  // its violation, divided by |n|, exceeds max(feasibility_tolerance * max(1, |b| / |n|),
+  // 32 eps |x|) (Euclidean norms): the residual of a dependent row at a vertex grows with |b|,
+  // the rounding of n^T x with |x|. The returned x satisfies every row to this tolerance.
   double feasibility_tolerance = 1e-9;
-  // A new row is treated as linearly dependent on the active rows when the part of J^T n outside
-  // the active subspace is smaller than this times |J^T n| (J = L^-T Q, H = L L^T).
+  // A row n is linearly dependent on the active rows N in the J metric when the part of J^T n
+  // outside the active subspace is at most this times |J^T n| (J = L^-T Q, H = L L^T), and in
+  // the original metric when n^T z <= this * |n| |z| for its primal step z (z is orthogonal to
+  // N). Equalities are skipped as dependent only if both hold; in the main loop the J test
+  // decides, except that a row independent in the original metric is not declared infeasible
+  // while its primal step is moderate. An optimum that fails the final stationarity check is
+  // solved again with this raised to 1e-8 and 1e-6. See docs/qp.md, "Tolerances".
   double dependency_tolerance = 1e-10;
-  // H is rejected when |H(i,j) - H(j,i)| > symmetry_tolerance * max(1, max |H|).
+  // H is rejected when |H(i,j) - H(j,i)| > symmetry_tolerance * max |H|.
   double symmetry_tolerance = 1e-9;
 };
 
@@ -109,7 +119,8 @@ struct Result {
   // kOptimal: the active rows (linearly independent), equalities first, in the order added; pass
   // it back to Solver::solve to warm start the next solve.
   // kInfeasible: the conflicting rows (the row that could not be added first, then the active
-  // rows it depends on).
+  // rows it depends on; for an inconsistent equality, the equality rows it is a combination
+  // of).
   std::vector<ActiveConstraint> active_set;
 };
 

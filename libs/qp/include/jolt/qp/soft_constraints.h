@@ -34,9 +34,11 @@ struct SoftenedProblem {
   std::vector<int> lower_side_rows;
 };
 
-// Builds `softened` from `hard`. Returns false (and sets *error if given) on invalid input: a
-// row out of range or listed twice, a non-positive quadratic weight, a negative or non-finite
-// weight. Reusing the same `softened` for problems of the same shape does not allocate.
+// Builds `softened` from `hard`. Returns false (and sets *error if given) on invalid input:
+// inconsistent sizes of `hard` (including x_lower / x_upper not of size n or 0), a row out of
+// range or listed twice, a non-positive quadratic weight, a negative or non-finite weight; the
+// contents of `softened` are then unspecified. Reusing the same `softened` for problems of the
+// same shape does not allocate (only a failure's message does).
 bool softenConstraints(const Problem& hard, const std::vector<SoftConstraint>& soft,
                        SoftenedProblem* softened, std::string* error = nullptr);
 

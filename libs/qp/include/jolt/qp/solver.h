@@ -19,6 +19,7 @@
 #ifndef JOLT_QP_SOLVER_H_
 #define JOLT_QP_SOLVER_H_
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -47,7 +48,8 @@ class Solver {
   // Warm start: the rows of `warm_start` (typically the previous result's active_set, which may
   // be passed directly) are made active first, skipping rows that are out of range, duplicated,
   // on an infinite side or linearly dependent; rows whose multiplier then has the wrong sign are
-  // dropped. The answer is the same optimum as a cold start, usually in far fewer steps.
+  // dropped. The answer is the same optimum as a cold start, usually in far fewer steps; a warm
+  // solve that does not end optimal is repeated cold, so a bad guess never changes the status.
   const Result& solve(const Problem& problem, const Options& options,
                       const std::vector<ActiveConstraint>& warm_start);
 
@@ -57,7 +59,13 @@ class Solver {
   // Constraint ids: [0, n_eq) equalities, [n_eq, n_eq + n_ineq) inequalities, then n bounds.
   // A row enters the active set as n^T x >= b with normal n = sign * row: sign +1 for equalities
   // and lower sides, -1 for upper sides. Its internal multiplier is then >= 0 for inequalities.
+  // Outcome of one attempt; kInaccurate: the final KKT check failed (numerically dependent
+  // active rows), the caller retries with a larger dependency tolerance.
+  enum class Attempt : std::uint8_t { kOptimal, kInfeasible, kIterationLimit, kInaccurate };
   const Result& solveImpl(const Problem& problem, const Options& options, bool warm);
+  // `fresh`: J is the factor of H with no active rows (otherwise it is recomputed).
+  Attempt attempt(const Problem& problem, const Options& options, bool warm, bool fresh,
+                  double dependency_tolerance, int max_iterations);
   bool validate(const Problem& problem, const Options& options);
   bool factorizeHessian(const Problem& problem);
   void computeStepBasis(const Problem& problem, int id, int sign);  // d_ = J^T n
@@ -65,12 +73,23 @@ class Solver {
   double slack(const Problem& problem, int id, int sign) const;     // n^T x - b
   double rightHandSide(const Problem& problem, int id, int sign) const;
   // Needs d_ = J^T n and z_ = J2 d2 for the current J.
+  // Whether the row of d_ / z_ (norm `normal_norm`, `outside` = |d2|^2) depends on the active
+  // rows: its J-metric part outside the active subspace and/or (`require_both`) the cosine
+  // between the row and its primal step z are below `tolerance`.
+  bool isDependent(double outside, double normal_norm, double tolerance, bool require_both) const;
+  double normalNorm(int id) const;  // Euclidean norm of row `id`
+  // Relative stationarity residual |H x + g - N u|_inf / (max(|H x|_inf, |g|_inf) +
+  // kMultiplierWeight max_k |u_k| |n_k|); leaves H x in normal_ and the residual in work_.
+  double stationarityError(const Problem& problem);
+  // Equality rows the skipped equality `id` is a combination of (into result_.active_set).
+  void listEqualityConflict(const Problem& problem, int id);
   void addActive(int id, int sign, double multiplier);
   void dropActive(int position);
   void rotateColumns(int first, int second, double cosine, double sine);
   void computeEqualityConstrainedPoint(const Problem& problem);  // x_, u_ for the active set
   bool chooseViolated(const Problem& problem, double tolerance, int* id, int* sign);
-  void fillResult(const Problem& problem, Status status);
+  // hx_ready: normal_ holds H x (objective without another product).
+  void fillResult(const Problem& problem, Status status, bool hx_ready = false);
   void fail(Status status, std::string message);
   ActiveConstraint describe(int id, int sign) const;
 
@@ -92,6 +111,7 @@ class Solver {
   Eigen::VectorXd work_;
   Eigen::VectorXd cx_;                // C x
   Eigen::VectorXd row_norm_inverse_;  // 1 / |C_i|
+  Eigen::VectorXd normal_norm_eq_;    // |A_eq_i| (1 for a zero row)
   std::vector<int> active_id_;
   std::vector<signed char> active_sign_;
   std::vector<int> position_;  // id -> position in the active set, -1 when inactive
