@@ -78,5 +78,9 @@
     <exclude body1="world" body2="panda_link1"/>
     <!-- MuJoCo's parent-child filter skips pairs whose parent is welded to the world. -->
     <exclude body1="panda_link0" body2="panda_link1"/>
+    <!-- The link1 and link3 capsules (franka_description) intersect for |q2| > 1.287 rad and are
+         16 mm apart at the ready pose; the real links cannot touch (link2 sits between them;
+         the Panda SRDF disables the pair as "Never"). -->
+    <exclude body1="panda_link1" body2="panda_link3"/>
   </contact>
 </mujoco>
