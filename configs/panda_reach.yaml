@@ -115,6 +115,46 @@ controller:
           - {name: table, type: half_space, normal: [0, 0, 1], offset: 0.0}
         # The base link sits on the table.
         ignore: [[panda_link1, table]]
+      # Robot capsule pairs (the capsules above, plus the fixed base), same CBF with both capsules
+      # moving (docs/controller.md). Pairs: every non-adjacent pair whose capsules come closer
+      # than the safety distance somewhere in the joint range (2e6 uniform samples); adjacent
+      # links always overlap at their joint and are not listed.
+      # Not listed: panda_link1-panda_link3. Their capsules intersect for |q2| > 1.287 rad (16 mm
+      # apart at the ready pose) but the real links cannot touch (link2 sits between them;
+      # MoveIt's Panda SRDF marks the pair "Never"); the scene excludes the pair too. Listing it
+      # would cost a third of joint 2's range.
+      self_collision:
+        influence: 0.1
+        safety: 0.005
+        # Softer than the obstacles': some pairs move apart slowly per radian of the joint that
+        # separates them (link1-link3: ~0.03 m/rad of q2, with joint 2 limited to 7.5 rad/s^2);
+        # 100/20 asked for more than the acceleration limits in the bench's fast circle (46
+        # fallbacks in 20000 cycles), 25/10 for none.
+        gain_distance: 25
+        gain_velocity: 10
+        capsules:
+          - {name: panda_link0, frame: panda_link0, a: [-0.09, 0, 0.06], b: [-0.06, 0, 0.06], radius: 0.06}
+        pairs:
+          - [panda_link0, panda_link5]
+          - [panda_link0, panda_link5_1]
+          - [panda_link0, panda_link6]
+          - [panda_link0, panda_link7]
+          - [panda_link0, panda_hand]
+          - [panda_link0, panda_pad]
+          - [panda_link1, panda_link5]
+          - [panda_link1, panda_link5_1]
+          - [panda_link1, panda_link6]
+          - [panda_link1, panda_link7]
+          - [panda_link1, panda_hand]
+          - [panda_link1, panda_pad]
+          - [panda_link2, panda_link7]
+          - [panda_link2, panda_hand]
+          - [panda_link2, panda_pad]
+          - [panda_link3, panda_hand]
+          - [panda_link3, panda_pad]
+          - [panda_link5, panda_hand]
+          - [panda_link5, panda_pad]
+          - [panda_link5_1, panda_hand]
 
   # The scenario: reach, press through the obstacle sphere (the CBF stops the arm at its
   # surface), dash to a target beyond the joint limits and far too fast (the limits clip it),

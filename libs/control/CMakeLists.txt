@@ -6,9 +6,11 @@ add_library(jolt_control
   src/task.cc
   src/tasks.cc
   src/constraints.cc
+  src/com_constraint.cc
   src/qp_controller.cc
   src/trajectory.cc
   src/sequencer.cc
+  src/impact.cc src/momentum_observer.cc
   src/controller_config.cc)
 add_library(jolt::control ALIAS jolt_control)
 target_include_directories(jolt_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -3,3 +3,6 @@ add_dependencies(test_control jolt_assets)
 jolt_add_test(NAME test_qp_controller SOURCES test_qp_controller.cc LIBS jolt::control
               LABELS unit TIMEOUT 120)
 add_dependencies(test_qp_controller jolt_assets)
+jolt_add_test(NAME test_self_collision SOURCES test_self_collision.cc LIBS jolt::control
+              LABELS unit TIMEOUT 60)
+add_dependencies(test_self_collision jolt_assets)

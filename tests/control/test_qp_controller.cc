@@ -65,8 +65,8 @@ TEST(QpController, TorqueIsTheInverseDynamicsOfTheSolution) {
   const Eigen::VectorXd expected =
       model::inverseDynamics(panda(), data, plant.q, plant.qd, result.qdd);
   EXPECT_TRUE(result.tau.isApprox(expected, 1e-9)) << result.tau.transpose();
-  EXPECT_EQ(controller->numRows(),
-            7 /*torque*/ + 7 /*torque rate*/ + 10 * 3 - 1 /*collision pairs*/);
+  EXPECT_EQ(controller->numRows(), 7 /*torque*/ + 7 /*torque rate*/ + 10 * 3 -
+                                       1 /*collision pairs*/ + 20 /*self-collision pairs*/);
 }
 
 TEST(QpController, ReachesAPoseInClosedLoop) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "jolt/control/com_constraint.h"
 #include "jolt/control/constraints.h"
 #include "jolt/control/tasks.h"
 
@@ -169,10 +170,34 @@ std::vector<Obstacle> obstaclesFrom(const config::Node& list) {
   return obstacles;
 }
 
+CollisionGains collisionGainsFrom(const config::Node& node) {
+  CollisionGains gains;
+  gains.influence = node.getInRange("influence", 1e-3, 10.0, gains.influence);
+  gains.safety = node.getInRange("safety", 0.0, 10.0, gains.safety);
+  gains.gain_distance = node.getInRange("gain_distance", 1e-3, 1e6, gains.gain_distance);
+  gains.gain_velocity =
+      node.getInRange("gain_velocity", 1e-3, 1e6, 2.0 * std::sqrt(gains.gain_distance));
+  return gains;
+}
+
+// A list of [name, name] (an undefined node: none).
+std::vector<std::pair<std::string, std::string>> namePairsFrom(const config::Node& list,
+                                                               const std::string& expected) {
+  std::vector<std::pair<std::string, std::string>> pairs;
+  if (!list.isDefined()) return pairs;
+  if (!list.isSequence()) list.fail("expected a list of " + expected);
+  for (size_t i = 0; i < list.size(); ++i) {
+    if (!list[i].isSequence() || list[i].size() != 2) list[i].fail("expected " + expected);
+    pairs.emplace_back(list[i][size_t{0}].as<std::string>(), list[i][size_t{1}].as<std::string>());
+  }
+  return pairs;
+}
+
 void addConstraints(const model::Model& model, const config::Node& constraints,
                     QpController& controller) {
   constraints.checkKeys({"joint_position", "joint_velocity", "joint_acceleration", "torque",
-                         "torque_rate", "collision", "contact"});
+                         "torque_rate", "collision", "self_collision", "contact",
+                         "com_half_plane"});
   const int nv = model.nv();
   // Acceleration limits are not in the URDF; the position and velocity limits brake with them.
   Eigen::VectorXd acceleration_limits = Eigen::VectorXd::Constant(nv, 10.0);
@@ -215,24 +240,43 @@ void addConstraints(const model::Model& model, const config::Node& constraints,
       } else if (name == "collision") {
         node.checkKeys({"influence", "safety", "gain_distance", "gain_velocity", "capsules",
                         "obstacles", "ignore", "enabled"});
-        CollisionGains gains;
-        gains.influence = node.getInRange("influence", 1e-3, 10.0, gains.influence);
-        gains.safety = node.getInRange("safety", 0.0, 10.0, gains.safety);
-        gains.gain_distance = node.getInRange("gain_distance", 1e-3, 1e6, gains.gain_distance);
-        gains.gain_velocity =
-            node.getInRange("gain_velocity", 1e-3, 1e6, 2.0 * std::sqrt(gains.gain_distance));
-        std::vector<std::pair<std::string, std::string>> ignored;
-        const config::Node ignore = node["ignore"];
-        for (size_t i = 0; ignore.isDefined() && i < ignore.size(); ++i) {
-          if (!ignore[i].isSequence() || ignore[i].size() != 2) {
-            ignore[i].fail("expected [capsule, obstacle]");
-          }
-          ignored.emplace_back(ignore[i][size_t{0}].as<std::string>(),
-                               ignore[i][size_t{1}].as<std::string>());
-        }
         add(node,
-            std::make_unique<CollisionAvoidance>(model, capsulesFrom(model, node["capsules"]),
-                                                 obstaclesFrom(node["obstacles"]), gains, ignored));
+            std::make_unique<CollisionAvoidance>(
+                model, capsulesFrom(model, node["capsules"]), obstaclesFrom(node["obstacles"]),
+                collisionGainsFrom(node), namePairsFrom(node["ignore"], "[capsule, obstacle]")));
+      } else if (name == "self_collision") {
+        // Capsules: those of `collision` plus this section's own (e.g. the fixed base).
+        node.checkKeys({"influence", "safety", "gain_distance", "gain_velocity", "capsules",
+                        "pairs", "relaxable", "enabled"});
+        std::vector<RobotCapsule> capsules;
+        const config::Node obstacle_section = constraints["collision"];
+        if (obstacle_section.isDefined() && obstacle_section.has("capsules")) {
+          capsules = capsulesFrom(model, obstacle_section["capsules"]);
+        }
+        if (node.has("capsules")) {
+          for (RobotCapsule& capsule : capsulesFrom(model, node["capsules"])) {
+            capsules.push_back(std::move(capsule));
+          }
+        }
+        if (!node.has("pairs")) node.fail("missing required key 'pairs'");
+        add(node, std::make_unique<SelfCollisionAvoidance>(
+                      model, std::move(capsules), collisionGainsFrom(node),
+                      namePairsFrom(node["pairs"], "[capsule, capsule]")));
+      } else if (name == "com_half_plane") {
+        // CoM half-plane CBF (com_constraint.h), inserted within `margin`.
+        node.checkKeys(
+            {"normal", "offset", "safety", "margin", "gain_distance", "gain_velocity", "enabled"});
+        ComHalfPlaneSettings settings;
+        settings.normal = vector3(node, "normal");
+        if (!(settings.normal.norm() > 1e-9)) node["normal"].fail("zero normal");
+        settings.normal.normalize();
+        settings.offset = node.get<double>("offset");
+        settings.safety = node.getInRange("safety", 0.0, 10.0, settings.safety);
+        settings.margin = node.getInRange("margin", 0.0, 10.0, settings.margin);
+        settings.gain_distance = node.getInRange("gain_distance", 0.0, 1e6, settings.gain_distance);
+        settings.gain_velocity =
+            node.getInRange("gain_velocity", 0.0, 1e6, 2.0 * std::sqrt(settings.gain_distance));
+        add(node, std::make_unique<ComHalfPlaneConstraint>(model, settings));
       } else if (name == "contact") {
         node.checkKeys({"contacts", "enabled"});
         std::vector<ContactPoint> points;

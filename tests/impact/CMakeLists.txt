@@ -1,0 +1,7 @@
+# Impact model, impact-aware constraints and momentum observer (docs/impact.md).
+jolt_add_test(NAME test_impact SOURCES test_impact_model.cc LIBS jolt::control LABELS unit
+              TIMEOUT 120)
+add_dependencies(test_impact jolt_assets)
+jolt_add_test(NAME test_impact_sim SOURCES test_impact_sim.cc LIBS jolt::control jolt::sim
+              LABELS unit TIMEOUT 300)
+add_dependencies(test_impact_sim jolt_assets)

@@ -1,0 +1,375 @@
+// Unit tests of the impact maps (seed 004, design "Impact-aware constraints") against
+// independent evaluations and finite differences, and of ImpactConstraint in a small closed
+// loop on the model.
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <random>
+
+#include "jolt/control/impact.h"
+#include "jolt/qp/problem.h"
+#include "jolt/qp/solver.h"
+
+namespace jolt::control {
+namespace {
+
+const model::Model& panda() {
+  static const model::Model model =
+      model::Model::fromUrdfFile(std::string(JOLT_BINARY_DIR) + "/assets/panda.urdf");
+  return model;
+}
+
+Eigen::VectorXd readyPosture() {
+  Eigen::VectorXd q(7);
+  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  return q;
+}
+
+ExpectedContact boxTop(ImpulseModel impulse_model = ImpulseModel::kSticking) {
+  ExpectedContact contact;
+  contact.name = "box_top";
+  contact.frame = panda().frameId("panda_contact");
+  contact.normal = Eigen::Vector3d(0.2, 0.1, 1.0).normalized();  // not axis-aligned on purpose
+  contact.surface_point = Eigen::Vector3d(0.5, 0.0, 0.12);
+  contact.restitution = 0.3;
+  contact.impact_duration = 0.008;
+  contact.zone_distance = 0.5;
+  contact.max_impulsive_force = 500.0;
+  contact.impulse_model = impulse_model;
+  return contact;
+}
+
+struct Sample {
+  Eigen::VectorXd q, qd, qdd;
+};
+
+Sample randomSample(std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  Sample sample;
+  sample.q = readyPosture();
+  sample.qd.resize(7);
+  sample.qdd.resize(7);
+  for (int i = 0; i < 7; ++i) {
+    sample.q[i] += 0.3 * unit(rng);
+    sample.qd[i] = 0.8 * unit(rng);
+    sample.qdd[i] = 5.0 * unit(rng);
+  }
+  return sample;
+}
+
+// Every quantity recomputed from scratch with the model's own operational-space inertia and a
+// dense solve with M (independent of ImpactModel's factorisation path).
+struct Reference {
+  Eigen::Vector3d v_before, dv, impulse, force;
+  Eigen::VectorXd joint_velocity_jump, joint_velocity_after, torque_jump;
+};
+
+Reference reference(const ExpectedContact& contact, const Eigen::VectorXd& q,
+                    const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd, double dt) {
+  model::Data data(panda());
+  model::update(panda(), data, q, qd);
+  model::Matrix6Xd frame_jacobian(6, 7);
+  model::frameJacobian(panda(), data, contact.frame, frame_jacobian);
+  const Eigen::MatrixXd J = frame_jacobian.topRows<3>();
+  const Eigen::Vector3d jdot_qd = model::frameJdotQd(panda(), data, contact.frame).head<3>();
+  model::MatrixUpTo6d lambda;
+  model::operationalSpaceInertia(panda(), data, J, lambda);
+  const Eigen::Vector3d& n = contact.normal;
+  Reference r;
+  r.v_before = J * (qd + dt * qdd) + dt * jdot_qd;
+  r.dv = -(1.0 + contact.restitution) * n * n.dot(r.v_before);
+  if (contact.impulse_model == ImpulseModel::kSticking) {
+    r.impulse = lambda * r.dv;
+  } else {
+    const double effective_mass = model::effectiveMass(panda(), data, J, n);
+    r.impulse = effective_mass * n * n.dot(r.dv);
+  }
+  r.force = r.impulse / contact.impact_duration;
+  r.joint_velocity_jump = data.mass_matrix.ldlt().solve(J.transpose() * r.impulse);
+  r.joint_velocity_after = qd + dt * qdd + r.joint_velocity_jump;
+  r.torque_jump = J.transpose() * r.force;
+  return r;
+}
+
+void expectNear(const Eigen::VectorXd& actual, const Eigen::VectorXd& expected, double tolerance,
+                const char* what) {
+  EXPECT_LE((actual - expected).norm(), tolerance * (1.0 + expected.norm()))
+      << what << "\n actual   " << actual.transpose() << "\n expected " << expected.transpose();
+}
+
+class ImpactMapsTest : public ::testing::TestWithParam<ImpulseModel> {};
+
+TEST_P(ImpactMapsTest, EveryMapMatchesTheDirectEvaluation) {
+  std::mt19937 rng(7);
+  const ExpectedContact contact = boxTop(GetParam());
+  ImpactModel impact(panda(), contact);
+  model::Data data(panda());
+  for (int trial = 0; trial < 20; ++trial) {
+    const Sample s = randomSample(rng);
+    const double dt = 0.001;
+    model::update(panda(), data, s.q, s.qd);
+    impact.update(data, dt);
+    const ImpactMaps& maps = impact.maps();
+    const Reference r = reference(contact, s.q, s.qd, s.qdd, dt);
+    expectNear(maps.contact_velocity_before.evaluate(s.qdd), r.v_before, 1e-10, "v-");
+    expectNear(maps.velocity_jump.evaluate(s.qdd), r.dv, 1e-10, "dv");
+    expectNear(maps.impulse.evaluate(s.qdd), r.impulse, 1e-9, "impulse");
+    expectNear(maps.impulsive_force.evaluate(s.qdd), r.force, 1e-9, "force");
+    expectNear(maps.joint_velocity_jump.evaluate(s.qdd), r.joint_velocity_jump, 1e-9, "dqd");
+    expectNear(maps.joint_velocity_after.evaluate(s.qdd), r.joint_velocity_after, 1e-9, "qd+");
+    expectNear(maps.torque_jump.evaluate(s.qdd), r.torque_jump, 1e-9, "dtau");
+  }
+}
+
+// Perturb qdd one coordinate at a time: the finite difference of the directly evaluated
+// quantity must equal the corresponding column of each map's linear part (they are affine).
+TEST_P(ImpactMapsTest, LinearPartsMatchFiniteDifferencesInQdd) {
+  std::mt19937 rng(11);
+  const ExpectedContact contact = boxTop(GetParam());
+  ImpactModel impact(panda(), contact);
+  model::Data data(panda());
+  const Sample s = randomSample(rng);
+  const double dt = 0.002;
+  const double step = 1e-3;
+  model::update(panda(), data, s.q, s.qd);
+  impact.update(data, dt);
+  const ImpactMaps& maps = impact.maps();
+  const Reference base = reference(contact, s.q, s.qd, s.qdd, dt);
+  for (int i = 0; i < 7; ++i) {
+    Eigen::VectorXd qdd = s.qdd;
+    qdd[i] += step;
+    const Reference perturbed = reference(contact, s.q, s.qd, qdd, dt);
+    const double tolerance = 1e-6;
+    expectNear((perturbed.v_before - base.v_before) / step,
+               maps.contact_velocity_before.linear.col(i), tolerance, "dv-/dqdd");
+    expectNear((perturbed.dv - base.dv) / step, maps.velocity_jump.linear.col(i), tolerance,
+               "ddv/dqdd");
+    expectNear((perturbed.impulse - base.impulse) / step, maps.impulse.linear.col(i), tolerance,
+               "dI/dqdd");
+    expectNear((perturbed.force - base.force) / step, maps.impulsive_force.linear.col(i), tolerance,
+               "dF/dqdd");
+    expectNear((perturbed.joint_velocity_jump - base.joint_velocity_jump) / step,
+               maps.joint_velocity_jump.linear.col(i), tolerance, "d(dqd)/dqdd");
+    expectNear((perturbed.joint_velocity_after - base.joint_velocity_after) / step,
+               maps.joint_velocity_after.linear.col(i), tolerance, "dqd+/dqdd");
+    expectNear((perturbed.torque_jump - base.torque_jump) / step, maps.torque_jump.linear.col(i),
+               tolerance, "d(dtau)/dqdd");
+  }
+}
+
+// v- is the one-step prediction of the contact velocity: integrating (q, qd) over a short step
+// h with qdd and reading the frame velocity agrees to O(h^2) (checks the Jdot qd term).
+TEST_P(ImpactMapsTest, PreImpactVelocityIsTheOneStepPrediction) {
+  std::mt19937 rng(3);
+  const ExpectedContact contact = boxTop(GetParam());
+  ImpactModel impact(panda(), contact);
+  model::Data data(panda());
+  const Sample s = randomSample(rng);
+  for (double h : {1e-3, 1e-4}) {
+    model::update(panda(), data, s.q, s.qd);
+    impact.update(data, h);
+    const Eigen::Vector3d predicted = impact.maps().contact_velocity_before.evaluate(s.qdd);
+    model::Data next(panda());
+    const Eigen::VectorXd qd_next = s.qd + h * s.qdd;
+    const Eigen::VectorXd q_next = s.q + h * s.qd + 0.5 * h * h * s.qdd;
+    model::forwardKinematics(panda(), next, q_next, qd_next);
+    const Eigen::Vector3d actual = model::frameVelocity(panda(), next, contact.frame).head<3>();
+    EXPECT_LE((predicted - actual).norm(), 50.0 * h * h) << "h = " << h;
+  }
+}
+
+// Post-impact contact velocity: the normal component is -e times the pre-impact one; with the
+// sticking impulse the tangential components are unchanged.
+TEST_P(ImpactMapsTest, PostImpactContactVelocityFollowsNewtonsRestitutionLaw) {
+  std::mt19937 rng(5);
+  const ExpectedContact contact = boxTop(GetParam());
+  ImpactModel impact(panda(), contact);
+  model::Data data(panda());
+  const Sample s = randomSample(rng);
+  model::update(panda(), data, s.q, s.qd);
+  impact.update(data, 0.0);  // dt = 0: the jump for the current velocity
+  const Eigen::Vector3d v_before = impact.contactJacobian() * s.qd;
+  const Eigen::Vector3d v_after =
+      impact.contactJacobian() * (s.qd + impact.maps().joint_velocity_jump.offset);
+  const Eigen::Vector3d& n = contact.normal;
+  EXPECT_NEAR(n.dot(v_after), -contact.restitution * n.dot(v_before), 1e-10);
+  if (GetParam() == ImpulseModel::kSticking) {
+    const Eigen::Matrix3d tangent = Eigen::Matrix3d::Identity() - n * n.transpose();
+    expectNear(tangent * v_after, tangent * v_before, 1e-10, "tangential velocity");
+  } else {
+    expectNear(Eigen::Vector3d(impact.maps().impulse.offset).cross(n), Eigen::Vector3d::Zero(),
+               1e-12, "impulse along n");
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(BothImpulseModels, ImpactMapsTest,
+                         ::testing::Values(ImpulseModel::kSticking, ImpulseModel::kFrictionless));
+
+TEST(ImpactModel, ContactInertiaEqualsTheOperationalSpaceInertia) {
+  ImpactModel impact(panda(), boxTop());
+  model::Data data(panda());
+  model::update(panda(), data, readyPosture(), Eigen::VectorXd::Constant(7, 0.1));
+  impact.update(data, 0.001);
+  model::MatrixUpTo6d lambda;
+  model::operationalSpaceInertia(panda(), data, impact.contactJacobian(), lambda);
+  EXPECT_TRUE(impact.maps().contact_inertia.isApprox(lambda, 1e-10));
+}
+
+TEST(ImpactModel, RejectsInvalidContacts) {
+  ExpectedContact contact = boxTop();
+  contact.restitution = 1.5;
+  EXPECT_THROW(ImpactModel(panda(), contact), std::invalid_argument);
+  contact = boxTop();
+  contact.normal = Eigen::Vector3d(0, 0, 2);
+  EXPECT_THROW(ImpactModel(panda(), contact), std::invalid_argument);
+  contact = boxTop();
+  contact.impact_duration = 0.0;
+  EXPECT_THROW(ImpactModel(panda(), contact), std::invalid_argument);
+  contact = boxTop();
+  contact.frame = 1000;
+  EXPECT_THROW(ImpactModel(panda(), contact), std::invalid_argument);
+}
+
+// --- ImpactConstraint ------------------------------------------------------------------------
+ImpactBounds bounds(double velocity, double torque_fraction) {
+  return {Eigen::VectorXd::Constant(7, velocity), torque_fraction * panda().effortLimits()};
+}
+
+ControlContext contextAt(model::Data& data, const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                         double dt) {
+  model::update(panda(), data, q, qd);
+  ControlContext context;
+  context.model = &panda();
+  context.data = &data;
+  context.dt = dt;
+  context.contact_torque_map.resize(7, 0);
+  return context;
+}
+
+TEST(ImpactConstraint, RowsAreNamedAndRelaxedOutsideTheImpactZone) {
+  ExpectedContact contact = boxTop();
+  contact.normal = Eigen::Vector3d::UnitZ();
+  contact.zone_distance = 0.05;
+  ImpactConstraint constraint(panda(), contact, bounds(2.0, 0.5));
+  ASSERT_EQ(constraint.numRows(), 15);
+  EXPECT_EQ(constraint.rowNames()[0], "post_impact_joint_velocity[box_top:panda_joint1]");
+  EXPECT_EQ(constraint.rowNames()[7], "post_impact_torque[box_top:panda_joint1]");
+  EXPECT_EQ(constraint.rowNames()[14], "impulsive_force[box_top]");
+  model::Data data(panda());
+  const ControlContext context = contextAt(data, readyPosture(), Eigen::VectorXd::Zero(7), 1e-3);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(15, 7);
+  Eigen::VectorXd lower = Eigen::VectorXd::Constant(15, -kInfinity);
+  Eigen::VectorXd upper = Eigen::VectorXd::Constant(15, kInfinity);
+  BoundSet bound_set;
+  bound_set.reset(7);
+  constraint.update(context, A, lower, upper, bound_set);  // the pad is ~0.3 m above z = 0.12
+  EXPECT_FALSE(constraint.active());
+  EXPECT_TRUE(A.isZero());
+  EXPECT_TRUE((lower.array() == -kInfinity).all());
+  EXPECT_TRUE((upper.array() == kInfinity).all());
+}
+
+TEST(ImpactConstraint, RowsEvaluateThePostImpactStateInsideTheZone) {
+  const ExpectedContact contact = boxTop();
+  ImpactConstraint constraint(panda(), contact, bounds(2.0, 0.5));
+  model::Data data(panda());
+  std::mt19937 rng(13);
+  const Sample s = randomSample(rng);
+  const ControlContext context = contextAt(data, s.q, s.qd, 1e-3);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(15, 7);
+  Eigen::VectorXd lower = Eigen::VectorXd::Constant(15, -kInfinity);
+  Eigen::VectorXd upper = Eigen::VectorXd::Constant(15, kInfinity);
+  BoundSet bound_set;
+  bound_set.reset(7);
+  constraint.update(context, A, lower, upper, bound_set);
+  ASSERT_TRUE(constraint.active());
+  const Reference r = reference(contact, s.q, s.qd, s.qdd, 1e-3);
+  const Eigen::VectorXd row_values = A * s.qdd;
+  const Eigen::VectorXd limits = panda().effortLimits() * 0.5;
+  // qd+ within +-2: lower = -2 - offset, so A qdd - lower = qd+ + 2.
+  expectNear(row_values.head(7) - lower.head(7), r.joint_velocity_after.array() + 2.0, 1e-9,
+             "velocity rows");
+  const Eigen::VectorXd tau = data.mass_matrix * s.qdd + data.bias;
+  expectNear(row_values.segment(7, 7) - lower.segment(7, 7), tau + r.torque_jump + limits, 1e-8,
+             "torque rows");
+  EXPECT_NEAR(upper[14] - row_values[14], 500.0 - contact.normal.dot(r.force), 1e-8);
+}
+
+// Closed loop on the model: a QP drives the pad towards a horizontal surface as fast as the
+// task asks (1.5 m/s), subject to the impact rows with a tight post-impact velocity bound.
+// When the pad crosses the surface the impact is applied (the model's own jump at the crossing
+// state): the post-impact joint velocity stays within the bound, while without the constraint
+// it does not.
+double peakPostImpactVelocity(bool with_constraint, double velocity_bound, double* contact_speed) {
+  ExpectedContact contact;
+  contact.name = "surface";
+  contact.frame = panda().frameId("panda_contact");
+  contact.normal = Eigen::Vector3d::UnitZ();
+  contact.restitution = 0.16;
+  contact.impact_duration = 0.01;
+  // The zone covers the whole approach: entering it at full speed would need a one-step
+  // deceleration beyond any torque bound (the QP is infeasible then, see docs/impact.md).
+  contact.zone_distance = 1.0;
+  model::Data data(panda());
+  Eigen::VectorXd q = readyPosture();
+  Eigen::VectorXd qd = Eigen::VectorXd::Zero(7);
+  model::forwardKinematics(panda(), data, q);
+  const double start_height = model::framePose(panda(), data, contact.frame).translation().z();
+  contact.surface_point = Eigen::Vector3d(0, 0, start_height - 0.15);
+  ImpactConstraint constraint(panda(), contact, bounds(velocity_bound, 10.0));
+  ImpactModel jump_at_contact(panda(), contact);
+  const double dt = 0.001;
+  qp::Solver solver(7, 0, constraint.numRows());
+  qp::Problem problem(7, 0, constraint.numRows());
+  const Eigen::Vector3d desired_velocity(0, 0, -1.5);
+  for (int k = 0; k < 2000; ++k) {
+    const ControlContext context = contextAt(data, q, qd, dt);
+    const double height = model::framePose(panda(), data, contact.frame).translation().z();
+    if (height <= contact.surface_point.z()) {
+      jump_at_contact.update(data, 0.0);
+      *contact_speed = -model::frameVelocity(panda(), data, contact.frame)[2];
+      return (qd + jump_at_contact.maps().joint_velocity_jump.offset).lpNorm<Eigen::Infinity>();
+    }
+    // Task: contact-frame acceleration Kd (v* - v), posture regularisation.
+    model::Matrix6Xd J(6, 7);
+    model::frameJacobian(panda(), data, contact.frame, J);
+    const Eigen::Vector3d v = J.topRows<3>() * qd;
+    const Eigen::Vector3d jdot_qd = model::frameJdotQd(panda(), data, contact.frame).head<3>();
+    const Eigen::Vector3d desired_acceleration = 20.0 * (desired_velocity - v) - jdot_qd;
+    const Eigen::MatrixXd Jv = J.topRows<3>();
+    problem.H = Jv.transpose() * Jv + 1e-3 * Eigen::MatrixXd::Identity(7, 7);
+    problem.g = -Jv.transpose() * desired_acceleration + 1e-3 * 10.0 * qd;
+    problem.C.setZero();
+    problem.l.setConstant(-kInfinity);
+    problem.u.setConstant(kInfinity);
+    BoundSet bound_set;
+    bound_set.reset(7);
+    if (with_constraint) constraint.update(context, problem.C, problem.l, problem.u, bound_set);
+    const qp::Result& result = solver.solve(problem);
+    EXPECT_EQ(result.status, qp::Status::kOptimal) << result.message;
+    if (result.status != qp::Status::kOptimal) return kInfinity;
+    const Eigen::VectorXd qdd = result.x;
+    q += dt * qd + 0.5 * dt * dt * qdd;
+    qd += dt * qdd;
+  }
+  ADD_FAILURE() << "the pad never reached the surface";
+  return kInfinity;
+}
+
+TEST(ImpactConstraint, ClosedLoopKeepsThePostImpactVelocityWithinBounds) {
+  const double bound = 1.0;
+  double speed_unconstrained = 0, speed_constrained = 0;
+  const double peak_unconstrained = peakPostImpactVelocity(false, bound, &speed_unconstrained);
+  const double peak_constrained = peakPostImpactVelocity(true, bound, &speed_constrained);
+  std::printf("post-impact max |qd|: without %.3f rad/s at %.3f m/s, with %.3f rad/s at %.3f m/s\n",
+              peak_unconstrained, speed_unconstrained, peak_constrained, speed_constrained);
+  EXPECT_GT(peak_unconstrained, bound);  // the scenario does need the constraint
+  // One-step-ahead prediction: the state at the crossing differs from the predicted one by the
+  // fraction of a step (measured: 3 % over at 1.4 m/s); allow 5 %.
+  EXPECT_LE(peak_constrained, 1.05 * bound);
+  EXPECT_GT(speed_constrained, 0.05);  // still hits the surface (the QP "filters" v_ref)
+}
+
+}  // namespace
+}  // namespace jolt::control
