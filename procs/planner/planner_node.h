@@ -1,0 +1,104 @@
+// The planner process logic: the MPC reference governor of seed 000 section 3 (jolt::mpc) at a
+// fixed rate on the state time. Each tick it predicts the closed loop "QP controller + robot"
+// from ROBOT_STATE and publishes the first constraint-compatible targets (end-effector position
+// with the held goal orientation, posture) on TASK_TARGETS for the controller's tasks (eqs.
+// (29), (30)), and a PLANNER_STATUS. A bad state or an infeasible MPC re-sends the last safe
+// targets and says so in PLANNER_STATUS (STATUS_BAD_STATE / STATUS_INFEASIBLE).
+// Mode `passthrough` sends the goal itself every tick: the reactive-QP baseline of the
+// governor experiment, through the same channels.
+// Tests drive it directly through onState() / onObjectPose() / onControlStatus().
+#pragma once
+
+#include <jolt_msgs/control_status_t.hpp>
+#include <jolt_msgs/object_pose_t.hpp>
+#include <jolt_msgs/planner_status_t.hpp>
+#include <jolt_msgs/robot_state_t.hpp>
+#include <jolt_msgs/task_targets_t.hpp>
+
+#include <atomic>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "jolt/config/config.h"
+#include "jolt/lcmio/bus.h"
+#include "jolt/lcmio/heartbeat.h"
+#include "jolt/model/model.h"
+#include "jolt/mpc/governor.h"
+
+namespace jolt::planner {
+
+// The `planner:` section of a scenario config (schema in docs/mpc.md). The closed-loop gains,
+// the robot capsules and the sphere obstacles come from the `controller:` section of the same
+// file, so the prediction uses the controller's own tasks.
+struct PlannerConfig {
+  enum class Mode { kGovernor, kPassthrough };
+  Mode mode = Mode::kGovernor;
+  double rate_hz = 20.0;
+  std::string pose_task = "ee_pose", posture_task = "posture";
+  mpc::GovernorReference goal;
+  mpc::GovernorOptions governor;
+  mpc::ControllerTaskGains gains;
+  int end_effector_frame = -1;
+  std::vector<mpc::FrameCapsule> capsules;
+  std::vector<mpc::SphereObstacle> obstacles;
+  // Parses `root["planner"]` and the controller tasks/collision sections; ConfigError naming
+  // the key on bad values.
+  static PlannerConfig fromConfig(const config::Node& root, const model::Model& model);
+};
+
+class PlannerNode {
+ public:
+  // Loads the robot model named by `controller.robot_urdf` and builds the governor.
+  PlannerNode(const config::Node& root, lcmio::Bus& bus);
+
+  // Targets to publish when a tick is due at this state's time (every 1 / rate_hz of state
+  // time, the first state ticks), nothing otherwise. After a tick, lastStatus() describes it.
+  // A bad state (joint count, non-finite, time going back) ticks at once with STATUS_BAD_STATE
+  // and the last safe targets (nothing if there are none yet).
+  std::optional<jolt_msgs::task_targets_t> onState(const jolt_msgs::robot_state_t& state);
+  // Vision: moves the sphere obstacle of the same name (status OK, finite position).
+  bool onObjectPose(const jolt_msgs::object_pose_t& pose);
+  void onControlStatus(const jolt_msgs::control_status_t& status);
+
+  const jolt_msgs::planner_status_t& lastStatus() const { return status_; }
+  const mpc::GovernorResult* lastResult() const;  // governor mode, after a tick
+  const PlannerConfig& config() const { return config_; }
+  const model::Model& model() const { return *model_; }
+  mpc::Governor* governor() { return governor_.get(); }
+  const lcmio::Heartbeat& heartbeat() const { return heartbeat_; }
+  int64_t ticks() const { return ticks_; }
+  bool tickedOnLastState() const { return ticked_; }
+  int64_t failedTicks() const { return failed_ticks_; }
+  // Lock-step runs: nothing uses the wall clock for decisions anyway; kept for symmetry with
+  // the other processes' --lockstep flag.
+  void useLockStepTiming() { lock_step_ = true; }
+
+  // Subscribes and serves until `stop` is set: publishes TASK_TARGETS and PLANNER_STATUS per
+  // tick, HEARTBEAT at 1 Hz.
+  void run(const std::atomic<bool>& stop);
+
+ private:
+  jolt_msgs::task_targets_t makeTargets(const Eigen::Vector3d& position,
+                                        const Eigen::VectorXd& posture, int64_t utime);
+  std::optional<jolt_msgs::task_targets_t> resendSafe(int64_t utime, int8_t code,
+                                                      const std::string& message);
+
+  lcmio::Bus& bus_;
+  std::string state_channel_, targets_channel_, status_channel_, object_channel_,
+      control_status_channel_;
+  std::unique_ptr<model::Model> model_;
+  PlannerConfig config_;
+  std::unique_ptr<mpc::Governor> governor_;
+  lcmio::Heartbeat heartbeat_;
+  jolt_msgs::planner_status_t status_{};
+  std::optional<jolt_msgs::task_targets_t> last_safe_;
+  int64_t last_tick_utime_ = -1, last_state_utime_ = -1, period_us_ = 50000;
+  int64_t ticks_ = 0, failed_ticks_ = 0, seq_ = 0;
+  int64_t controller_fallback_cycles_ = 0;
+  bool lock_step_ = false;
+  bool ticked_ = false;  // the last onState() ticked (a PLANNER_STATUS is due)
+};
+
+}  // namespace jolt::planner

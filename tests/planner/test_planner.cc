@@ -1,0 +1,98 @@
+// PlannerNode on configs/governor.yaml without a network: tick rate on the state time, target
+// layout for the controller tasks, bad states re-send the last safe targets (PLANNER_STATUS).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "planner_node.h"
+
+namespace jolt::planner {
+namespace {
+
+const std::string kConfig = std::string(JOLT_SOURCE_DIR) + "/configs/governor.yaml";
+
+jolt_msgs::robot_state_t readyState(int64_t utime) {
+  jolt_msgs::robot_state_t state{};
+  state.utime = utime;
+  state.seq = utime / 1000;
+  state.num_joints = 7;
+  state.q = {0, -0.785, 0, -2.356, 0, 1.571, 0.785};
+  state.qd.assign(7, 0.0);
+  state.tau_measured.assign(7, 0.0);
+  state.tau_commanded.assign(7, 0.0);
+  return state;
+}
+
+TEST(PlannerNode, TicksAtTheConfiguredRateOnStateTime) {
+  lcmio::Bus bus("memq://");
+  PlannerNode node(config::loadFile(kConfig), bus);
+  int ticks = 0;
+  for (int k = 0; k < 1000; ++k) {  // 1 s of 1 kHz states, 20 Hz planner
+    const auto targets = node.onState(readyState(1000 * k));
+    if (!targets) continue;
+    ++ticks;
+    EXPECT_EQ(int{node.lastStatus().status}, int{jolt_msgs::planner_status_t::STATUS_OK})
+        << node.lastStatus().message;
+    ASSERT_EQ(targets->num_targets, 2);
+    EXPECT_EQ(targets->targets[0].task, "ee_pose");
+    EXPECT_EQ(targets->targets[0].num_position, 7);
+    EXPECT_EQ(targets->targets[1].task, "posture");
+    EXPECT_EQ(targets->targets[1].num_position, 7);
+    EXPECT_EQ(targets->utime, 1000 * k);
+  }
+  EXPECT_EQ(ticks, 20);
+  EXPECT_EQ(node.lastStatus().horizon, 10);
+}
+
+TEST(PlannerNode, BadStateResendsTheLastSafeTargets) {
+  lcmio::Bus bus("memq://");
+  PlannerNode node(config::loadFile(kConfig), bus);
+  const auto good = node.onState(readyState(0));
+  ASSERT_TRUE(good.has_value());
+  jolt_msgs::robot_state_t bad = readyState(1000);
+  bad.q[3] = std::nan("");
+  const auto resent = node.onState(bad);
+  ASSERT_TRUE(resent.has_value());
+  EXPECT_EQ(int{node.lastStatus().status}, int{jolt_msgs::planner_status_t::STATUS_BAD_STATE});
+  EXPECT_EQ(resent->targets[0].position, good->targets[0].position);
+  EXPECT_EQ(node.failedTicks(), 1);
+  EXPECT_EQ(node.heartbeat().counter("bad_state"), 1);
+}
+
+TEST(PlannerNode, BadStateBeforeAnyPlanSendsNothing) {
+  lcmio::Bus bus("memq://");
+  PlannerNode node(config::loadFile(kConfig), bus);
+  jolt_msgs::robot_state_t bad = readyState(0);
+  bad.num_joints = 6;
+  EXPECT_FALSE(node.onState(bad).has_value());
+  EXPECT_EQ(int{node.lastStatus().status}, int{jolt_msgs::planner_status_t::STATUS_BAD_STATE});
+}
+
+TEST(PlannerNode, PassthroughSendsTheGoal) {
+  YAML::Node yaml = YAML::LoadFile(kConfig);
+  yaml["planner"]["mode"] = "passthrough";
+  lcmio::Bus bus("memq://");
+  PlannerNode node(config::Node(yaml, kConfig, ""), bus);
+  const auto targets = node.onState(readyState(0));
+  ASSERT_TRUE(targets.has_value());
+  EXPECT_DOUBLE_EQ(targets->targets[0].position[0], node.config().goal.position.x());
+  EXPECT_EQ(node.governor(), nullptr);
+}
+
+TEST(PlannerNode, ConfigErrorsNameTheKey) {
+  YAML::Node yaml = YAML::LoadFile(kConfig);
+  yaml["planner"]["horizn"] = 10;
+  lcmio::Bus bus("memq://");
+  try {
+    PlannerNode node(config::Node(yaml, kConfig, ""), bus);
+    FAIL() << "no error";
+  } catch (const config::ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("horizn"), std::string::npos) << error.what();
+  }
+  yaml = YAML::LoadFile(kConfig);
+  yaml["planner"]["pose_task"] = "nope";
+  EXPECT_THROW(PlannerNode(config::Node(yaml, kConfig, ""), bus), config::ConfigError);
+}
+
+}  // namespace
+}  // namespace jolt::planner

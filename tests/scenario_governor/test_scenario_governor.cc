@@ -1,0 +1,243 @@
+// The governor experiment (seed 000 section 3, Fig. 3; configs/governor.yaml): the Panda
+// end-effector goes to a target behind a sphere while its CoM stays behind a plane. The same
+// QP controller (obstacle and CoM rows inserted inside their margins) runs in lock-step with the
+// MuJoCo simulator twice: reactive (the planner passes the goal straight through) and governed
+// (the MPC reference governor sends the targets). Judged on the simulator's state: clearance to
+// the sphere from the MuJoCo geoms, CoM margin from the robot model at the simulated q.
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <functional>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "controller_node.h"
+#include "jolt/collision/distance.h"
+#include "jolt/model/algorithms.h"
+#include "planner_node.h"
+#include "sim_node.h"
+
+namespace jolt {
+namespace {
+
+const std::string kConfig = std::string(JOLT_SOURCE_DIR) + "/configs/governor.yaml";
+constexpr double kDuration = 6.0;         // [s] of sim time per run
+constexpr double kReachTolerance = 0.01;  // [m]
+
+// Smallest signed distance between the robot's collision geoms (as MuJoCo places them) and the
+// obstacle sphere (a visual-only geom: a violation shows as a negative distance).
+double obstacleClearance(const mjModel* m, const mjData* d) {
+  const int sphere = mj_name2id(m, mjOBJ_GEOM, "obstacle");
+  const Eigen::Vector3d center(d->geom_xpos[3 * sphere], d->geom_xpos[3 * sphere + 1],
+                               d->geom_xpos[3 * sphere + 2]);
+  const double radius = m->geom_size[3 * sphere];
+  double clearance = std::numeric_limits<double>::infinity();
+  for (int g = 0; g < m->ngeom; ++g) {
+    const char* name = mj_id2name(m, mjOBJ_GEOM, g);
+    if (!name) continue;
+    const std::string geom = name;
+    if (geom.rfind("panda", 0) != 0 && geom != "impact_pad") continue;
+    const Eigen::Vector3d position(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1],
+                                   d->geom_xpos[3 * g + 2]);
+    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> rotation(d->geom_xmat +
+                                                                                  9 * g);
+    const double* size = m->geom_size + 3 * g;
+    double distance = std::numeric_limits<double>::infinity();
+    if (m->geom_type[g] == mjGEOM_CAPSULE) {
+      const Eigen::Vector3d axis = rotation.col(2) * size[1];
+      distance = collision::distance(collision::Capsule{position - axis, position + axis, size[0]},
+                                     collision::Sphere{center, radius},
+                                     std::numeric_limits<double>::infinity())
+                     .distance;
+    } else if (m->geom_type[g] == mjGEOM_BOX) {
+      const Eigen::Vector3d local = rotation.transpose() * (center - position);
+      const Eigen::Vector3d outside =
+          (local.cwiseAbs() - Eigen::Vector3d(size[0], size[1], size[2])).cwiseMax(0.0);
+      distance = outside.norm() - radius;
+    } else {
+      continue;
+    }
+    clearance = std::min(clearance, distance);
+  }
+  return clearance;
+}
+
+struct RunMetrics {
+  std::string name;
+  int qp_failures = 0;  // control cycles not optimal (fallback or relaxed)
+  int fallback_cycles = 0;
+  double first_failure_s = -1.0;
+  std::string first_failure_rows, first_failure_message;
+  double min_distance = std::numeric_limits<double>::infinity();
+  double min_com_margin = std::numeric_limits<double>::infinity();
+  double reach_time_s = -1.0;  // first time within kReachTolerance of the goal
+  double final_error = 0.0;
+  int planner_ticks = 0, planner_failures = 0;
+  std::vector<double> solve_us;
+  double max_slack = 0.0;
+  int bound_flags = 0;
+  std::vector<double> torques;  // for the determinism check
+  std::string last_tick;
+  Eigen::Vector3d final_position = Eigen::Vector3d::Zero(), final_com = Eigen::Vector3d::Zero();
+
+  double solvePercentile(double p) const {
+    if (solve_us.empty()) return 0.0;
+    std::vector<double> sorted = solve_us;
+    std::sort(sorted.begin(), sorted.end());
+    return sorted[std::min(sorted.size() - 1, static_cast<size_t>(p * sorted.size()))];
+  }
+};
+
+RunMetrics run(const std::string& mode, double duration = kDuration,
+               const std::function<void(YAML::Node&)>& tweak = nullptr) {
+  YAML::Node yaml = YAML::LoadFile(kConfig);
+  yaml["planner"]["mode"] = mode;
+  if (tweak) tweak(yaml);
+  const config::Node root(yaml, kConfig, "");
+  sim::Simulator simulator(sim_node::parseConfig(root).sim);
+  sim::CommandGate gate(simulator.limits(), sim::GatePolicy{});
+  lcmio::Bus bus("memq://");
+  controller::ControllerNode controller(root, bus);
+  planner::PlannerNode planner(root, bus);
+  const model::Model& model = planner.model();
+  model::Data data(model);
+  const int frame = planner.config().end_effector_frame;
+  const Eigen::Vector3d goal = planner.config().goal.position;
+  const config::Node com = root["controller"]["qp"]["constraints"]["com_half_plane"];
+  const std::vector<double> normal = com.getVector("normal", 3);
+  const Eigen::Vector3d com_normal(normal[0], normal[1], normal[2]);
+  const double com_offset = com.get<double>("offset");
+
+  RunMetrics metrics;
+  metrics.name = mode == "governor" ? "governed (MPC)" : "reactive QP";
+  const int steps = static_cast<int>(duration * 1000);
+  for (int step = 0; step < steps; ++step) {
+    const jolt_msgs::robot_state_t state = sim_node::toMessage(simulator.state());
+    const double time = 1e-6 * static_cast<double>(state.utime);
+    if (const auto targets = planner.onState(state)) controller.onTargets(*targets);
+    if (planner.tickedOnLastState()) {
+      ++metrics.planner_ticks;
+      const jolt_msgs::planner_status_t& status = planner.lastStatus();
+      if (status.status != jolt_msgs::planner_status_t::STATUS_OK) ++metrics.planner_failures;
+      if (mode == "governor") metrics.solve_us.push_back(status.solve_time_us);
+      metrics.max_slack = std::max(metrics.max_slack, status.max_slack);
+    }
+    const auto command = controller.onState(state);
+    EXPECT_TRUE(command.has_value()) << "state " << state.seq << " rejected";
+    if (!command) break;
+    const jolt_msgs::control_status_t& status = controller.lastStatus();
+    planner.onControlStatus(status);
+    const bool failed = status.qp_status != jolt_msgs::control_status_t::QP_OPTIMAL ||
+                        status.fallback_active || controller.qp()->result().relaxed;
+    if (failed) {
+      ++metrics.qp_failures;
+      if (metrics.first_failure_s < 0) {
+        metrics.first_failure_s = time;
+        metrics.first_failure_message = status.qp_message;
+        for (const std::string& row : status.active_rows) metrics.first_failure_rows += row + " ";
+      }
+    }
+    metrics.fallback_cycles += status.fallback_active;
+    metrics.torques.insert(metrics.torques.end(), command->tau_feedforward.begin(),
+                           command->tau_feedforward.end());
+    gate.offer(sim_node::fromMessage(*command), simulator.seq());
+    simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
+
+    const Eigen::Map<const Eigen::VectorXd> q(simulator.state().q.data(), model.nv());
+    model::forwardKinematics(model, data, q);
+    const double error = (model::framePose(model, data, frame).translation() - goal).norm();
+    metrics.final_error = error;
+    if (metrics.reach_time_s < 0 && error < kReachTolerance) metrics.reach_time_s = time;
+    metrics.min_com_margin = std::min(
+        metrics.min_com_margin, com_offset - com_normal.dot(model::centerOfMass(model, data, q)));
+    metrics.min_distance =
+        std::min(metrics.min_distance, obstacleClearance(simulator.model(), simulator.data()));
+  }
+  metrics.bound_flags = simulator.truth().total_bound_violations;
+  {
+    const Eigen::Map<const Eigen::VectorXd> q(simulator.state().q.data(), model.nv());
+    model::forwardKinematics(model, data, q);
+    metrics.final_position = model::framePose(model, data, frame).translation();
+    metrics.final_com = model::centerOfMass(model, data, q);
+  }
+  if (const mpc::GovernorResult* result = planner.lastResult()) {
+    std::ostringstream text;
+    text << "last tick: p*_0 [" << result->position_target.transpose() << "], "
+         << planner.lastStatus().message << ", predicted min distance "
+         << result->predicted_min_distance << ", predicted min CoM margin "
+         << result->predicted_min_com_margin;
+    metrics.last_tick = text.str();
+  }
+  return metrics;
+}
+
+void printTable(const std::vector<RunMetrics>& runs) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3);
+  out << "\n=== governor experiment (configs/governor.yaml, seed 000 Fig. 3), " << kDuration
+      << " s lock-step ===\n";
+  out << std::left << std::setw(16) << "variant" << std::right << std::setw(12) << "QP fails"
+      << std::setw(12) << "1st fail s" << std::setw(14) << "min dist mm" << std::setw(14)
+      << "min CoM mm" << std::setw(12) << "reach s" << std::setw(12) << "final mm" << std::setw(12)
+      << "MPC fails" << std::setw(14) << "solve med us" << std::setw(14) << "solve max us"
+      << std::setw(12) << "max slack"
+      << "\n";
+  for (const RunMetrics& r : runs) {
+    out << std::left << std::setw(16) << r.name << std::right << std::setw(12) << r.qp_failures
+        << std::setw(12) << r.first_failure_s << std::setw(14) << r.min_distance * 1000
+        << std::setw(14) << r.min_com_margin * 1000 << std::setw(12) << r.reach_time_s
+        << std::setw(12) << r.final_error * 1000 << std::setw(12) << r.planner_failures
+        << std::setw(14) << r.solvePercentile(0.5) << std::setw(14) << r.solvePercentile(1.0)
+        << std::setw(12) << r.max_slack << "\n";
+  }
+  for (const RunMetrics& r : runs) {
+    out << r.name << ": final end-effector [" << r.final_position.transpose() << "], CoM ["
+        << r.final_com.transpose() << "]\n";
+    if (!r.last_tick.empty()) out << r.name << ": " << r.last_tick << "\n";
+    if (r.first_failure_s >= 0) {
+      out << r.name << ": first QP failure at t = " << r.first_failure_s
+          << " s: " << r.first_failure_message << " | rows: " << r.first_failure_rows << "\n";
+    }
+  }
+  out << "(reach s = -1: target not reached within the run; 1st fail s = -1: no failure)\n";
+  std::cout << out.str() << std::endl;
+}
+
+// Tuning aid: JOLT_GOVERNOR_PROBE=1 runs the governed loop without the CoM plane too.
+TEST(ScenarioGovernor, Probe) {
+  if (!std::getenv("JOLT_GOVERNOR_PROBE")) GTEST_SKIP();
+  auto no_com = [](YAML::Node& y) {
+    y["planner"]["com"]["enabled"] = false;
+    y["controller"]["qp"]["constraints"]["com_half_plane"]["enabled"] = false;
+  };
+  printTable({run("passthrough", kDuration, no_com), run("governor", kDuration, no_com)});
+}
+
+TEST(ScenarioGovernor, GovernedLoopStaysFeasibleWhereTheReactiveQpFails) {
+  const RunMetrics reactive = run("passthrough");
+  const RunMetrics governed = run("governor");
+  printTable({reactive, governed});
+
+  // Governed: zero QP failures, distance and CoM margin never negative, target reached.
+  EXPECT_EQ(governed.qp_failures, 0) << governed.first_failure_message;
+  EXPECT_EQ(governed.fallback_cycles, 0);
+  EXPECT_GE(governed.min_distance, 0.0);
+  EXPECT_GE(governed.min_com_margin, 0.0);
+  EXPECT_GE(governed.reach_time_s, 0.0) << "final error " << governed.final_error;
+  EXPECT_EQ(governed.planner_failures, 0);
+  EXPECT_EQ(governed.bound_flags, 0);
+  // The reactive QP fails on the same run (the comparison the experiment is about).
+  EXPECT_GT(reactive.qp_failures, 0);
+}
+
+// Lock-step and stamps only: the governed run is reproducible torque for torque.
+TEST(ScenarioGovernor, GovernedRunIsDeterministic) {
+  EXPECT_EQ(run("governor", 1.0).torques, run("governor", 1.0).torques);
+}
+
+}  // namespace
+}  // namespace jolt
