@@ -5,6 +5,9 @@
 #   planner.mode: passthrough  -> the goal goes straight to the QP tasks (reactive baseline)
 #   planner.mode: governor     -> the MPC reference governor sends constraint-compatible targets
 #   tools/launch configs/governor.yaml [--lockstep|--realtime] [--duration S]
+# Lock-step: the planner ticks on state seq multiples (every 50 states from 0.2 s) and paces the
+# simulator over SIM_CONTROL, so the targets computed from state k apply from state k + 1
+# (deterministic; docs/mpc.md, "Lock-step protocol").
 scenario:
   name: governor
   description: MPC reference governor vs reactive QP, target behind a sphere, CoM behind a plane
@@ -118,6 +121,8 @@ controller:
 planner:
   mode: governor            # governor | passthrough (the goal straight to the QP: reactive)
   rate_hz: 20               # ticks on ROBOT_STATE time; dt = 1 / rate_hz unless given
+  lockstep_start_s: 0.2     # --lockstep: first tick; before it the QP holds the start pose
+  lockstep_pace_sim: true   # --lockstep: pace the simulator (SIM_CONTROL pause / step)
   horizon: 10               # N
   pose_task: ee_pose        # controller tasks the prediction models (gains read from above)
   posture_task: posture

@@ -1,6 +1,7 @@
 // jolt-planner --config configs/<scenario>.yaml [--lockstep|--realtime]
 // The MPC reference governor (see PlannerNode): ticks on the ROBOT_STATE time at
-// planner.rate_hz and publishes TASK_TARGETS and PLANNER_STATUS.
+// planner.rate_hz and publishes TASK_TARGETS and PLANNER_STATUS. --lockstep: ticks on state seq
+// multiples and paces the simulator over SIM_CONTROL (docs/mpc.md, "Lock-step protocol").
 #include <atomic>
 #include <csignal>
 #include <cstring>

@@ -1,5 +1,6 @@
 #include "planner_node.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -130,13 +131,15 @@ PlannerConfig PlannerConfig::fromConfig(const config::Node& root, const model::M
   if (!planner.isDefined()) root.fail("missing section 'planner'");
   planner.checkKeys({"mode", "rate_hz", "pose_task", "posture_task", "regularisation_task", "goal",
                      "horizon", "dt", "weights", "joints", "distance", "com", "warm_start",
-                     "max_iterations"});
+                     "max_iterations", "lockstep_start_s", "lockstep_pace_sim"});
   const int nv = model.nv();
   PlannerConfig config;
   config.mode = planner.getChoice("mode", {"governor", "passthrough"}, "governor") == "governor"
                     ? Mode::kGovernor
                     : Mode::kPassthrough;
   config.rate_hz = planner.getInRange("rate_hz", 1.0, 1000.0, 20.0);
+  config.lockstep_start_s = planner.getInRange("lockstep_start_s", 0.0, 1e3, 0.2);
+  config.lockstep_pace_sim = planner.get<bool>("lockstep_pace_sim", true);
   config.pose_task = planner.get<std::string>("pose_task", "ee_pose");
   config.posture_task = planner.get<std::string>("posture_task", "posture");
   const std::string regularisation = planner.get<std::string>("regularisation_task", "");
@@ -237,6 +240,7 @@ PlannerNode::PlannerNode(const config::Node& root, lcmio::Bus& bus)
       status_channel_(lcmio::channel(root, "PLANNER_STATUS")),
       object_channel_(lcmio::channel(root, "OBJECT_POSE")),
       control_status_channel_(lcmio::channel(root, "CONTROL_STATUS")),
+      sim_control_channel_(lcmio::channel(root, "SIM_CONTROL")),
       heartbeat_(bus, "planner", lcmio::channel(root, "HEARTBEAT")) {
   const config::Node controller = root["controller"];
   if (!controller.isDefined()) root.fail("missing section 'controller'");
@@ -305,6 +309,35 @@ std::optional<jolt_msgs::task_targets_t> PlannerNode::resendSafe(int64_t utime, 
   return targets;
 }
 
+int64_t PlannerNode::nextTickSeq(int64_t seq) const {
+  if (period_states_ <= 0) return -1;
+  const int64_t from = std::max(seq + 1, start_seq_);
+  return (from + period_states_ - 1) / period_states_ * period_states_;
+}
+
+bool PlannerNode::tickDue(const jolt_msgs::robot_state_t& state) {
+  const int64_t previous_seq = last_state_seq_, previous_utime = last_state_utime_;
+  last_state_utime_ = state.utime;
+  last_state_seq_ = state.seq;
+  heartbeat_.setSimUtime(state.utime);
+  if (!lock_step_) {
+    return last_tick_utime_ < 0 || state.utime - last_tick_utime_ >= period_us_;
+  }
+  // Lock-step: seq multiples. The state period comes from two consecutive states (the
+  // simulator's fixed step), so the schedule is a function of the state stream only.
+  if (period_states_ == 0 && previous_seq >= 0 && state.seq > previous_seq &&
+      state.utime > previous_utime) {
+    const double dt_us = static_cast<double>(state.utime - previous_utime) /
+                         static_cast<double>(state.seq - previous_seq);
+    period_states_ = std::max<int64_t>(1, std::llround(static_cast<double>(period_us_) / dt_us));
+    const int64_t start_states =
+        static_cast<int64_t>(std::ceil(config_.lockstep_start_s * 1e6 / dt_us - 1e-9));
+    start_seq_ = (start_states + period_states_ - 1) / period_states_ * period_states_;
+  }
+  return period_states_ > 0 && state.seq > last_tick_seq_ && state.seq >= start_seq_ &&
+         state.seq % period_states_ == 0;
+}
+
 std::optional<jolt_msgs::task_targets_t> PlannerNode::onState(
     const jolt_msgs::robot_state_t& state) {
   const int nv = model_->nv();
@@ -329,11 +362,10 @@ std::optional<jolt_msgs::task_targets_t> PlannerNode::onState(
         jolt_msgs::planner_status_t::STATUS_BAD_STATE,
         !valid ? "bad state: wrong joint count or non-finite values" : "bad state: time went back");
   }
-  last_state_utime_ = state.utime;
-  heartbeat_.setSimUtime(state.utime);
-  if (last_tick_utime_ >= 0 && state.utime - last_tick_utime_ < period_us_) return std::nullopt;
+  if (!tickDue(state)) return std::nullopt;
   begin_tick();
   last_tick_utime_ = state.utime;
+  last_tick_seq_ = state.seq;
   ++ticks_;
   const Eigen::Map<const Eigen::VectorXd> q(state.q.data(), nv), qd(state.qd.data(), nv);
 
@@ -384,12 +416,56 @@ void PlannerNode::onControlStatus(const jolt_msgs::control_status_t& status) {
   }
 }
 
+void PlannerNode::publishSimControl(int8_t command, int32_t steps) {
+  jolt_msgs::sim_control_t control{};
+  control.utime = last_state_utime_;
+  control.command = command;
+  control.num_steps = steps;
+  control.orientation[0] = 1.0;
+  bus_.publish(sim_control_channel_, control);
+}
+
+void PlannerNode::paceSimulator(const jolt_msgs::robot_state_t& state, bool repeated) {
+  // Lock-step protocol (docs/mpc.md): the simulator holds at every tick state k (SIM_CONTROL
+  // step grants) until this process has published the targets computed from k; they leave on
+  // the same socket before the step grant, so the controller receives them before state k + 1.
+  // Start: PAUSE on the first state; the simulator then holds at some seq j and re-publishes
+  // it (lockstep_republish_ms); from j we grant the steps to the first tick seq. States before
+  // the first tick carry the controller's own targets (hold the start pose), so j does not
+  // change the stream as long as j < the first tick seq (else counted: lockstep_late_start).
+  using jolt_msgs::sim_control_t;
+  switch (pacing_) {
+    case Pacing::kOff:
+      publishSimControl(sim_control_t::COMMAND_PAUSE, 0);
+      pacing_ = Pacing::kPauseSent;
+      heartbeat_.setState(jolt_msgs::heartbeat_t::STATE_READY, "lock-step: pausing the simulator");
+      return;
+    case Pacing::kPauseSent: {
+      if (!repeated || period_states_ <= 0) return;  // a second copy: the simulator holds
+      const int64_t next = nextTickSeq(state.seq);
+      if (last_tick_seq_ >= 0) heartbeat_.count("lockstep_late_start");
+      publishSimControl(sim_control_t::COMMAND_STEP, static_cast<int32_t>(next - state.seq));
+      pacing_ = Pacing::kPaced;
+      heartbeat_.setState(jolt_msgs::heartbeat_t::STATE_READY, "lock-step: pacing the simulator");
+      return;
+    }
+    case Pacing::kPaced:
+      if (ticked_ && last_tick_seq_ == state.seq && !repeated) {  // a scheduled tick
+        publishSimControl(sim_control_t::COMMAND_STEP,
+                          static_cast<int32_t>(nextTickSeq(state.seq) - state.seq));
+      }
+      return;
+  }
+}
+
 void PlannerNode::run(const std::atomic<bool>& stop) {
   bus_.subscribe<jolt_msgs::robot_state_t>(
       state_channel_, [this](const jolt_msgs::robot_state_t& state, const lcmio::ReceiveInfo&) {
+        const bool repeated = state.seq == last_state_seq_;
         const std::optional<jolt_msgs::task_targets_t> targets = onState(state);
         if (targets) bus_.publish(targets_channel_, *targets);
         if (ticked_) bus_.publish(status_channel_, status_);
+        if (lock_step_ && config_.lockstep_pace_sim) paceSimulator(state, repeated);
       });
   bus_.subscribe<jolt_msgs::object_pose_t>(
       object_channel_, [this](const jolt_msgs::object_pose_t& pose, const lcmio::ReceiveInfo&) {

@@ -13,6 +13,7 @@
 #include <jolt_msgs/object_pose_t.hpp>
 #include <jolt_msgs/planner_status_t.hpp>
 #include <jolt_msgs/robot_state_t.hpp>
+#include <jolt_msgs/sim_control_t.hpp>
 #include <jolt_msgs/task_targets_t.hpp>
 
 #include <atomic>
@@ -36,6 +37,12 @@ struct PlannerConfig {
   enum class Mode { kGovernor, kPassthrough };
   Mode mode = Mode::kGovernor;
   double rate_hz = 20.0;
+  // Lock-step (useLockStepTiming): the first tick is at the first state seq that is a multiple
+  // of the tick period in states and at least lockstep_start_s of state time; run() paces a
+  // lock-step simulator over SIM_CONTROL so each tick's targets reach the controller before the
+  // next state (docs/mpc.md, "Lock-step protocol").
+  double lockstep_start_s = 0.2;
+  bool lockstep_pace_sim = true;
   std::string pose_task = "ee_pose", posture_task = "posture";
   mpc::GovernorReference goal;
   mpc::GovernorOptions governor;
@@ -53,8 +60,10 @@ class PlannerNode {
   // Loads the robot model named by `controller.robot_urdf` and builds the governor.
   PlannerNode(const config::Node& root, lcmio::Bus& bus);
 
-  // Targets to publish when a tick is due at this state's time (every 1 / rate_hz of state
-  // time, the first state ticks), nothing otherwise. After a tick, lastStatus() describes it.
+  // Targets to publish when a tick is due at this state's time, nothing otherwise. Real time:
+  // every 1 / rate_hz of state time, the first state ticks. Lock-step: on the states whose seq
+  // is a multiple of K = round(1 / (rate_hz dt_state)) and >= lockstep_start_s of state time
+  // (dt_state from consecutive states), each seq once. After a tick, lastStatus() describes it.
   // A bad state (joint count, non-finite, time going back) ticks at once with STATUS_BAD_STATE
   // and the last safe targets (nothing if there are none yet).
   std::optional<jolt_msgs::task_targets_t> onState(const jolt_msgs::robot_state_t& state);
@@ -71,9 +80,15 @@ class PlannerNode {
   int64_t ticks() const { return ticks_; }
   bool tickedOnLastState() const { return ticked_; }
   int64_t failedTicks() const { return failed_ticks_; }
-  // Lock-step runs: nothing uses the wall clock for decisions anyway; kept for symmetry with
-  // the other processes' --lockstep flag.
+  // Lock-step runs: ticks on state seq multiples (see onState) and, in run(), paces the
+  // simulator (SIM_CONTROL pause / step) so that the targets computed from tick state k are in
+  // the controller's queue before state k + 1: they take effect from state k + 1, whatever the
+  // processes' speeds.
   void useLockStepTiming() { lock_step_ = true; }
+  // Lock-step: the tick period in states (0 until two consecutive states were seen) and the
+  // first seq > `seq` that ticks.
+  int64_t tickPeriodStates() const { return period_states_; }
+  int64_t nextTickSeq(int64_t seq) const;
 
   // Subscribes and serves until `stop` is set: publishes TASK_TARGETS and PLANNER_STATUS per
   // tick, HEARTBEAT at 1 Hz.
@@ -84,10 +99,14 @@ class PlannerNode {
                                         const Eigen::VectorXd& posture, int64_t utime);
   std::optional<jolt_msgs::task_targets_t> resendSafe(int64_t utime, int8_t code,
                                                       const std::string& message);
+  bool tickDue(const jolt_msgs::robot_state_t& state);
+  void publishSimControl(int8_t command, int32_t steps);
+  // Lock-step pacing of the simulator, after this state's targets went out (run()).
+  void paceSimulator(const jolt_msgs::robot_state_t& state, bool repeated);
 
   lcmio::Bus& bus_;
   std::string state_channel_, targets_channel_, status_channel_, object_channel_,
-      control_status_channel_;
+      control_status_channel_, sim_control_channel_;
   std::unique_ptr<model::Model> model_;
   PlannerConfig config_;
   std::unique_ptr<mpc::Governor> governor_;
@@ -98,6 +117,10 @@ class PlannerNode {
   int64_t ticks_ = 0, failed_ticks_ = 0, seq_ = 0;
   int64_t controller_fallback_cycles_ = 0;
   bool lock_step_ = false;
+  // Lock-step tick schedule (seq based) and simulator pacing.
+  int64_t last_tick_seq_ = -1, last_state_seq_ = -1, period_states_ = 0, start_seq_ = 0;
+  enum class Pacing { kOff, kPauseSent, kPaced };
+  Pacing pacing_ = Pacing::kOff;
   bool ticked_ = false;  // the last onState() ticked (a PLANNER_STATUS is due)
 };
 

@@ -1,8 +1,10 @@
-// PlannerNode on configs/governor.yaml without a network: tick rate on the state time, target
-// layout for the controller tasks, bad states re-send the last safe targets (PLANNER_STATUS).
+// PlannerNode on configs/governor.yaml without a network: tick rate on the state time (on seq
+// multiples in lock-step), target layout for the controller tasks, bad states re-send the last
+// safe targets (PLANNER_STATUS).
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "planner_node.h"
 
@@ -42,6 +44,26 @@ TEST(PlannerNode, TicksAtTheConfiguredRateOnStateTime) {
   }
   EXPECT_EQ(ticks, 20);
   EXPECT_EQ(node.lastStatus().horizon, 10);
+}
+
+// Lock-step (docs/mpc.md, "Lock-step protocol"): ticks on the seq multiples of 50 from
+// lockstep_start_s = 0.2 s on, each seq once (a re-published state does not tick again).
+TEST(PlannerNode, LockStepTicksOnStateSeqMultiplesOnce) {
+  lcmio::Bus bus("memq://");
+  PlannerNode node(config::loadFile(kConfig), bus);
+  node.useLockStepTiming();
+  std::vector<int64_t> tick_seqs;
+  for (int k = 0; k < 1000; ++k) {
+    if (node.onState(readyState(1000 * k))) tick_seqs.push_back(k);
+    if (k == 250) {
+      EXPECT_FALSE(node.onState(readyState(1000 * k)).has_value()) << "re-published tick state";
+    }
+  }
+  EXPECT_EQ(node.tickPeriodStates(), 50);
+  ASSERT_EQ(tick_seqs.size(), 16u);
+  for (size_t i = 0; i < tick_seqs.size(); ++i) EXPECT_EQ(tick_seqs[i], 200 + 50 * int64_t(i));
+  EXPECT_EQ(node.nextTickSeq(0), 200);
+  EXPECT_EQ(node.nextTickSeq(250), 300);
 }
 
 TEST(PlannerNode, BadStateResendsTheLastSafeTargets) {

@@ -15,8 +15,8 @@
 #include <iostream>
 #include <sstream>
 
+#include "clearance.h"
 #include "controller_node.h"
-#include "jolt/collision/distance.h"
 #include "jolt/model/algorithms.h"
 #include "planner_node.h"
 #include "sim_node.h"
@@ -24,47 +24,12 @@
 namespace jolt {
 namespace {
 
-const std::string kConfig = std::string(JOLT_SOURCE_DIR) + "/configs/governor.yaml";
+// JOLT_GOVERNOR_CONFIG overrides the scenario (tuning aid).
+const std::string kConfig = std::getenv("JOLT_GOVERNOR_CONFIG")
+                                ? std::getenv("JOLT_GOVERNOR_CONFIG")
+                                : std::string(JOLT_SOURCE_DIR) + "/configs/governor.yaml";
 constexpr double kDuration = 6.0;         // [s] of sim time per run
 constexpr double kReachTolerance = 0.01;  // [m]
-
-// Smallest signed distance between the robot's collision geoms (as MuJoCo places them) and the
-// obstacle sphere (a visual-only geom: a violation shows as a negative distance).
-double obstacleClearance(const mjModel* m, const mjData* d) {
-  const int sphere = mj_name2id(m, mjOBJ_GEOM, "obstacle");
-  const Eigen::Vector3d center(d->geom_xpos[3 * sphere], d->geom_xpos[3 * sphere + 1],
-                               d->geom_xpos[3 * sphere + 2]);
-  const double radius = m->geom_size[3 * sphere];
-  double clearance = std::numeric_limits<double>::infinity();
-  for (int g = 0; g < m->ngeom; ++g) {
-    const char* name = mj_id2name(m, mjOBJ_GEOM, g);
-    if (!name) continue;
-    const std::string geom = name;
-    if (geom.rfind("panda", 0) != 0 && geom != "impact_pad") continue;
-    const Eigen::Vector3d position(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1],
-                                   d->geom_xpos[3 * g + 2]);
-    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> rotation(d->geom_xmat +
-                                                                                  9 * g);
-    const double* size = m->geom_size + 3 * g;
-    double distance = std::numeric_limits<double>::infinity();
-    if (m->geom_type[g] == mjGEOM_CAPSULE) {
-      const Eigen::Vector3d axis = rotation.col(2) * size[1];
-      distance = collision::distance(collision::Capsule{position - axis, position + axis, size[0]},
-                                     collision::Sphere{center, radius},
-                                     std::numeric_limits<double>::infinity())
-                     .distance;
-    } else if (m->geom_type[g] == mjGEOM_BOX) {
-      const Eigen::Vector3d local = rotation.transpose() * (center - position);
-      const Eigen::Vector3d outside =
-          (local.cwiseAbs() - Eigen::Vector3d(size[0], size[1], size[2])).cwiseMax(0.0);
-      distance = outside.norm() - radius;
-    } else {
-      continue;
-    }
-    clearance = std::min(clearance, distance);
-  }
-  return clearance;
-}
 
 struct RunMetrics {
   std::string name;
@@ -114,10 +79,15 @@ RunMetrics run(const std::string& mode, double duration = kDuration,
 
   RunMetrics metrics;
   metrics.name = mode == "governor" ? "governed (MPC)" : "reactive QP";
+  // The lock-step protocol of the launched group (docs/mpc.md): the controller answers state k
+  // with the targets it has, the planner ticks on seq multiples and its targets computed from
+  // state k take effect from state k + 1.
+  planner.useLockStepTiming();
   const int steps = static_cast<int>(duration * 1000);
   for (int step = 0; step < steps; ++step) {
     const jolt_msgs::robot_state_t state = sim_node::toMessage(simulator.state());
     const double time = 1e-6 * static_cast<double>(state.utime);
+    const auto command = controller.onState(state);
     if (const auto targets = planner.onState(state)) controller.onTargets(*targets);
     if (planner.tickedOnLastState()) {
       ++metrics.planner_ticks;
@@ -126,7 +96,6 @@ RunMetrics run(const std::string& mode, double duration = kDuration,
       if (mode == "governor") metrics.solve_us.push_back(status.solve_time_us);
       metrics.max_slack = std::max(metrics.max_slack, status.max_slack);
     }
-    const auto command = controller.onState(state);
     EXPECT_TRUE(command.has_value()) << "state " << state.seq << " rejected";
     if (!command) break;
     const jolt_msgs::control_status_t& status = controller.lastStatus();
@@ -215,6 +184,15 @@ TEST(ScenarioGovernor, Probe) {
     y["controller"]["qp"]["constraints"]["com_half_plane"]["enabled"] = false;
   };
   printTable({run("passthrough", kDuration, no_com), run("governor", kDuration, no_com)});
+  // The Fig. 3 tuning attempt (docs/mpc.md): a stiffer position task (P_p 400) and the CoM row
+  // inserted within 1 cm. The reactive QP then crosses the CoM plane; the governed loop stays
+  // feasible and safe but settles ~15 mm from the goal.
+  auto stiff = [](YAML::Node& y) {
+    y["controller"]["qp"]["tasks"]["ee_pose"]["stiffness"] =
+        std::vector<double>{400, 400, 400, 400, 400, 400};
+    y["controller"]["qp"]["constraints"]["com_half_plane"]["margin"] = 0.01;
+  };
+  printTable({run("passthrough", kDuration, stiff), run("governor", kDuration, stiff)});
 }
 
 TEST(ScenarioGovernor, GovernedLoopStaysFeasibleWhereTheReactiveQpFails) {
