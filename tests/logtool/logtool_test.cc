@@ -162,6 +162,35 @@ class LogtoolTest : public ::testing::Test {
   std::vector<std::string> files_;
 };
 
+// A re-published state (same seq, lock-step wait) is one state; a seq missing between the
+// first and the last one is a message the log lost, and the report says so.
+TEST(LogtoolReport, CountsRepublishedStatesOnceAndMissingStates) {
+  TempDir tmp;
+  const std::string base = tmp.path() + "/gaps";
+  {
+    logger::EventLogWriter writer(base, 0);
+    PdController controller(10.0);
+    for (const int64_t seq : {0, 1, 1, 3}) {
+      jolt_msgs::robot_state_t state{};
+      state.utime = 1000 * seq;
+      state.seq = seq;
+      state.num_joints = kJoints;
+      state.q = {0.0, 0.0};
+      state.qd = {0.0, 0.0};
+      state.tau_measured = {0.0, 0.0};
+      state.tau_commanded = {0.0, 0.0};
+      put(writer, "ROBOT_STATE", state, 1000 * seq);
+      put(writer, "ROBOT_COMMAND", *controller.step(state), 1000 * seq + 100);
+    }
+  }
+  std::ostringstream out;
+  Report::standard(Bounds{}).run(resolveLogFiles(base), out);
+  EXPECT_NE(out.str().find("states 4 (3 distinct seq), commands 4, states never answered 0, "
+                           "states missing from the log 1"),
+            std::string::npos)
+      << out.str();
+}
+
 TEST_F(LogtoolTest, ReportShowsPeaksViolationsLatencyHeartbeatsAndRestarts) {
   Bounds bounds;
   bounds.qd_max = {1.0, 1.0};

@@ -76,7 +76,9 @@ std::pair<size_t, int> robotStateStream(const fs::path& folder) {
 TEST(ScenarioDemo, LockStepRunIsCompleteSafeAndDeterministic) {
   const LaunchResult first = launchDemo("demo_a", 3.0);
   ASSERT_EQ(first.exit_status, 0) << "see " << first.folder.string() << ".out";
-  EXPECT_NE(first.report.find("states never answered 0"), std::string::npos) << first.report;
+  EXPECT_NE(first.report.find("states never answered 0, states missing from the log 0"),
+            std::string::npos)
+      << first.report;
   EXPECT_NE(first.report.find("no bound violated"), std::string::npos) << first.report;
   EXPECT_NE(first.report.find("fallback cycles 0"), std::string::npos) << first.report;
 

@@ -241,7 +241,9 @@ class CommandLatency : public ReportSection {
       jolt_msgs::robot_state_t m;
       if (!decodeAs(event.data, event.size, m)) return;
       latest_state_seq_ = std::max(latest_state_seq_, m.seq);
+      first_state_seq_ = first_state_seq_ < 0 ? m.seq : std::min(first_state_seq_, m.seq);
       ++states_;
+      state_seqs_.insert(m.seq);
     } else if (type == "robot_command_t") {
       jolt_msgs::robot_command_t m;
       if (!decodeAs(event.data, event.size, m)) return;
@@ -256,8 +258,16 @@ class CommandLatency : public ReportSection {
   }
   void print(std::ostream& out) const override {
     if (commands_ == 0 && states_ == 0) return;
-    out << "  states " << states_ << ", commands " << commands_ << ", states never answered "
-        << std::max<int64_t>(0, states_ - static_cast<int64_t>(answered_.size())) << "\n";
+    // A state the simulator re-published while waiting (same seq) is one state; a seq that is
+    // missing between the first and the last is a message the log lost.
+    int64_t never_answered = 0;
+    for (const int64_t seq : state_seqs_) never_answered += answered_.count(seq) == 0 ? 1 : 0;
+    const int64_t missing = state_seqs_.empty() ? 0
+                                                : latest_state_seq_ - first_state_seq_ + 1 -
+                                                      static_cast<int64_t>(state_seqs_.size());
+    out << "  states " << states_ << " (" << state_seqs_.size() << " distinct seq), commands "
+        << commands_ << ", states never answered " << never_answered
+        << ", states missing from the log " << missing << "\n";
     if (commands_ == 0) return;
     out << "  latency mean " << format("%.3f", static_cast<double>(sum_latency_) / commands_)
         << ", max " << max_latency_ << "; histogram:";
@@ -273,6 +283,8 @@ class CommandLatency : public ReportSection {
 
  private:
   int64_t latest_state_seq_ = -1;
+  int64_t first_state_seq_ = -1;
+  std::set<int64_t> state_seqs_;
   int64_t states_ = 0;
   int64_t commands_ = 0;
   int64_t max_latency_ = 0;
