@@ -1,14 +1,19 @@
-#The governor experiment(seed 000 Fig .3, configs / governor.yaml) : jolt::sim + ControllerNode +
-#PlannerNode in lock - step in one process, reactive QP(planner passthrough) vs MPC - governed.
-jolt_add_test(NAME test_scenario_governor SOURCES test_scenario_governor.cc LIBS
-                  jolt_controller_node jolt_planner_node jolt_sim_node
-                      jolt::collision mujoco::mujoco LABELS integration TIMEOUT 180)
-    add_dependencies(test_scenario_governor jolt_assets)
+# The governor experiment (seed 000 Fig. 3, configs/governor.yaml): jolt::sim + ControllerNode +
+# PlannerNode in lock-step in one process, reactive QP (planner passthrough) vs MPC-governed.
+jolt_add_test(NAME test_scenario_governor
+  SOURCES test_scenario_governor.cc
+  LIBS jolt_controller_node jolt_planner_node jolt_sim_node jolt::collision mujoco::mujoco
+  LABELS integration
+  TIMEOUT 180)
+add_dependencies(test_scenario_governor jolt_assets)
 
-#The same governed loop as processes(logger, controller, planner, sim over LCM, lock - step)
-#through tools / launch inside a private network namespace; checks the log, runs it twice.
-        jolt_add_test(NAME test_scenario_governor_launch SOURCES test_scenario_governor_launch
-                          .cc LIBS jolt_planner_node jolt_sim_node jolt::collision jolt::lcmtypes
-                              mujoco::mujoco LABELS integration TIMEOUT 300 NETNS)
-            add_dependencies(test_scenario_governor_launch jolt - sim jolt - controller jolt -
-                             planner jolt - logger jolt - procman jolt - log jolt_assets)
+# The same governed loop as processes (logger, controller, planner, sim over LCM, lock-step)
+# through tools/launch inside a private network namespace; checks the log, runs it twice.
+jolt_add_test(NAME test_scenario_governor_launch
+  SOURCES test_scenario_governor_launch.cc
+  LIBS jolt_planner_node jolt_sim_node jolt::collision jolt::lcmtypes mujoco::mujoco
+  LABELS integration
+  TIMEOUT 300
+  NETNS)
+add_dependencies(test_scenario_governor_launch jolt-sim jolt-controller jolt-planner jolt-logger
+                 jolt-procman jolt-log jolt_assets)

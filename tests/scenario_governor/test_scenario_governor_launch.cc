@@ -166,8 +166,9 @@ LogMetrics readLog(const fs::path& folder) {
 TEST(ScenarioGovernorLaunch, GovernedGroupIsSafeReachesTheGoalAndIsDeterministic) {
   const LaunchResult first = launch("governor_a");
   ASSERT_EQ(first.exit_status, 0) << "see " << first.folder.string() << ".out";
-  // (Not the report's "states never answered": it counts the simulator's re-publish of the
-  // state it holds while the pacing starts as a state of its own.)
+  EXPECT_NE(first.report.find("states never answered 0, states missing from the log 0"),
+            std::string::npos)
+      << first.report;
   EXPECT_NE(first.report.find("no bound violated"), std::string::npos) << first.report;
   EXPECT_NE(first.report.find("fallback cycles 0"), std::string::npos) << first.report;
   const LogMetrics a = readLog(first.folder);
