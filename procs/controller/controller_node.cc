@@ -6,13 +6,14 @@
 
 #include "jolt/control/constraints.h"
 #include "jolt/control/controller_config.h"
+#include "jolt/control/impact.h"
 #include "jolt/lcmio/channels.h"
 
 namespace jolt::controller {
 
 ControllerConfig ControllerConfig::fromConfig(const config::Node& section, int nv_hint) {
   section.checkKeys({"robot_urdf", "law", "joint_hold", "qp", "sequence", "stale_state_ms",
-                     "cycle_budget_us", "target_timeout_ms", "workspace"});
+                     "cycle_budget_us", "target_timeout_ms", "workspace", "impact_detection"});
   ControllerConfig config;
   config.robot_urdf = config::resolveAssetPath(section.get<std::string>("robot_urdf"));
   config.law = section.getChoice("law", {"joint_hold", "qp"}, "joint_hold");
@@ -44,6 +45,16 @@ ControllerConfig ControllerConfig::fromConfig(const config::Node& section, int n
       workspace.fail("workspace min must be below max on every axis");
     }
   }
+  const config::Node detection = section["impact_detection"];
+  if (detection.isDefined()) {
+    detection.checkKeys({"gain", "threshold", "rearm_fraction"});
+    config.impact_detection = true;
+    config.observer_gain = detection.getInRange("gain", 1e-3, 1e5, config.observer_gain);
+    config.observer_threshold =
+        detection.getInRange("threshold", 1e-6, 1e6, config.observer_threshold);
+    config.observer_rearm_fraction =
+        detection.getInRange("rearm_fraction", 0.0, 1.0, config.observer_rearm_fraction);
+  }
   if (config.law == "qp" && !section["qp"].isDefined()) {
     section.fail("law 'qp' needs a 'qp' section");
   }
@@ -57,6 +68,7 @@ ControllerNode::ControllerNode(const config::Node& root, lcmio::Bus& bus)
       status_channel_(lcmio::channel(root, "CONTROL_STATUS")),
       targets_channel_(lcmio::channel(root, "TASK_TARGETS")),
       object_channel_(lcmio::channel(root, "OBJECT_POSE")),
+      impact_channel_(lcmio::channel(root, "IMPACT_EVENT")),
       heartbeat_(bus, "controller", lcmio::channel(root, "HEARTBEAT")) {
   const config::Node section = root["controller"];
   if (!section.isDefined()) root.fail("missing section 'controller'");
@@ -73,6 +85,11 @@ ControllerNode::ControllerNode(const config::Node& root, lcmio::Bus& bus)
   q_.resize(nv);
   qd_.resize(nv);
   tau_previous_.setZero(nv);
+  tau_measured_.setZero(nv);
+  if (config_.impact_detection) {
+    observer_ = std::make_unique<control::MomentumObserver>(
+        *model_, Eigen::VectorXd::Constant(nv, config_.observer_gain), config_.observer_threshold);
+  }
   if (config_.law == "qp") {
     qp_ = control::buildQpController(*model_, section["qp"], config_.hold_gains);
     const config::Node sequence = section["sequence"];
@@ -181,6 +198,56 @@ void ControllerNode::fillQpStatus(const control::ControlResult& result) {
   status_.num_tasks = static_cast<int32_t>(status_.task_names.size());
 }
 
+void ControllerNode::detectImpact(const jolt_msgs::robot_state_t& state) {
+  const int nv = model_->nv();
+  if (static_cast<int>(state.tau_measured.size()) != nv) return;  // no torque sensor
+  for (int i = 0; i < nv; ++i) tau_measured_[i] = state.tau_measured[i];
+  const double dt =
+      observer_utime_ >= 0 ? 1e-6 * static_cast<double>(state.utime - observer_utime_) : 0.0;
+  observer_utime_ = state.utime;
+  const Eigen::VectorXd& residual = observer_->update(q_, qd_, tau_measured_, dt);
+  const double norm = residual.norm();
+  if (!impact_armed_) {
+    impact_armed_ = norm < config_.observer_rearm_fraction * config_.observer_threshold;
+    return;
+  }
+  if (!observer_->exceeded()) return;
+  impact_armed_ = false;
+  ++impact_events_;
+  heartbeat_.count("impact_events");
+  jolt_msgs::impact_event_t event{};
+  event.utime = state.utime;
+  event.state_seq = state.seq;
+  event.residual_norm = norm;
+  event.threshold = config_.observer_threshold;
+  event.num_joints = nv;
+  event.residual.assign(residual.data(), residual.data() + nv);
+  event.predicted_velocity_jump.assign(nv, 0.0);
+  // Attribute the impact to the expected contact nearest to its surface among those in their
+  // impact zone; its predicted jump is the one-step prediction of the previous cycle evaluated
+  // at the accelerations the QP chose then (docs/impact.md "Maps").
+  if (qp_) {
+    double nearest = control::kInfinity;
+    for (const auto& constraint : qp_->constraints()) {
+      const auto* impact = dynamic_cast<const control::ImpactConstraint*>(constraint.get());
+      if (!impact || !impact->enabled() || !impact->active()) continue;
+      const control::ImpactMaps& maps = impact->impactModel().maps();
+      if (maps.surface_distance >= nearest) continue;
+      nearest = maps.surface_distance;
+      event.contact = impact->impactModel().contact().name;
+      const Eigen::VectorXd& qdd = qp_->result().qdd;
+      const Eigen::VectorXd jump = qdd.size() == nv ? maps.joint_velocity_jump.evaluate(qdd)
+                                                    : maps.joint_velocity_jump.offset;
+      event.predicted_velocity_jump.assign(jump.data(), jump.data() + nv);
+    }
+  }
+  last_impact_event_ = event;
+  bus_.publish(impact_channel_, event);
+  if (sequencer_) {
+    sequencer_->notifyImpact(1e-6 * static_cast<double>(state.utime - first_utime_));
+  }
+}
+
 bool ControllerNode::computeQp(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau) {
   if (first_utime_ < 0) first_utime_ = state.utime;
   const double time = 1e-6 * static_cast<double>(state.utime - first_utime_);
@@ -236,6 +303,8 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
     qd_[i] = state.qd[i];
   }
   const auto start = std::chrono::steady_clock::now();
+  if (first_utime_ < 0) first_utime_ = state.utime;
+  if (observer_) detectImpact(state);
   Eigen::VectorXd tau;
   const bool ok = qp_ ? computeQp(state, &tau) : computeHold(state, &tau);
   if (!ok) return std::nullopt;

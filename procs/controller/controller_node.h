@@ -5,6 +5,7 @@
 #pragma once
 
 #include <jolt_msgs/control_status_t.hpp>
+#include <jolt_msgs/impact_event_t.hpp>
 #include <jolt_msgs/object_pose_t.hpp>
 #include <jolt_msgs/robot_command_t.hpp>
 #include <jolt_msgs/robot_state_t.hpp>
@@ -18,6 +19,7 @@
 
 #include "jolt/config/config.h"
 #include "jolt/control/joint_hold.h"
+#include "jolt/control/momentum_observer.h"
 #include "jolt/control/qp_controller.h"
 #include "jolt/control/sequencer.h"
 #include "jolt/control/tasks.h"
@@ -36,6 +38,13 @@ struct ControllerConfig {
   double cycle_budget_us = 1000.0;   // a cycle over this is a deadline miss
   double target_timeout_ms = 200.0;  // TASK_TARGETS older than this (state time) are ignored
   Eigen::Vector3d workspace_min{-0.9, -0.9, 0.0}, workspace_max{0.9, 0.9, 1.2};
+  // `impact_detection` (optional): generalized momentum observer on the measured state and
+  // joint torques (docs/impact.md). Detection when ||r|| rises above the threshold; re-armed
+  // once ||r|| fell below rearm_fraction x threshold.
+  bool impact_detection = false;
+  double observer_gain = 200.0;     // K [1/s], all joints
+  double observer_threshold = 5.0;  // [Nm]
+  double observer_rearm_fraction = 0.5;
   static ControllerConfig fromConfig(const config::Node& section, int nv_hint = -1);
 };
 
@@ -71,6 +80,11 @@ class ControllerNode {
   // QP law only (nullptr otherwise).
   control::QpController* qp() { return qp_.get(); }
   const control::Sequencer* sequencer() const { return sequencer_.get(); }
+  // Impact detection (nullptr when `impact_detection` is absent).
+  const control::MomentumObserver* observer() const { return observer_.get(); }
+  // IMPACT_EVENTs published so far and the last one.
+  int64_t impactEventCount() const { return impact_events_; }
+  const jolt_msgs::impact_event_t& lastImpactEvent() const { return last_impact_event_; }
   int64_t deadlineMisses() const { return deadline_misses_; }
 
  private:
@@ -80,14 +94,24 @@ class ControllerNode {
   bool computeQp(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau);
   void applyTargets(int64_t state_utime);
   void fillQpStatus(const control::ControlResult& result);
+  // Feeds the observer with `state`; on a new detection publishes IMPACT_EVENT and tells the
+  // sequencer. Runs before the QP cycle of the same state.
+  void detectImpact(const jolt_msgs::robot_state_t& state);
 
   lcmio::Bus& bus_;
-  std::string state_channel_, command_channel_, status_channel_, targets_channel_, object_channel_;
+  std::string state_channel_, command_channel_, status_channel_, targets_channel_, object_channel_,
+      impact_channel_;
   ControllerConfig config_;
   std::unique_ptr<model::Model> model_;
   std::unique_ptr<control::JointHold> hold_;
   std::unique_ptr<control::QpController> qp_;
   std::unique_ptr<control::Sequencer> sequencer_;
+  std::unique_ptr<control::MomentumObserver> observer_;
+  bool impact_armed_ = true;
+  int64_t observer_utime_ = -1;  // utime of the last state the observer saw
+  int64_t impact_events_ = 0;
+  jolt_msgs::impact_event_t last_impact_event_{};
+  Eigen::VectorXd tau_measured_;
   lcmio::Heartbeat heartbeat_;
   jolt_msgs::control_status_t status_{};
   jolt_msgs::robot_command_t last_command_{};

@@ -5,3 +5,6 @@ add_dependencies(test_impact jolt_assets)
 jolt_add_test(NAME test_impact_sim SOURCES test_impact_sim.cc LIBS jolt::control jolt::sim
               LABELS unit TIMEOUT 300)
 add_dependencies(test_impact_sim jolt_assets)
+jolt_add_test(NAME test_impact_config SOURCES test_impact_config.cc LIBS jolt::control
+              LABELS unit TIMEOUT 60)
+add_dependencies(test_impact_config jolt_assets)

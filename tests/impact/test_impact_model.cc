@@ -179,6 +179,37 @@ TEST_P(ImpactMapsTest, PreImpactVelocityIsTheOneStepPrediction) {
   }
 }
 
+// A contact point offset from the frame (a pad corner): J is the Jacobian of that point (its
+// velocity by finite differences of its position) and v- its one-step prediction to O(h^2).
+TEST_P(ImpactMapsTest, OffsetContactPointHasThePointJacobianAndPrediction) {
+  std::mt19937 rng(11);
+  ExpectedContact contact = boxTop(GetParam());
+  contact.offset = Eigen::Vector3d(0.04, -0.04, 0.0);
+  ImpactModel impact(panda(), contact);
+  model::Data data(panda());
+  const Sample s = randomSample(rng);
+  auto point = [&](const Eigen::VectorXd& q) {
+    model::Data d(panda());
+    model::forwardKinematics(panda(), d, q);
+    return Eigen::Vector3d(model::framePose(panda(), d, contact.frame) * contact.offset);
+  };
+  model::update(panda(), data, s.q, s.qd);
+  impact.update(data, 0.0);
+  const double eps = 1e-6;
+  const Eigen::Vector3d velocity_fd =
+      (point(s.q + eps * s.qd) - point(s.q - eps * s.qd)) / (2.0 * eps);
+  expectNear(impact.contactJacobian() * s.qd, velocity_fd, 1e-6, "point velocity");
+  for (double h : {1e-3, 1e-4}) {
+    impact.update(data, h);
+    const Eigen::Vector3d predicted = impact.maps().contact_velocity_before.evaluate(s.qdd);
+    const Eigen::VectorXd qd_next = s.qd + h * s.qdd;
+    const Eigen::VectorXd q_next = s.q + h * s.qd + 0.5 * h * h * s.qdd;
+    const Eigen::Vector3d actual =
+        (point(q_next + eps * qd_next) - point(q_next - eps * qd_next)) / (2.0 * eps);
+    EXPECT_LE((predicted - actual).norm(), 50.0 * h * h + 1e-6) << "h = " << h;
+  }
+}
+
 // Post-impact contact velocity: the normal component is -e times the pre-impact one; with the
 // sticking impulse the tangential components are unchanged.
 TEST_P(ImpactMapsTest, PostImpactContactVelocityFollowsNewtonsRestitutionLaw) {
@@ -275,7 +306,14 @@ TEST(ImpactConstraint, RowsEvaluateThePostImpactStateInsideTheZone) {
   ImpactConstraint constraint(panda(), contact, bounds(2.0, 0.5));
   model::Data data(panda());
   std::mt19937 rng(13);
-  const Sample s = randomSample(rng);
+  Sample s = randomSample(rng);
+  // Approaching the surface (a separating contact relaxes the rows, tested below).
+  {
+    ImpactModel probe(panda(), contact);
+    model::update(panda(), data, s.q, s.qd);
+    probe.update(data, 0.0);
+    if (contact.normal.dot(probe.maps().contact_velocity_before.offset) > 0.0) s.qd = -s.qd;
+  }
   const ControlContext context = contextAt(data, s.q, s.qd, 1e-3);
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(15, 7);
   Eigen::VectorXd lower = Eigen::VectorXd::Constant(15, -kInfinity);
@@ -294,6 +332,140 @@ TEST(ImpactConstraint, RowsEvaluateThePostImpactStateInsideTheZone) {
   expectNear(row_values.segment(7, 7) - lower.segment(7, 7), tau + r.torque_jump + limits, 1e-8,
              "torque rows");
   EXPECT_NEAR(upper[14] - row_values[14], 500.0 - contact.normal.dot(r.force), 1e-8);
+}
+
+// Inside the zone but separating (n^T J qd > 0, e.g. the retreat): no impact can follow, and
+// the linear model would predict a pulling impulse, so the rows are relaxed.
+TEST(ImpactConstraint, RowsAreRelaxedWhileTheContactPointSeparates) {
+  ExpectedContact contact = boxTop();
+  contact.zone_distance = 1.0;
+  ImpactConstraint constraint(panda(), contact, bounds(2.0, 0.5));
+  model::Data data(panda());
+  std::mt19937 rng(17);
+  Sample s = randomSample(rng);
+  ImpactModel probe(panda(), contact);
+  model::update(panda(), data, s.q, s.qd);
+  probe.update(data, 0.0);
+  if (contact.normal.dot(probe.maps().contact_velocity_before.offset) < 0.0) s.qd = -s.qd;
+  const ControlContext context = contextAt(data, s.q, s.qd, 1e-3);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(15, 7);
+  Eigen::VectorXd lower = Eigen::VectorXd::Constant(15, -kInfinity);
+  Eigen::VectorXd upper = Eigen::VectorXd::Constant(15, kInfinity);
+  BoundSet bound_set;
+  bound_set.reset(7);
+  constraint.update(context, A, lower, upper, bound_set);
+  EXPECT_TRUE(constraint.active());  // in the zone ...
+  EXPECT_TRUE(A.isZero());           // ... but relaxed
+  EXPECT_TRUE((lower.array() == -kInfinity).all());
+  EXPECT_TRUE((upper.array() == kInfinity).all());
+}
+
+// Seed 004 impulse distribution with a support contact (an established contact of the
+// link-5 frame, sticking): the support keeps its velocity (J_s dqd = 0), the impacting point
+// follows Newton's law, dqd = M^-1 (J^T I + J_s^T I_s), the maps stay affine in qdd (finite
+// differences), and the torque jump is the generalized impulsive force of both contacts.
+TEST_P(ImpactMapsTest, SupportContactsShareTheImpulse) {
+  std::mt19937 rng(19);
+  // A pad corner: with link 5 held, only the wrist joints move the impacting point, and the
+  // pad centre lies on joint 7's axis (a sticking centre contact would be over-constrained:
+  // the model rejects it as rank deficient).
+  ExpectedContact contact = boxTop(GetParam());
+  contact.offset = Eigen::Vector3d(0.04, -0.04, 0.0);
+  ImpactModel impact(panda(), contact);
+  model::Data data(panda());
+  const Sample s = randomSample(rng);
+  model::update(panda(), data, s.q, s.qd);
+  std::vector<EstablishedContact> supports(1);
+  model::Matrix6Xd frame_jacobian(6, 7);
+  model::frameJacobian(panda(), data, panda().frameId("panda_link5"), frame_jacobian);
+  supports[0].jacobian = frame_jacobian.topRows<3>();
+  impact.update(data, 1e-3, supports);
+  const ImpactMaps& maps = impact.maps();
+  ASSERT_EQ(maps.support_impulses.offset.size(), 3);
+  const Eigen::VectorXd dqd = maps.joint_velocity_jump.evaluate(s.qdd);
+  expectNear(supports[0].jacobian * dqd, Eigen::Vector3d::Zero(), 1e-9, "support jump");
+  const Eigen::Vector3d v_before = maps.contact_velocity_before.evaluate(s.qdd);
+  const Eigen::Vector3d v_after = v_before + impact.contactJacobian() * dqd;
+  const Eigen::Vector3d& n = contact.normal;
+  EXPECT_NEAR(n.dot(v_after), -contact.restitution * n.dot(v_before), 1e-9);
+  if (GetParam() == ImpulseModel::kSticking) {
+    const Eigen::Matrix3d tangent = Eigen::Matrix3d::Identity() - n * n.transpose();
+    expectNear(tangent * v_after, tangent * v_before, 1e-9, "tangential velocity");
+  } else {
+    expectNear(Eigen::Vector3d(maps.impulse.evaluate(s.qdd)).cross(n), Eigen::Vector3d::Zero(),
+               1e-9, "impulse along n");
+  }
+  const Eigen::VectorXd generalized =
+      impact.contactJacobian().transpose() * maps.impulse.evaluate(s.qdd) +
+      supports[0].jacobian.transpose() * maps.support_impulses.evaluate(s.qdd);
+  expectNear(data.mass_matrix * dqd, generalized, 1e-9, "M dqd = Jc^T Ibar");
+  expectNear(maps.torque_jump.evaluate(s.qdd), generalized / contact.impact_duration, 1e-7,
+             "torque jump");
+  // Affine in qdd: finite differences of the evaluated maps equal the linear parts.
+  const Eigen::VectorXd direction = Eigen::VectorXd::LinSpaced(7, 0.3, -0.2);
+  const Eigen::VectorXd fd = maps.joint_velocity_jump.evaluate(s.qdd + direction) - dqd;
+  expectNear(fd, maps.joint_velocity_jump.linear * direction, 1e-9, "linear jump");
+  // The support takes part of the impulse: the joints' share differs from the free case.
+  // A support that leaves the impacting point fewer than 3 free directions is rejected.
+  ExpectedContact centre = boxTop(ImpulseModel::kSticking);
+  ImpactModel over_constrained(panda(), centre);
+  EXPECT_THROW(over_constrained.update(data, 1e-3, supports), std::runtime_error);
+  ImpactModel free(panda(), contact);
+  free.update(data, 1e-3);
+  EXPECT_GT((free.maps().torque_jump.offset - maps.torque_jump.offset).norm(), 1e-6);
+}
+
+// Braking envelope: outside the zone one row keeps the normal approach speed below
+// sqrt(v_cap^2 + 2 a (d - zone)), v_cap from the torque and force rows per unit speed; inside
+// the zone the row is inactive and the impact rows take over.
+TEST(ImpactConstraint, ApproachRowBoundsTheSpeedOutsideTheZone) {
+  ExpectedContact contact = boxTop();
+  contact.zone_distance = 0.05;
+  contact.approach_deceleration = 5.0;
+  ImpactConstraint constraint(panda(), contact, bounds(2.0, 0.5));
+  ASSERT_EQ(constraint.numRows(), 16);
+  EXPECT_EQ(constraint.rowNames()[15], "impact_approach[box_top]");
+  model::Data data(panda());
+  const Eigen::VectorXd qd = Eigen::VectorXd::Constant(7, 0.1);
+  const ControlContext context = contextAt(data, readyPosture(), qd, 1e-3);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(16, 7);
+  Eigen::VectorXd lower = Eigen::VectorXd::Constant(16, -kInfinity);
+  Eigen::VectorXd upper = Eigen::VectorXd::Constant(16, kInfinity);
+  BoundSet bound_set;
+  bound_set.reset(7);
+  constraint.update(context, A, lower, upper, bound_set);  // ~0.36 m above the box top
+  ASSERT_FALSE(constraint.active());
+  EXPECT_TRUE(A.topRows(15).isZero());
+  const ImpactMaps& maps = constraint.impactModel().maps();
+  // v_cap by brute force: the largest s with |h + s dtau(1)| <= tau_res and s F(1) <= F_max.
+  const Eigen::VectorXd limits = panda().effortLimits() * 0.5;
+  double cap = 500.0 / maps.normal_force_per_speed;
+  for (int i = 0; i < 7; ++i) {
+    if (maps.torque_jump_per_speed[i] == 0.0) continue;
+    cap = std::min(cap,
+                   (limits[i] - std::abs(data.bias[i])) / std::abs(maps.torque_jump_per_speed[i]));
+  }
+  EXPECT_NEAR(constraint.affordableSpeed(), kApproachCapMargin * std::max(0.0, cap), 1e-12);
+  const double allowed = std::sqrt(std::pow(constraint.affordableSpeed(), 2) +
+                                   2.0 * 5.0 * (maps.surface_distance - 0.05));
+  EXPECT_NEAR(constraint.allowedApproachSpeed(), allowed, 1e-12);
+  // Row value + its offset = the one-step normal velocity: A qdd - lower = n^T v(qdd) + allowed.
+  const Eigen::VectorXd qdd = Eigen::VectorXd::LinSpaced(7, -1.0, 1.0);
+  ImpactModel probe(panda(), contact);
+  probe.update(data, 1e-3);
+  const double normal_velocity =
+      contact.normal.dot(probe.maps().contact_velocity_before.evaluate(qdd));
+  EXPECT_NEAR(A.row(15).dot(qdd) - lower[15], normal_velocity + allowed, 1e-9);
+  EXPECT_EQ(upper[15], kInfinity);
+  // Inside the zone: the approach row is off.
+  contact.zone_distance = 1.0;
+  ImpactConstraint inside(panda(), contact, bounds(2.0, 0.5));
+  A.setZero();
+  lower.setConstant(-kInfinity);
+  inside.update(context, A, lower, upper, bound_set);
+  ASSERT_TRUE(inside.active());
+  EXPECT_TRUE(A.row(15).isZero());
+  EXPECT_EQ(lower[15], -kInfinity);
 }
 
 // Closed loop on the model: a QP drives the pad towards a horizontal surface as fast as the

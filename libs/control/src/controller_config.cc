@@ -5,6 +5,7 @@
 
 #include "jolt/control/com_constraint.h"
 #include "jolt/control/constraints.h"
+#include "jolt/control/impact.h"
 #include "jolt/control/tasks.h"
 
 namespace jolt::control {
@@ -196,8 +197,8 @@ std::vector<std::pair<std::string, std::string>> namePairsFrom(const config::Nod
 void addConstraints(const model::Model& model, const config::Node& constraints,
                     QpController& controller) {
   constraints.checkKeys({"joint_position", "joint_velocity", "joint_acceleration", "torque",
-                         "torque_rate", "collision", "self_collision", "contact",
-                         "com_half_plane"});
+                         "torque_rate", "collision", "self_collision", "contact", "com_half_plane",
+                         "impact"});
   const int nv = model.nv();
   // Acceleration limits are not in the URDF; the position and velocity limits brake with them.
   Eigen::VectorXd acceleration_limits = Eigen::VectorXd::Constant(nv, 10.0);
@@ -277,6 +278,12 @@ void addConstraints(const model::Model& model, const config::Node& constraints,
         settings.gain_velocity =
             node.getInRange("gain_velocity", 0.0, 1e6, 2.0 * std::sqrt(settings.gain_distance));
         add(node, std::make_unique<ComHalfPlaneConstraint>(model, settings));
+      } else if (name == "impact") {
+        // One ImpactConstraint per expected contact (docs/impact.md).
+        for (ImpactConstraintSettings& settings : impactConstraintsFromConfig(model, node)) {
+          add(node, std::make_unique<ImpactConstraint>(model, std::move(settings.contact),
+                                                       std::move(settings.bounds)));
+        }
       } else if (name == "contact") {
         node.checkKeys({"contacts", "enabled"});
         std::vector<ContactPoint> points;
@@ -305,6 +312,61 @@ void addConstraints(const model::Model& model, const config::Node& constraints,
 }
 
 }  // namespace
+
+std::vector<ImpactConstraintSettings> impactConstraintsFromConfig(const model::Model& model,
+                                                                  const config::Node& node) {
+  node.checkKeys({"contacts", "joint_velocity_bounds", "torque_resilience_fraction", "enabled"});
+  const int nv = model.nv();
+  ImpactBounds bounds;
+  bounds.joint_velocity = node.has("joint_velocity_bounds")
+                              ? scalarOrVector(node, "joint_velocity_bounds", nv)
+                              : model.velocityLimits();
+  if (!(bounds.joint_velocity.array() > 0.0).all()) {
+    node["joint_velocity_bounds"].fail("joint velocity bounds must be > 0");
+  }
+  // Impact-resilience torque bounds: a fraction of the effort limits (design "torque + torque
+  // jump within torque (or impact-resilience) bounds"); above 1 when the hardware is known to
+  // survive short impulsive loads beyond its continuous rating.
+  bounds.torque =
+      model.effortLimits() * node.getInRange("torque_resilience_fraction", 1e-3, 10.0, 1.0);
+  const config::Node list = node["contacts"];
+  if (!list.isSequence() || list.size() == 0) list.fail("expected a non-empty list of contacts");
+  std::vector<ImpactConstraintSettings> result;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const config::Node entry = list[i];
+    entry.checkKeys({"name", "frame", "normal", "surface_point", "restitution", "impact_duration",
+                     "zone_distance", "max_impulsive_force", "impulse_model", "prediction_horizon",
+                     "offset", "approach_deceleration"});
+    ExpectedContact contact;
+    contact.name = entry.get<std::string>("name");
+    for (const ImpactConstraintSettings& other : result) {
+      if (other.contact.name == contact.name) entry["name"].fail("duplicate contact name");
+    }
+    contact.frame = frameOf(model, entry, "frame");
+    contact.normal = vector3(entry, "normal");
+    if (!(contact.normal.norm() > 1e-9)) entry["normal"].fail("zero normal");
+    contact.normal.normalize();
+    contact.surface_point = vector3(entry, "surface_point");
+    if (entry.has("offset")) contact.offset = vector3(entry, "offset");
+    contact.restitution = entry.getInRange("restitution", 0.0, 1.0);
+    contact.impact_duration = entry.getInRange("impact_duration", 1e-4, 1.0);
+    contact.zone_distance = entry.getInRange("zone_distance", 0.0, 100.0, contact.zone_distance);
+    contact.max_impulsive_force = entry.getInRange("max_impulsive_force", 1e-3, 1e9, kInfinity);
+    contact.prediction_horizon = entry.getInRange("prediction_horizon", 0.0, 1.0, 0.0);
+    contact.approach_deceleration = entry.getInRange("approach_deceleration", 0.0, 1e3, 0.0);
+    const std::string impulse_model =
+        entry.getChoice("impulse_model", {"sticking", "frictionless"}, "sticking");
+    contact.impulse_model =
+        impulse_model == "sticking" ? ImpulseModel::kSticking : ImpulseModel::kFrictionless;
+    try {
+      validateExpectedContact(model, contact);
+    } catch (const std::invalid_argument& error) {
+      entry.fail(error.what());
+    }
+    result.push_back({std::move(contact), bounds});
+  }
+  return result;
+}
 
 std::unique_ptr<QpController> buildQpController(const model::Model& model, const config::Node& qp,
                                                 const JointHoldGains& fallback_gains) {

@@ -1,6 +1,7 @@
 #include "jolt/control/impact.h"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -24,6 +25,7 @@ void validateExpectedContact(const model::Model& model, const ExpectedContact& c
     fail(contact, "normal must be a finite unit vector");
   }
   if (!contact.surface_point.allFinite()) fail(contact, "surface_point must be finite");
+  if (!contact.offset.allFinite()) fail(contact, "offset must be finite");
   if (!(contact.restitution >= 0.0 && contact.restitution <= 1.0)) {
     fail(contact, "restitution must be in [0, 1], got " + std::to_string(contact.restitution));
   }
@@ -32,6 +34,14 @@ void validateExpectedContact(const model::Model& model, const ExpectedContact& c
   }
   if (!(contact.zone_distance >= 0.0)) {
     fail(contact, "zone_distance must be >= 0, got " + std::to_string(contact.zone_distance));
+  }
+  if (!(contact.prediction_horizon >= 0.0) || !std::isfinite(contact.prediction_horizon)) {
+    fail(contact,
+         "prediction_horizon must be >= 0, got " + std::to_string(contact.prediction_horizon));
+  }
+  if (!(contact.approach_deceleration >= 0.0) || !std::isfinite(contact.approach_deceleration)) {
+    fail(contact, "approach_deceleration must be >= 0, got " +
+                      std::to_string(contact.approach_deceleration));
   }
   if (!(contact.max_impulsive_force > 0.0)) {
     fail(contact,
@@ -51,23 +61,41 @@ ImpactModel::ImpactModel(const model::Model& model, ExpectedContact contact)
   maps_.joint_velocity_jump.resize(nv, nv);
   maps_.joint_velocity_after.resize(nv, nv);
   maps_.torque_jump.resize(nv, nv);
+  maps_.torque_jump_per_speed.setZero(nv);
+  impulse_matrix_.setZero();
+  generalized_impulse_.setZero(nv, 3);
+  joint_jump_matrix_.setZero(nv, 3);
   maps_.contact_inertia.setZero();
   frame_jacobian_.setZero(6, nv);
   jacobian_.setZero(3, nv);
   minv_jt_.setZero(nv, 3);
 }
 
-void ImpactModel::update(const model::Data& data, double dt) {
+void ImpactModel::update(const model::Data& data, double dt,
+                         const std::vector<EstablishedContact>& supports) {
   if (!(dt >= 0.0) || !std::isfinite(dt)) {
     throw std::invalid_argument("ImpactModel::update: dt must be >= 0, got " + std::to_string(dt));
   }
   const Eigen::Vector3d& n = contact_.normal;
   model::frameJacobian(model_, data, contact_.frame, frame_jacobian_);
+  const Eigen::Isometry3d pose = model::framePose(model_, data, contact_.frame);
+  const model::Vector6d frame_jdot_qd = model::frameJdotQd(model_, data, contact_.frame);
+  // Contact point p = o + r, r = R offset: v_p = (J_o - [r]x J_w) qd and, at qdd = 0,
+  // a_p = Jdot_o qd + (Jdot_w qd) x r + w x (w x r).
+  const Eigen::Vector3d r = pose.linear() * contact_.offset;
+  const Eigen::Vector3d position = pose.translation() + r;
   jacobian_ = frame_jacobian_.topRows<3>();
-  const Eigen::Vector3d jdot_qd = model::frameJdotQd(model_, data, contact_.frame).head<3>();
-  const Eigen::Vector3d position = model::framePose(model_, data, contact_.frame).translation();
+  Eigen::Vector3d& jdot_qd = jdot_qd_;
+  jdot_qd = frame_jdot_qd.head<3>();
+  if (!contact_.offset.isZero()) {
+    Eigen::Matrix3d r_cross;
+    r_cross << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
+    jacobian_.noalias() -= r_cross * frame_jacobian_.bottomRows<3>();
+    const Eigen::Vector3d w = frame_jacobian_.bottomRows<3>() * data.qd;
+    jdot_qd += frame_jdot_qd.tail<3>().cross(r) + w.cross(w.cross(r));
+  }
 
-  // Impact zone: signed distance of the contact frame to the surface plane.
+  // Impact zone: signed distance of the contact point to the surface plane.
   maps_.surface_distance = n.dot(position - contact_.surface_point);
   maps_.in_impact_zone = maps_.surface_distance < contact_.zone_distance;
 
@@ -95,15 +123,22 @@ void ImpactModel::update(const model::Data& data, double dt) {
   }
   maps_.contact_inertia = factor.solve(Eigen::Matrix3d::Identity());
 
-  // Impulse map: I = Lambda dv (sticking) or n m_n n^T dv (frictionless).
-  Eigen::Matrix3d impulse_matrix;
-  if (contact_.impulse_model == ImpulseModel::kSticking) {
-    impulse_matrix = maps_.contact_inertia;
+  // Impulse map: I = Lambda dv (sticking) or n m_n n^T dv (frictionless), the generalized
+  // impulse J^T I and the joint velocity jump M^-1 J^T I per unit dv.
+  if (supports.empty()) {
+    if (contact_.impulse_model == ImpulseModel::kSticking) {
+      impulse_matrix_ = maps_.contact_inertia;
+    } else {
+      impulse_matrix_ = (1.0 / n.dot(inverse_inertia * n)) * n * n.transpose();
+    }
+    generalized_impulse_.noalias() = jacobian_.transpose() * impulse_matrix_;
+    joint_jump_matrix_.noalias() = minv_jt_ * impulse_matrix_;
+    maps_.support_impulses.resize(0, model_.nv());
   } else {
-    impulse_matrix = (1.0 / n.dot(inverse_inertia * n)) * n * n.transpose();
+    distributeImpulse(data, supports);
   }
-  maps_.impulse.linear.noalias() = impulse_matrix * maps_.velocity_jump.linear;
-  maps_.impulse.offset.noalias() = impulse_matrix * maps_.velocity_jump.offset;
+  maps_.impulse.linear.noalias() = impulse_matrix_ * maps_.velocity_jump.linear;
+  maps_.impulse.offset.noalias() = impulse_matrix_ * maps_.velocity_jump.offset;
 
   // F = I / delta_t: average force over the impact duration.
   const double inverse_duration = 1.0 / contact_.impact_duration;
@@ -111,17 +146,76 @@ void ImpactModel::update(const model::Data& data, double dt) {
   maps_.impulsive_force.offset = inverse_duration * maps_.impulse.offset;
 
   // dqd = M^-1 J^T I (design: M^-1 J^T (J M^-1 J^T)^-1 dv).
-  maps_.joint_velocity_jump.linear.noalias() = minv_jt_ * maps_.impulse.linear;
-  maps_.joint_velocity_jump.offset.noalias() = minv_jt_ * maps_.impulse.offset;
+  maps_.joint_velocity_jump.linear.noalias() = joint_jump_matrix_ * maps_.velocity_jump.linear;
+  maps_.joint_velocity_jump.offset.noalias() = joint_jump_matrix_ * maps_.velocity_jump.offset;
 
   // qd+ = qd + dt qdd + dqd.
   maps_.joint_velocity_after.linear = maps_.joint_velocity_jump.linear;
   maps_.joint_velocity_after.linear.diagonal().array() += dt;
   maps_.joint_velocity_after.offset = data.qd + maps_.joint_velocity_jump.offset;
 
-  // dtau = J^T F.
-  maps_.torque_jump.linear.noalias() = jacobian_.transpose() * maps_.impulsive_force.linear;
-  maps_.torque_jump.offset.noalias() = jacobian_.transpose() * maps_.impulsive_force.offset;
+  // dtau = J^T F (with supports: the generalized impulsive force of every contact, Jc^T I / dt).
+  maps_.torque_jump.linear.noalias() =
+      inverse_duration * (generalized_impulse_ * maps_.velocity_jump.linear);
+  maps_.torque_jump.offset.noalias() =
+      inverse_duration * (generalized_impulse_ * maps_.velocity_jump.offset);
+
+  // Per unit approach speed (v- = -n): dv = (1 + e) n, F = impulse_matrix dv / delta_t.
+  const Eigen::Vector3d unit_jump = (1.0 + contact_.restitution) * n;
+  maps_.torque_jump_per_speed.noalias() = inverse_duration * (generalized_impulse_ * unit_jump);
+  maps_.normal_force_per_speed = inverse_duration * n.dot(impulse_matrix_ * unit_jump);
+}
+
+void ImpactModel::distributeImpulse(const model::Data& data,
+                                    const std::vector<EstablishedContact>& supports) {
+  // Seed 004 impulse distribution ("Task space: end-effector momentum jump = external impulse",
+  // "Controlled impacts: generalized momentum jump = known impulse"), fixed base: the
+  // impacting point gets the jump dv (all of it, or its normal part for kFrictionless), the
+  // established support contacts keep their velocity (jump 0, sticking), and the impulses
+  // Ibar = [I_impact; I_s1; ...] solve  Jc M^-1 Jc^T Ibar = E dv,  Jc = [S J; J_s1; ...],
+  // S = I (sticking) or n^T (frictionless), E = [S; 0]. Then dqd = M^-1 Jc^T Ibar and the
+  // supports share the impulse the joints would otherwise take.
+  const int nv = model_.nv();
+  const bool sticking = contact_.impulse_model == ImpulseModel::kSticking;
+  const int impact_rows = sticking ? 3 : 1;
+  const int rows = impact_rows + 3 * static_cast<int>(supports.size());
+  const Eigen::Vector3d& n = contact_.normal;
+  stacked_jacobian_.resize(rows, nv);
+  if (sticking) {
+    stacked_jacobian_.topRows(3) = jacobian_;
+  } else {
+    stacked_jacobian_.row(0) = n.transpose() * jacobian_;
+  }
+  for (size_t s = 0; s < supports.size(); ++s) {
+    stacked_jacobian_.middleRows(impact_rows + 3 * static_cast<int>(s), 3) = supports[s].jacobian;
+  }
+  stacked_minv_jt_ = stacked_jacobian_.transpose();
+  model::solveM(model_, data, stacked_minv_jt_);
+  const Eigen::MatrixXd inverse_inertia = stacked_jacobian_ * stacked_minv_jt_;
+  const Eigen::LDLT<Eigen::MatrixXd> factor(inverse_inertia);
+  const Eigen::VectorXd pivots = factor.vectorD().cwiseAbs();
+  if (factor.info() != Eigen::Success ||
+      pivots.minCoeff() <= model::kTaskRankTolerance * pivots.maxCoeff()) {
+    throw std::runtime_error("ImpactModel '" + contact_.name +
+                             "': impact and support contacts are dependent (rank deficient)");
+  }
+  Eigen::MatrixXd selection = Eigen::MatrixXd::Zero(rows, 3);
+  if (sticking) {
+    selection.topRows(3).setIdentity();
+  } else {
+    selection.row(0) = n.transpose();
+  }
+  const Eigen::MatrixXd impulses = factor.solve(selection);  // Ibar per unit dv, rows x 3
+  if (sticking) {
+    impulse_matrix_ = impulses.topRows(3);
+  } else {
+    impulse_matrix_ = n * impulses.row(0);
+  }
+  generalized_impulse_.noalias() = stacked_jacobian_.transpose() * impulses;
+  joint_jump_matrix_.noalias() = stacked_minv_jt_ * impulses;
+  const Eigen::MatrixXd support_impulses = impulses.bottomRows(rows - impact_rows);
+  maps_.support_impulses.linear.noalias() = support_impulses * maps_.velocity_jump.linear;
+  maps_.support_impulses.offset.noalias() = support_impulses * maps_.velocity_jump.offset;
 }
 
 // --- ImpactConstraint ------------------------------------------------------------------------
@@ -130,7 +224,8 @@ ImpactConstraint::ImpactConstraint(const model::Model& model, ExpectedContact co
     : Constraint("impact[" + contact.name + "]"),
       impact_model_(model, contact),
       bounds_(std::move(bounds)),
-      has_force_row_(std::isfinite(contact.max_impulsive_force)) {
+      has_force_row_(std::isfinite(contact.max_impulsive_force)),
+      has_approach_row_(contact.approach_deceleration > 0.0) {
   const int nv = model.nv();
   requireFiniteVector(bounds_.joint_velocity, nv, "impact joint_velocity bounds");
   requireFiniteVector(bounds_.torque, nv, "impact torque bounds");
@@ -144,14 +239,28 @@ ImpactConstraint::ImpactConstraint(const model::Model& model, ExpectedContact co
     row_names_.push_back("post_impact_torque[" + contact.name + ":" + joint.name + "]");
   }
   if (has_force_row_) row_names_.push_back("impulsive_force[" + contact.name + "]");
+  if (has_approach_row_) row_names_.push_back("impact_approach[" + contact.name + "]");
 }
 
 void ImpactConstraint::update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
                               Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper,
                               BoundSet&) {
-  impact_model_.update(*context.data, context.dt);
+  const double horizon = impact_model_.contact().prediction_horizon > 0.0
+                             ? impact_model_.contact().prediction_horizon
+                             : context.dt;
+  // The established contacts of this cycle are the supports that share the impulse.
+  impact_model_.update(*context.data, horizon, context.contacts);
   const ImpactMaps& maps = impact_model_.maps();
-  if (!maps.in_impact_zone) return;  // rows stay at -inf/+inf
+  const ExpectedContact& contact = impact_model_.contact();
+  affordable_speed_ = allowed_approach_speed_ = kInfinity;
+  if (!maps.in_impact_zone) {
+    if (has_approach_row_) updateApproachRow(context, A, lower);
+    return;
+  }
+  // Rows stay at -inf/+inf outside the zone and while the contact point separates from the
+  // surface (n^T J qd > 0, e.g. the retreat after the impact): the linear jump model would
+  // predict a "pulling" impulse there (docs/impact.md caveats).
+  if (contact.normal.dot(maps.contact_velocity_before.offset) > 0.0) return;
   const int nv = context.nv();
 
   // Post-impact joint velocity (seed 004 "qd-_{k+1} + Delta qd_{k+1} <= Bounds").
@@ -170,11 +279,42 @@ void ImpactConstraint::update(const ControlContext& context, Eigen::Ref<Eigen::M
 
   // Normal impulsive force n^T F <= F_max.
   if (has_force_row_) {
-    const Eigen::Vector3d& n = impact_model_.contact().normal;
+    const Eigen::Vector3d& n = contact.normal;
     A.block(2 * nv, 0, 1, nv) = n.transpose() * maps.impulsive_force.linear;
-    upper[2 * nv] =
-        impact_model_.contact().max_impulsive_force - n.dot(maps.impulsive_force.offset);
+    upper[2 * nv] = contact.max_impulsive_force - n.dot(maps.impulsive_force.offset);
   }
+}
+
+void ImpactConstraint::updateApproachRow(const ControlContext& context,
+                                         Eigen::Ref<Eigen::MatrixXd> A,
+                                         Eigen::Ref<Eigen::VectorXd> lower) {
+  const ImpactMaps& maps = impact_model_.maps();
+  const ExpectedContact& contact = impact_model_.contact();
+  const int nv = context.nv();
+  // v_cap: the normal speed whose impact the torque rows (with the static torque h, qdd = 0)
+  // and the force row afford: |h_i + s dtau_i(1)| <= tau_res_i, s n^T F(1) <= F_max.
+  double cap = kInfinity;
+  for (int i = 0; i < nv; ++i) {
+    const double per_speed = std::abs(maps.torque_jump_per_speed[i]);
+    if (per_speed <= 0.0) continue;
+    const double room = bounds_.torque[i] - std::abs(context.data->bias[i]);
+    cap = std::min(cap, std::max(0.0, room) / per_speed);
+  }
+  if (has_force_row_ && maps.normal_force_per_speed > 0.0) {
+    cap = std::min(cap, contact.max_impulsive_force / maps.normal_force_per_speed);
+  }
+  affordable_speed_ = kApproachCapMargin * cap;
+  // Braking envelope: reach v_cap at the zone boundary with the deceleration a.
+  const double distance_to_zone = std::max(0.0, maps.surface_distance - contact.zone_distance);
+  allowed_approach_speed_ = std::sqrt(affordable_speed_ * affordable_speed_ +
+                                      2.0 * contact.approach_deceleration * distance_to_zone);
+  // n^T (J (qd + dt qdd) + dt Jdot qd) >= -v_allowed (one step ahead, like the velocity limits).
+  const int row = 2 * nv + (has_force_row_ ? 1 : 0);
+  const Eigen::Vector3d& n = contact.normal;
+  const model::Matrix3Xd& J = impact_model_.contactJacobian();
+  A.block(row, 0, 1, nv).noalias() = (context.dt * n.transpose()) * J;
+  lower[row] = -allowed_approach_speed_ - n.dot(J * context.data->qd) -
+               context.dt * n.dot(impact_model_.contactJdotQd());
 }
 
 }  // namespace jolt::control

@@ -24,6 +24,20 @@ Sequencer::Sequencer(std::vector<Phase> phases, const QpController& controller,
     : phases_(std::move(phases)), limits_(limits), data_(controller.model()) {
   auto& mutable_controller = const_cast<QpController&>(controller);  // lookups only
   for (const Phase& phase : phases_) {
+    int target = -1;
+    for (size_t i = 0; i < phases_.size(); ++i) {
+      if (!phase.on_impact.empty() && phases_[i].name == phase.on_impact) {
+        target = static_cast<int>(i);
+        break;
+      }
+    }
+    if (!phase.on_impact.empty() && target < 0) {
+      throw std::invalid_argument("phase '" + phase.name + "': on_impact names no phase: '" +
+                                  phase.on_impact + "'");
+    }
+    on_impact_index_.push_back(target);
+  }
+  for (const Phase& phase : phases_) {
     const std::string where = "phase '" + phase.name + "'";
     for (const PhaseTaskSetting& setting : phase.tasks) {
       Task* task = mutable_controller.task(setting.task);
@@ -64,7 +78,7 @@ Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController
   std::vector<Phase> phases;
   for (size_t p = 0; p < sequence.size(); ++p) {
     const config::Node node = sequence[p];
-    node.checkKeys({"name", "tasks", "contacts", "until", "on_timeout"});
+    node.checkKeys({"name", "tasks", "contacts", "until", "on_timeout", "on_impact"});
     Phase phase;
     phase.name = node.get<std::string>("name");
     const config::Node tasks = node["tasks"];
@@ -117,7 +131,7 @@ Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController
     const config::Node until = node["until"];
     if (until.isDefined()) {
       until.checkKeys({"ee_position_error_below", "ee_orientation_error_below_deg", "settle_s",
-                       "timeout_s", "elapsed_s", "pose_task"});
+                       "timeout_s", "elapsed_s", "pose_task", "impact_detected"});
       CompletionCriteria& c = phase.until;
       c.pose_task = until.get<std::string>("pose_task", "ee_pose");
       if (until.has("ee_position_error_below")) {
@@ -127,6 +141,7 @@ Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController
         c.orientation_error_below_deg = until.getInRange("ee_orientation_error_below_deg", 0, 180);
       }
       if (until.has("elapsed_s")) c.elapsed_s = until.getInRange("elapsed_s", 0.0, 1e9);
+      c.impact_detected = until.get<bool>("impact_detected", false);
       c.settle_s = until.getInRange("settle_s", 0.0, 1e9, 0.0);
       c.timeout_s = until.getInRange("timeout_s", 0.0, 1e9, c.timeout_s);
     } else {
@@ -136,6 +151,7 @@ Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController
     phase.on_timeout = on_timeout == "next"   ? Phase::OnTimeout::kNext
                        : on_timeout == "stay" ? Phase::OnTimeout::kStay
                                               : Phase::OnTimeout::kFail;
+    phase.on_impact = node.get<std::string>("on_impact", "");
     phases.push_back(std::move(phase));
   }
   try {
@@ -143,6 +159,10 @@ Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController
   } catch (const std::invalid_argument& error) {
     sequence.fail(error.what());
   }
+}
+
+void Sequencer::notifyImpact(double time) {
+  if (index_ >= 0 && !finished() && !failed_ && time >= phase_start_) impact_in_phase_ = true;
 }
 
 const std::string& Sequencer::phaseName() const {
@@ -158,6 +178,7 @@ void Sequencer::enter(int index, double time, const Eigen::Ref<const Eigen::Vect
   index_ = index;
   phase_start_ = time;
   criteria_since_ = -1.0;
+  impact_in_phase_ = false;
   if (finished()) return;  // the last references stay
   const Phase& phase = phases_[index_];
   history_.emplace_back(phase.name, time);
@@ -209,6 +230,10 @@ bool Sequencer::complete(double time, const QpController& controller) {
     any_criterion = true;
     holding = holding && elapsed >= until.elapsed_s;
   }
+  if (until.impact_detected) {
+    any_criterion = true;
+    holding = holding && impact_in_phase_;
+  }
   if (isSet(until.position_error_below) || isSet(until.orientation_error_below_deg)) {
     any_criterion = true;
     // Judge against the goal, not the moving reference: the trajectory must have ended.
@@ -243,7 +268,9 @@ void Sequencer::update(double time, const Eigen::Ref<const Eigen::VectorXd>& q,
   if (index_ < 0) {
     enter(0, time, q, controller);
   } else if (!finished() && !failed_) {
-    if (complete(time, controller)) {
+    if (impact_in_phase_ && on_impact_index_[index_] >= 0) {
+      enter(on_impact_index_[index_], time, q, controller);
+    } else if (complete(time, controller)) {
       enter(index_ + 1, time, q, controller);
     } else if (time - phase_start_ >= phases_[index_].until.timeout_s) {
       switch (phases_[index_].on_timeout) {

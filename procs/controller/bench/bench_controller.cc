@@ -2,31 +2,39 @@
 // torque) for the Panda with every constraint of configs/panda_reach.yaml (joint position,
 // velocity, acceleration, torque, torque rate, 29 collision pairs with the obstacle sphere in
 // influence). Prints median and p99 over states sampled along a reaching motion, warm-started
-// as in the running controller.
-//   build/bin/bench_controller [--cycles N] [--config configs/panda_reach.yaml]
+// as in the running controller. --impact adds the impact-aware constraints (docs/impact.md) of
+// an expected contact with a wall at x = 0.6 m facing the robot (7 post-impact velocity rows,
+// 7 torque + torque-jump rows, 1 impulsive force row), always in the impact zone: the rows are
+// live whenever the contact point approaches the wall (half of the circle).
+//   build/bin/bench_controller [--cycles N] [--config configs/panda_reach.yaml] [--impact]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "jolt/config/config.h"
 #include "jolt/control/constraints.h"
 #include "jolt/control/controller_config.h"
+#include "jolt/control/impact.h"
 #include "jolt/control/tasks.h"
 
 int main(int argc, char** argv) {
   std::string config_path = std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml";
   int cycles = 20000;
+  bool impact = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--cycles") == 0 && i + 1 < argc) {
       cycles = std::stoi(argv[++i]);
     } else if (std::strcmp(argv[i], "--config") == 0 && i + 1 < argc) {
       config_path = argv[++i];
+    } else if (std::strcmp(argv[i], "--impact") == 0) {
+      impact = true;
     } else {
-      std::cerr << "usage: bench_controller [--cycles N] [--config file.yaml]\n";
+      std::cerr << "usage: bench_controller [--cycles N] [--config file.yaml] [--impact]\n";
       return 2;
     }
   }
@@ -37,6 +45,20 @@ int main(int argc, char** argv) {
       model::Model::fromUrdfFile(config::resolveAssetPath(section.get<std::string>("robot_urdf")));
   control::JointHoldGains gains{Eigen::VectorXd::Zero(7), Eigen::VectorXd::Constant(7, 10.0)};
   auto controller = control::buildQpController(model, section["qp"], gains);
+  if (impact) {
+    const config::Node impact_section = config::loadString(R"(
+contacts:
+  - {name: wall, frame: panda_contact, normal: [-1, 0, 0], surface_point: [0.6, 0, 0],
+     restitution: 0.2, impact_duration: 0.007, zone_distance: 1.0, max_impulsive_force: 2000,
+     prediction_horizon: 0.014}
+torque_resilience_fraction: 2.0
+)");
+    for (control::ImpactConstraintSettings& settings :
+         control::impactConstraintsFromConfig(model, impact_section)) {
+      controller->addConstraint(std::make_unique<control::ImpactConstraint>(
+          model, std::move(settings.contact), std::move(settings.bounds)));
+    }
+  }
   auto* pose = controller->taskAs<control::EndEffectorPoseTask>("ee_pose");
   auto* collision = controller->constraintAs<control::CollisionAvoidance>("collision");
 
@@ -49,7 +71,7 @@ int main(int argc, char** argv) {
   target.orientation = Eigen::Quaterniond(0, 1, 0, 0);
   std::vector<double> cycle_us, solve_us, build_us;
   cycle_us.reserve(cycles);
-  int active_collision_cycles = 0, fallbacks = 0, max_iterations = 0;
+  int active_collision_cycles = 0, fallbacks = 0, max_iterations = 0, impact_active_cycles = 0;
   const int warmup = 500;
   for (int k = 0; k < cycles + warmup; ++k) {
     // The target circles through the sphere at 0.5 Hz: the active set keeps changing.
@@ -67,6 +89,12 @@ int main(int argc, char** argv) {
       active_collision_cycles += collision->minimumDistance() < 0.15;
       fallbacks += result.fallback_active;
       max_iterations = std::max(max_iterations, result.iterations);
+      for (const std::string* row : result.active_rows) {
+        if (row->rfind("post_impact", 0) == 0 || row->rfind("impulsive_force", 0) == 0) {
+          ++impact_active_cycles;
+          break;
+        }
+      }
     }
     model::update(model, plant, q, qd);
     const Eigen::VectorXd qdd = plant.mass_matrix.ldlt().solve(result.tau - plant.bias);
@@ -78,9 +106,11 @@ int main(int argc, char** argv) {
     std::sort(v.begin(), v.end());
     return v[static_cast<size_t>(p * (v.size() - 1))];
   };
-  std::cout << "bench_controller: " << cycles << " cycles, " << controller->numRows()
-            << " constraint rows + " << controller->problem().numVariables()
+  std::cout << "bench_controller" << (impact ? " --impact" : "") << ": " << cycles << " cycles, "
+            << controller->numRows() << " constraint rows + "
+            << controller->problem().numVariables()
             << " bounded variables, collision pairs in influence in " << active_collision_cycles
+            << " cycles, impact rows active in " << impact_active_cycles
             << " cycles, max iterations " << max_iterations << ", fallbacks " << fallbacks
             << "\n  full cycle  median " << percentile(cycle_us, 0.5) << " us, p99 "
             << percentile(cycle_us, 0.99) << " us, max " << percentile(cycle_us, 1.0) << " us"

@@ -4,8 +4,10 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "jolt/config/config.h"
+#include "jolt/control/impact.h"
 #include "jolt/control/qp_controller.h"
 #include "jolt/control/sequencer.h"
 
@@ -14,6 +16,18 @@ namespace jolt::control {
 std::unique_ptr<QpController> buildQpController(const model::Model& model,
                                                 const config::Node& qp_section,
                                                 const JointHoldGains& fallback_gains);
+
+// One expected contact of `controller.qp.constraints.impact` with the shared bounds.
+struct ImpactConstraintSettings {
+  ExpectedContact contact;
+  ImpactBounds bounds;
+};
+
+// Parses `controller.qp.constraints.impact` (schema in docs/impact.md): every contact of
+// `contacts` with the joint velocity bounds (default: the URDF velocity limits) and the
+// impact-resilience torque bounds (torque_resilience_fraction x effort limits).
+std::vector<ImpactConstraintSettings> impactConstraintsFromConfig(const model::Model& model,
+                                                                  const config::Node& impact);
 
 // `controller.qp.sequencer_limits` (optional) for the derived trajectory durations.
 SequencerLimits sequencerLimitsFromConfig(const config::Node& qp_section);

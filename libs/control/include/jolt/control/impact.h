@@ -3,7 +3,7 @@
 // derivation, the calibrated restitution of the simulator scene and the test list.
 //
 // One-step-ahead prediction: assume the expected contact happens at the end of this control
-// cycle. With J the 3 x nv translational Jacobian of the contact frame (world-aligned) and dt
+// cycle. With J the 3 x nv translational Jacobian of the contact point (world-aligned) and dt
 // the control period, every post-impact quantity is affine in the decision variable qdd:
 //
 //   v-   = J (qd + dt qdd) + dt Jdot qd                    pre-impact contact velocity
@@ -37,7 +37,11 @@ enum class ImpulseModel {
 // One expected contact of the scenario (config `impact.contacts[]`, docs/impact.md).
 struct ExpectedContact {
   std::string name;
-  int frame = -1;                                           // model frame of the contact point
+  int frame = -1;  // model frame the contact point is attached to
+  // The contact point in `frame` coordinates (default: the frame origin), e.g. the corner of
+  // a tilted pad that touches first: the point-contact model only fits a point or edge contact
+  // (docs/impact.md: a face-on pad also stops the hand's rotation).
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();        // unit, world, surface -> robot
   Eigen::Vector3d surface_point = Eigen::Vector3d::Zero();  // a point of the contact surface
   double restitution = 0.16;                                // e in [0, 1]
@@ -47,7 +51,22 @@ struct ExpectedContact {
   double zone_distance = 0.05;
   double max_impulsive_force = kInfinity;  // F_max on n^T F [N]
   ImpulseModel impulse_model = ImpulseModel::kSticking;
+  // Horizon h of the prediction v- = J (qd + h qdd) + h Jdot qd used by ImpactConstraint
+  // [s]; 0: the control period (seed 004's one-step-ahead prediction). With h < delta_t,
+  // braking (qdd against qd) raises the torque row (its M qdd grows faster than the predicted
+  // jump J^T Lambda dv / delta_t falls): a velocity at the cap whose cap shrinks as the arm
+  // moves (effective mass) makes the QP infeasible. h > delta_t lets braking lower the row.
+  double prediction_horizon = 0.0;
+  // Braking envelope outside the zone [m/s^2] (0: off). The normal approach speed at distance d
+  // is kept below sqrt(v_cap^2 + 2 a (d - zone_distance)), v_cap the speed whose impact the
+  // torque and force rows afford at the current configuration (x kApproachCapMargin), so a short
+  // zone can be entered fast-but-brakeable instead of spanning the whole approach.
+  double approach_deceleration = 0.0;
 };
+
+// Margin on the estimated affordable contact speed of the braking envelope (the cap changes
+// with the configuration between the estimate and the zone entry).
+inline constexpr double kApproachCapMargin = 0.9;
 
 // Validates an expected contact against a model: std::invalid_argument naming the contact and
 // the field (frame out of range, non-unit or non-finite normal, e outside [0, 1], delta_t <= 0,
@@ -75,10 +94,14 @@ struct ImpactMaps {
   AffineMap impulsive_force;            // F = I / delta_t [N], 3 rows
   AffineMap joint_velocity_jump;        // dqd [rad/s], nv rows
   AffineMap joint_velocity_after;       // qd + dt qdd + dqd, nv rows
-  AffineMap torque_jump;                // dtau = J^T F [Nm], nv rows
+  AffineMap torque_jump;                // dtau = J^T F [Nm], nv rows (+ supports' Js^T Fs)
+  AffineMap support_impulses;           // impulses on the robot at the supports, 3 per support
   Eigen::Matrix3d contact_inertia;      // Lambda = (J M^-1 J^T)^-1 (translational)
   double surface_distance = kInfinity;  // n^T (p - surface_point) [m]
   bool in_impact_zone = false;
+  // Per unit normal approach speed s (v- = -s n, qdd = 0): torque jump and normal force.
+  Eigen::VectorXd torque_jump_per_speed;  // J^T I(s = 1) / delta_t [Nm / (m/s)]
+  double normal_force_per_speed = 0.0;    // n^T F(s = 1) [N / (m/s)]
 };
 
 class ImpactModel {
@@ -90,20 +113,36 @@ class ImpactModel {
   // Uses solveM for M^-1 J^T; Lambda is the inverse of J (M^-1 J^T) (equal to
   // model::operationalSpaceInertia on the 3 translational rows, which needs a mutable Data).
   // Throws std::runtime_error at a translational singularity (kTaskRankTolerance).
-  void update(const model::Data& data, double dt);
+  // `supports`: established contacts that keep their velocity through the impact and share
+  // the impulse (seed 004 impulse distribution; see distributeImpulse); empty: all of the
+  // impulse goes through the robot's joints.
+  void update(const model::Data& data, double dt,
+              const std::vector<EstablishedContact>& supports = {});
 
   const ExpectedContact& contact() const { return contact_; }
   const ImpactMaps& maps() const { return maps_; }
-  // The 3 x nv translational Jacobian of the contact frame at the last update.
+  // The 3 x nv translational Jacobian of the contact point at the last update.
   const model::Matrix3Xd& contactJacobian() const { return jacobian_; }
+  // Jdot qd of the contact point at the last update.
+  const Eigen::Vector3d& contactJdotQd() const { return jdot_qd_; }
 
  private:
+  // The stacked impact + support solution (supports non-empty): impulse_matrix_,
+  // generalized_impulse_, joint_jump_matrix_ and maps_.support_impulses.
+  void distributeImpulse(const model::Data& data, const std::vector<EstablishedContact>& supports);
+
   const model::Model& model_;
   ExpectedContact contact_;
   ImpactMaps maps_;
   model::Matrix6Xd frame_jacobian_;
   model::Matrix3Xd jacobian_;
   Eigen::MatrixXd minv_jt_;  // M^-1 J^T, nv x 3
+  Eigen::Vector3d jdot_qd_ = Eigen::Vector3d::Zero();
+  // Per unit velocity jump dv: impulse on the robot at the contact (3 x 3), generalized
+  // impulse Jc^T Ibar (nv x 3) and joint velocity jump (nv x 3).
+  Eigen::Matrix3d impulse_matrix_;
+  Eigen::MatrixXd generalized_impulse_, joint_jump_matrix_;
+  Eigen::MatrixXd stacked_jacobian_, stacked_minv_jt_;  // with supports
 };
 
 // Hardware bounds the post-impact state must respect (config `impact.bounds`).
@@ -114,17 +153,23 @@ struct ImpactBounds {
 };
 
 // Impact-aware constraints of one expected contact, active only while its frame is inside the
-// impact zone (outside, the rows stay at -inf/+inf; the row count never changes). Rows over
+// impact zone and not separating from the surface (n^T v- >= 0 at qdd = 0 relaxes the rows:
+// no impact can follow; the linear model would predict a pulling impulse). Inactive rows stay
+// at -inf/+inf; the row count never changes. Rows over
 // x = [qdd; lambda]:
 //   post_impact_joint_velocity[<contact>:<joint>]:
 //       -qd_max <= qd + dt qdd + dqd(qdd) <= qd_max
 //   post_impact_torque[<contact>:<joint>]:
 //       -tau_res <= M qdd + h - Jc^T G lambda + dtau(qdd) <= tau_res
 //   impulsive_force[<contact>]:  n^T F(qdd) <= F_max  (omitted when F_max is infinite)
+//   impact_approach[<contact>]:  n^T (J (qd + dt qdd) + dt Jdot qd) >= -v_allowed(d), outside
+//       the zone only (with approach_deceleration > 0; see ExpectedContact)
 // The maps are linear in qdd only (seed 004); the established contacts' lambda enter the
-// torque rows exactly as in TorqueLimit. TODO(impact): the impulse distribution among
-// established support contacts (seed 004 IDQP) is not modelled: all of the impulse is taken by
-// the robot's joints (conservative for fixed-base arms without support contacts).
+// torque rows exactly as in TorqueLimit. The established contacts of the cycle
+// (ControlContext::contacts) are supports that keep their velocity and share the impulse
+// (seed 004 impulse distribution, ImpactModel::update): dqd, I and dtau = Jc^T Ibar / delta_t
+// then include their impulses. (Seed 004's floating-base ZMP/CoM jump rows do not apply to
+// the fixed-base arm and are not implemented.)
 class ImpactConstraint : public Constraint {
  public:
   ImpactConstraint(const model::Model& model, ExpectedContact contact, ImpactBounds bounds);
@@ -134,11 +179,19 @@ class ImpactConstraint : public Constraint {
 
   const ImpactModel& impactModel() const { return impact_model_; }
   bool active() const { return impact_model_.maps().in_impact_zone; }
+  // Braking envelope: the affordable contact speed v_cap estimated at the last update and the
+  // allowed approach speed [m/s] (infinite when off or inside the zone).
+  double affordableSpeed() const { return affordable_speed_; }
+  double allowedApproachSpeed() const { return allowed_approach_speed_; }
 
  private:
+  void updateApproachRow(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
+                         Eigen::Ref<Eigen::VectorXd> lower);
+
   ImpactModel impact_model_;
   ImpactBounds bounds_;
-  bool has_force_row_;
+  bool has_force_row_, has_approach_row_;
+  double affordable_speed_ = kInfinity, allowed_approach_speed_ = kInfinity;
 };
 
 }  // namespace jolt::control

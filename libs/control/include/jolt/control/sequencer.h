@@ -11,6 +11,9 @@
 //       until: {ee_position_error_below: 0.002, ee_orientation_error_below_deg: 1,
 //               settle_s: 0.2, timeout_s: 5}
 //       on_timeout: next        # next | stay | fail
+//     - name: contact
+//       tasks: {ee_velocity: {target: [0.5, 0, 0], weight: 100}}
+//       until: {impact_detected: true, timeout_s: 3}   # or: on_impact: retreat
 //
 // Pose and posture targets are reached along min-jerk trajectories starting from the measured
 // state when the phase begins (duration_s, or one derived from the speed limits).
@@ -47,7 +50,10 @@ struct CompletionCriteria {
   double position_error_below = kUnset;  // [m]
   double orientation_error_below_deg = kUnset;  // [deg]
   double elapsed_s = kUnset;                    // done after this long in the phase
-  double settle_s = 0.0;                        // criteria must hold this long
+  // Done once an impact was detected in this phase (Sequencer::notifyImpact, from the
+  // momentum observer: measured signals only).
+  bool impact_detected = false;
+  double settle_s = 0.0;  // criteria must hold this long
   double timeout_s = std::numeric_limits<double>::infinity();
 };
 
@@ -58,6 +64,9 @@ struct Phase {
   std::vector<std::string> contacts;  // established during this phase
   CompletionCriteria until;
   OnTimeout on_timeout = OnTimeout::kNext;
+  // Post-impact phase: an impact detected while this phase runs jumps straight to the phase of
+  // this name ("" = no jump), e.g. hold a contact force or retreat.
+  std::string on_impact;
 };
 
 struct SequencerLimits {
@@ -80,6 +89,10 @@ class Sequencer {
   // is complete, and writes the references for `time`.
   void update(double time, const Eigen::Ref<const Eigen::VectorXd>& q, QpController& controller);
 
+  // An impact was detected at `time` (state time [s]): the next update() ends the running phase
+  // if it waits for `until: {impact_detected: true}` or jumps to its `on_impact` phase.
+  void notifyImpact(double time);
+
   const std::string& phaseName() const;
   int phaseIndex() const { return index_; }
   bool finished() const { return index_ >= static_cast<int>(phases_.size()); }
@@ -100,7 +113,9 @@ class Sequencer {
   int index_ = -1;
   bool failed_ = false;
   double phase_start_ = 0.0;
-  double criteria_since_ = -1.0;  // time the criteria started holding, < 0: not holding
+  double criteria_since_ = -1.0;      // time the criteria started holding, < 0: not holding
+  bool impact_in_phase_ = false;      // notifyImpact() since the running phase began
+  std::vector<int> on_impact_index_;  // per phase: index of its on_impact phase, -1: none
   // Trajectories of the running phase, parallel to its `tasks`.
   std::vector<std::optional<PoseTrajectory>> pose_trajectories_;
   std::vector<std::optional<JointTrajectory>> joint_trajectories_;

@@ -1,0 +1,8 @@
+# Impact experiment (docs/impact.md "Experiment"): ControllerNode + jolt::sim in lock-step on
+# configs/impact_wall.yaml, three controllers x reference contact velocities, bisection, report.
+jolt_add_test(NAME test_scenario_impact
+  SOURCES test_scenario_impact.cc
+  LIBS jolt_controller_node jolt_sim_node mujoco::mujoco
+  LABELS integration
+  TIMEOUT 300)
+add_dependencies(test_scenario_impact jolt_assets)
