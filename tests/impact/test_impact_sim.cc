@@ -229,7 +229,6 @@ TEST(ImpactSim, PredictedJointVelocityJumpMatchesMuJoCo) {
           std::abs(impact.maps().impulse.offset.z() - record->impulse_normal) /
           record->impulse_normal;
       EXPECT_LT(impulse_error, 0.3) << "speed " << speed;
-      (void)error;
     }
   }
 }
