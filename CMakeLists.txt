@@ -45,6 +45,8 @@ function(jolt_add_test)
   cmake_parse_arguments(T "NETNS" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  # Shared fixtures (tests/common/jolt/test_assets/*.h).
+  target_include_directories(${T_NAME} PRIVATE ${JOLT_SOURCE_DIR}/tests/common)
   target_compile_definitions(${T_NAME} PRIVATE JOLT_SOURCE_DIR="${JOLT_SOURCE_DIR}"
                                                JOLT_BINARY_DIR="${CMAKE_BINARY_DIR}")
   if(NOT T_TIMEOUT)

@@ -4,15 +4,12 @@
 #include <limits>
 
 #include "jolt/control/joint_hold.h"
+#include "jolt/test_assets/panda.h"
 
 namespace jolt::control {
 namespace {
 
-const model::Model& panda() {
-  static const model::Model model =
-      model::Model::fromUrdfFile(std::string(JOLT_BINARY_DIR) + "/assets/panda.urdf");
-  return model;
-}
+using test_assets::panda;
 
 JointHoldGains gains(double stiffness, double damping) {
   return {Eigen::VectorXd::Constant(7, stiffness), Eigen::VectorXd::Constant(7, damping)};

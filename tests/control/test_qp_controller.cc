@@ -11,15 +11,13 @@
 #include "jolt/control/qp_controller.h"
 #include "jolt/control/sequencer.h"
 #include "jolt/control/tasks.h"
+#include "jolt/test_assets/panda.h"
 
 namespace jolt::control {
 namespace {
 
-const model::Model& panda() {
-  static const model::Model model =
-      model::Model::fromUrdfFile(std::string(JOLT_BINARY_DIR) + "/assets/panda.urdf");
-  return model;
-}
+using test_assets::panda;
+using test_assets::readyPosture;
 
 config::Node controllerSection() {
   static const config::Node root =
@@ -33,12 +31,6 @@ JointHoldGains holdGains() {
 
 std::unique_ptr<QpController> makeController() {
   return buildQpController(panda(), controllerSection()["qp"], holdGains());
-}
-
-Eigen::VectorXd readyPosture() {
-  Eigen::VectorXd q(7);
-  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
-  return q;
 }
 
 // Rigid-body plant: semi-implicit Euler on the model's forward dynamics.

@@ -15,15 +15,12 @@
 #include "jolt/control/controller_config.h"
 #include "jolt/control/qp_controller.h"
 #include "jolt/control/tasks.h"
+#include "jolt/test_assets/panda.h"
 
 namespace jolt::control {
 namespace {
 
-const model::Model& panda() {
-  static const model::Model model =
-      model::Model::fromUrdfFile(std::string(JOLT_BINARY_DIR) + "/assets/panda.urdf");
-  return model;
-}
+using test_assets::panda;
 
 RobotCapsule capsule(const std::string& name, const std::string& frame, Eigen::Vector3d a,
                      Eigen::Vector3d b, double radius) {

@@ -10,21 +10,13 @@
 #include "jolt/control/impact.h"
 #include "jolt/qp/problem.h"
 #include "jolt/qp/solver.h"
+#include "jolt/test_assets/panda.h"
 
 namespace jolt::control {
 namespace {
 
-const model::Model& panda() {
-  static const model::Model model =
-      model::Model::fromUrdfFile(std::string(JOLT_BINARY_DIR) + "/assets/panda.urdf");
-  return model;
-}
-
-Eigen::VectorXd readyPosture() {
-  Eigen::VectorXd q(7);
-  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
-  return q;
-}
+using test_assets::panda;
+using test_assets::readyPosture;
 
 ExpectedContact boxTop(ImpulseModel impulse_model = ImpulseModel::kSticking) {
   ExpectedContact contact;

@@ -13,6 +13,7 @@
 #include "jolt/collision/distance.h"
 #include "jolt/control/constraints.h"
 #include "jolt/lcmio/bus.h"
+#include "jolt/test_assets/clearance.h"
 #include "sim_node.h"
 
 namespace jolt {
@@ -20,43 +21,7 @@ namespace {
 
 const std::string kConfig = std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml";
 
-// Smallest signed distance between the robot's collision geoms (capsules and the pad box, as
-// MuJoCo places them) and the obstacle sphere.
-double obstacleClearance(const mjModel* m, const mjData* d) {
-  const int sphere = mj_name2id(m, mjOBJ_GEOM, "obstacle");
-  const Eigen::Vector3d center(d->geom_xpos[3 * sphere], d->geom_xpos[3 * sphere + 1],
-                               d->geom_xpos[3 * sphere + 2]);
-  const double sphere_radius = m->geom_size[3 * sphere];
-  double clearance = std::numeric_limits<double>::infinity();
-  for (int g = 0; g < m->ngeom; ++g) {
-    const char* name = mj_id2name(m, mjOBJ_GEOM, g);
-    if (!name) continue;
-    const std::string geom_name = name;
-    if (geom_name.rfind("panda", 0) != 0 && geom_name != "impact_pad") continue;
-    const Eigen::Vector3d position(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1],
-                                   d->geom_xpos[3 * g + 2]);
-    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> rotation(d->geom_xmat +
-                                                                                  9 * g);
-    const double* size = m->geom_size + 3 * g;
-    double distance = std::numeric_limits<double>::infinity();
-    if (m->geom_type[g] == mjGEOM_CAPSULE) {
-      const Eigen::Vector3d axis = rotation.col(2) * size[1];
-      const collision::Capsule capsule{position - axis, position + axis, size[0]};
-      distance = collision::distance(capsule, collision::Sphere{center, sphere_radius},
-                                     std::numeric_limits<double>::infinity())
-                     .distance;
-    } else if (m->geom_type[g] == mjGEOM_BOX) {
-      const Eigen::Vector3d local = rotation.transpose() * (center - position);
-      const Eigen::Vector3d outside =
-          (local.cwiseAbs() - Eigen::Vector3d(size[0], size[1], size[2])).cwiseMax(0.0);
-      distance = outside.norm() - sphere_radius;  // > 0 whenever the centre is outside the box
-    } else {
-      continue;
-    }
-    clearance = std::min(clearance, distance);
-  }
-  return clearance;
-}
+using test_assets::obstacleClearance;
 
 bool isRobotBody(const std::string& name) { return name.rfind("panda_", 0) == 0; }
 

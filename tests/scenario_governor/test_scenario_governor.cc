@@ -15,9 +15,9 @@
 #include <iostream>
 #include <sstream>
 
-#include "clearance.h"
 #include "controller_node.h"
 #include "jolt/model/algorithms.h"
+#include "jolt/test_assets/clearance.h"
 #include "planner_node.h"
 #include "sim_node.h"
 
@@ -123,8 +123,8 @@ RunMetrics run(const std::string& mode, double duration = kDuration,
     if (metrics.reach_time_s < 0 && error < kReachTolerance) metrics.reach_time_s = time;
     metrics.min_com_margin = std::min(
         metrics.min_com_margin, com_offset - com_normal.dot(model::centerOfMass(model, data, q)));
-    metrics.min_distance =
-        std::min(metrics.min_distance, obstacleClearance(simulator.model(), simulator.data()));
+    metrics.min_distance = std::min(
+        metrics.min_distance, test_assets::obstacleClearance(simulator.model(), simulator.data()));
   }
   metrics.bound_flags = simulator.truth().total_bound_violations;
   {

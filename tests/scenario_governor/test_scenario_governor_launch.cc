@@ -22,10 +22,10 @@
 #include <sstream>
 #include <string>
 
-#include "clearance.h"
 #include "jolt/config/config.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
+#include "jolt/test_assets/clearance.h"
 #include "planner_node.h"
 #include "sim_node.h"
 
@@ -133,7 +133,7 @@ LogMetrics readLog(const fs::path& folder) {
                      com_offset - com_normal.dot(model::centerOfMass(model, data, q)));
         for (size_t i = 0; i < qpos_adr.size(); ++i) d->qpos[qpos_adr[i]] = state.q[i];
         mj_kinematics(m, d);
-        metrics.min_distance = std::min(metrics.min_distance, obstacleClearance(m, d));
+        metrics.min_distance = std::min(metrics.min_distance, test_assets::obstacleClearance(m, d));
       } else if (event->channel == "ROBOT_COMMAND") {
         jolt_msgs::robot_command_t command;
         if (command.decode(event->data, 0, event->datalen) != event->datalen) continue;

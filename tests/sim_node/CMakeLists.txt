@@ -20,3 +20,6 @@ foreach(t test_sim_node test_sim_process)
     add_dependencies(${t} jolt_assets)
   endif()
 endforeach()
+# It paces 2 s of physics on the wall clock: run it alone, so that ctest -j2 does not load the two
+# cores while it measures real-time behaviour.
+set_tests_properties(test_sim_process PROPERTIES RUN_SERIAL TRUE)

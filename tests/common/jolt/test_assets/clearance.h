@@ -1,5 +1,5 @@
 // Clearance between the Panda's MuJoCo collision geoms and the (visual-only) obstacle sphere of
-// the governor scene, shared by the governor experiment tests.
+// the scene, shared by the lock-step controller and governor tests.
 #pragma once
 
 #include <mujoco/mujoco.h>
@@ -11,7 +11,7 @@
 
 #include "jolt/collision/distance.h"
 
-namespace jolt {
+namespace jolt::test_assets {
 
 // Smallest signed distance between the robot's collision geoms (as MuJoCo places them) and the
 // obstacle sphere (a visual-only geom: a violation shows as a negative distance).
@@ -51,4 +51,4 @@ inline double obstacleClearance(const mjModel* m, const mjData* d) {
   return clearance;
 }
 
-}  // namespace jolt
+}  // namespace jolt::test_assets

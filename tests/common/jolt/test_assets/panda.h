@@ -1,0 +1,26 @@
+// Shared test fixtures: the Panda model from the generated assets, loaded once per test binary.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <string>
+
+#include "jolt/model/model.h"
+
+namespace jolt::test_assets {
+
+// build/assets/panda.urdf (the jolt_assets target), as the controller loads it.
+inline const model::Model& panda() {
+  static const model::Model model =
+      model::Model::fromUrdfFile(std::string(JOLT_BINARY_DIR) + "/assets/panda.urdf");
+  return model;
+}
+
+// The Panda "ready" posture [rad], the scenes' initial configuration.
+inline Eigen::VectorXd readyPosture() {
+  Eigen::VectorXd q(7);
+  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  return q;
+}
+
+}  // namespace jolt::test_assets
