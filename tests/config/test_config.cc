@@ -51,15 +51,20 @@ TEST(Config, ErrorsNameFileKeyAndValue) {
   expectError([&] { controller.getVector("gains", 7); }, {"controller.gains", "7", "3"});
   expectError([&] { controller.getChoice("mode", {"impedance"}); },
               {"controller.mode", "torque", "impedance"});
-  expectError([&] { controller.checkKeys({"rate_hz", "gains", "mode", "name", "bad_rate"}); },
-              {"unknown key 'nan_rate'"});
-  expectError([&] { controller["gains"].get<double>("x"); }, {"controller.gains", "expected a map"});
+  expectError(
+      [&] {
+        controller.checkKeys({"rate_hz", "gains", "mode", "name", "bad_rate"});
+      },
+      {"unknown key 'nan_rate'"});
+  expectError([&] { controller["gains"].get<double>("x"); },
+              {"controller.gains", "expected a map"});
 }
 
 TEST(Config, SyntaxErrorsGiveTheLine) {
   expectError([] { loadString("a: [1, 2\nb: 3\n", "broken.yaml"); },
               {"broken.yaml", "syntax error", "line"});
-  expectError([] { loadFile("/nonexistent/jolt.yaml"); }, {"/nonexistent/jolt.yaml", "cannot open"});
+  expectError([] { loadFile("/nonexistent/jolt.yaml"); },
+              {"/nonexistent/jolt.yaml", "cannot open"});
 }
 
 }  // namespace

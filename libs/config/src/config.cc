@@ -35,8 +35,8 @@ Node Node::operator[](const std::string& key) const {
 Node Node::operator[](size_t index) const {
   if (!node_.IsSequence()) fail("expected a list, got " + describe(node_));
   if (index >= node_.size()) {
-    fail("index " + std::to_string(index) + " out of range (size " +
-         std::to_string(node_.size()) + ")");
+    fail("index " + std::to_string(index) + " out of range (size " + std::to_string(node_.size()) +
+         ")");
   }
   return Node(node_[index], source_, path_ + "[" + std::to_string(index) + "]");
 }
@@ -85,8 +85,8 @@ std::vector<double> Node::getVector(const std::string& key, int size) const {
   values.reserve(child.size());
   for (size_t i = 0; i < child.size(); ++i) {
     const double value = child[i].as<double>();
-    if (!std::isfinite(value)) child[i].fail("expected a finite number, got '" +
-                                             child[i].yaml().Scalar() + "'");
+    if (!std::isfinite(value))
+      child[i].fail("expected a finite number, got '" + child[i].yaml().Scalar() + "'");
     values.push_back(value);
   }
   return values;
