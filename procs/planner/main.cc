@@ -8,42 +8,36 @@
 #include <iostream>
 
 #include "jolt/lcmio/channels.h"
+#include "jolt/lcmio/process_args.h"
 #include "planner_node.h"
 
 namespace {
 std::atomic<bool> stop_requested{false};
 void onSignal(int) { stop_requested = true; }
-constexpr const char* kUsage =
-    "usage: jolt-planner --config configs/<scenario>.yaml [--lockstep|--realtime]\n";
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path;
-  bool lock_step = false;
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--config") == 0 && i + 1 < argc) {
-      config_path = argv[++i];
-    } else if (std::strcmp(argv[i], "--lockstep") == 0) {
-      lock_step = true;
-    } else if (std::strcmp(argv[i], "--realtime") == 0) {
-      lock_step = false;
-    } else {
-      std::cerr << kUsage << "unknown argument '" << argv[i] << "'\n";
-      return 2;
-    }
-  }
-  if (config_path.empty()) {
-    std::cerr << kUsage;
+  const jolt::lcmio::ProcessArgsSpec spec{/*modes=*/true, /*duration=*/false};
+  jolt::lcmio::ProcessArgs args;
+  try {
+    args = jolt::lcmio::parseProcessArgs(argc, argv, spec);
+  } catch (const std::invalid_argument& error) {
+    std::cerr << "jolt-planner: " << error.what() << "\n"
+              << jolt::lcmio::processUsage("jolt-planner", spec);
     return 2;
+  }
+  if (args.help) {
+    std::cerr << jolt::lcmio::processUsage("jolt-planner", spec);
+    return 0;
   }
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   try {
-    const jolt::config::Node root = jolt::config::loadFile(config_path);
+    const jolt::config::Node root = jolt::config::loadFile(args.config_path);
     jolt::lcmio::Bus bus(jolt::lcmio::urlFromConfig(root),
                          jolt::lcmio::allowRemoteFromConfig(root));
     jolt::planner::PlannerNode node(root, bus);
-    if (lock_step) node.useLockStepTiming();
+    if (args.lockStep()) node.useLockStepTiming();
     std::cout << "jolt-planner: " << node.config().rate_hz << " Hz, horizon "
               << node.config().governor.horizon << ", lcm " << bus.url() << std::endl;
     node.run(stop_requested);

@@ -4,10 +4,12 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <stdexcept>
 #include <string>
 
 #include "jolt/config/config.h"
 #include "jolt/lcmio/bus.h"
+#include "jolt/lcmio/process_args.h"
 #include "sim_node.h"
 
 namespace {
@@ -18,45 +20,28 @@ void onSignal(int) {
   if (g_node) g_node->requestStop();
 }
 
-int usage(const char* message) {
-  std::fprintf(stderr,
-               "jolt-sim: %s\nusage: jolt-sim --config FILE [--lockstep|--realtime|--fast] "
-               "[--duration S]\n",
-               message);
-  return 2;
-}
+const jolt::lcmio::ProcessArgsSpec kArgs{/*modes=*/true, /*duration=*/true};
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_file, mode;
-  double duration = -1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--config" && i + 1 < argc) {
-      config_file = argv[++i];
-    } else if (arg == "--lockstep" || arg == "--realtime" || arg == "--fast") {
-      mode = arg.substr(2);
-    } else if (arg == "--duration" && i + 1 < argc) {
-      char* end = nullptr;
-      duration = std::strtod(argv[++i], &end);
-      if (*end != '\0' || !(duration >= 0)) {
-        return usage(
-            ("--duration: expected seconds >= 0, got '" + std::string(argv[i]) + "'").c_str());
-      }
-    } else if (arg == "--help" || arg == "-h") {
-      usage("help");
-      return 0;
-    } else {
-      return usage(("unknown or incomplete argument '" + arg + "'").c_str());
-    }
-  }
-  if (config_file.empty()) return usage("--config is required");
+  jolt::lcmio::ProcessArgs args;
   try {
-    const jolt::config::Node root = jolt::config::loadFile(config_file);
+    args = jolt::lcmio::parseProcessArgs(argc, argv, kArgs);
+  } catch (const std::invalid_argument& error) {
+    std::fprintf(stderr, "jolt-sim: %s\n%s", error.what(),
+                 jolt::lcmio::processUsage("jolt-sim", kArgs).c_str());
+    return 2;
+  }
+  if (args.help) {
+    std::fprintf(stderr, "%s", jolt::lcmio::processUsage("jolt-sim", kArgs).c_str());
+    return 0;
+  }
+  try {
+    const jolt::config::Node root = jolt::config::loadFile(args.config_path);
     jolt::sim_node::SimNodeConfig config = jolt::sim_node::parseConfig(root);
-    if (!mode.empty()) config.mode = jolt::sim_node::parseMode(mode);
-    if (duration >= 0) config.duration = duration;
+    if (!args.mode.empty()) config.mode = jolt::sim_node::parseMode(args.mode);
+    if (args.duration_s >= 0) config.duration = args.duration_s;
     jolt::lcmio::Bus bus(config.lcm_url, config.allow_remote);
     jolt::sim_node::SimNode node(config, bus);
     g_node = &node;
@@ -74,7 +59,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "jolt-sim: bad config: %s\n", e.what());
     return 2;
   } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "jolt-sim: bad config %s: %s\n", config_file.c_str(), e.what());
+    std::fprintf(stderr, "jolt-sim: bad config %s: %s\n", args.config_path.c_str(), e.what());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "jolt-sim: %s\n", e.what());

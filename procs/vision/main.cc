@@ -11,6 +11,7 @@
 
 #include "jolt/config/config.h"
 #include "jolt/lcmio/bus.h"
+#include "jolt/lcmio/process_args.h"
 #include "vision_node.h"
 
 namespace {
@@ -21,40 +22,27 @@ void onSignal(int) {
   if (g_node) g_node->requestStop();
 }
 
-int usage(const char* message) {
-  std::fprintf(stderr, "jolt-vision: %s\nusage: jolt-vision --config FILE [--duration S]\n",
-               message);
-  return 2;
-}
+const jolt::lcmio::ProcessArgsSpec kArgs{/*modes=*/false, /*duration=*/true};
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_file;
-  double duration = -1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--config" && i + 1 < argc) {
-      config_file = argv[++i];
-    } else if (arg == "--duration" && i + 1 < argc) {
-      char* end = nullptr;
-      duration = std::strtod(argv[++i], &end);
-      if (*end != '\0' || !(duration >= 0)) {
-        return usage(
-            ("--duration: expected seconds >= 0, got '" + std::string(argv[i]) + "'").c_str());
-      }
-    } else if (arg == "--help" || arg == "-h") {
-      usage("help");
-      return 0;
-    } else {
-      return usage(("unknown or incomplete argument '" + arg + "'").c_str());
-    }
+  jolt::lcmio::ProcessArgs args;
+  try {
+    args = jolt::lcmio::parseProcessArgs(argc, argv, kArgs);
+  } catch (const std::invalid_argument& error) {
+    std::fprintf(stderr, "jolt-vision: %s\n%s", error.what(),
+                 jolt::lcmio::processUsage("jolt-vision", kArgs).c_str());
+    return 2;
   }
-  if (config_file.empty()) return usage("--config is required");
+  if (args.help) {
+    std::fprintf(stderr, "%s", jolt::lcmio::processUsage("jolt-vision", kArgs).c_str());
+    return 0;
+  }
   try {
     jolt::vision_node::VisionNodeConfig config =
-        jolt::vision_node::parseConfig(jolt::config::loadFile(config_file));
-    if (duration >= 0) config.duration = duration;
+        jolt::vision_node::parseConfig(jolt::config::loadFile(args.config_path));
+    if (args.duration_s >= 0) config.duration = args.duration_s;
     jolt::lcmio::Bus bus(config.lcm_url, config.allow_remote);
     jolt::vision_node::VisionNode node(std::move(config), bus);
     g_node = &node;

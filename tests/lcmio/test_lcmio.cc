@@ -8,6 +8,7 @@
 #include "jolt/lcmio/bus.h"
 #include "jolt/lcmio/channels.h"
 #include "jolt/lcmio/heartbeat.h"
+#include "jolt/lcmio/process_args.h"
 
 namespace jolt::lcmio {
 namespace {
@@ -135,6 +136,37 @@ TEST(Heartbeat, PublishesStateChangesAndCounters) {
   EXPECT_EQ(beats[1].counters[0].name, "rejected_nan");
   EXPECT_EQ(beats[1].counters[0].value, 3);
   EXPECT_THROW(Heartbeat(bus, "bad", "HEARTBEAT", 0), std::invalid_argument);
+}
+
+TEST(ProcessArgs, ParsesTheSharedCommandLine) {
+  const char* argv[] = {"jolt-sim", "--config", "a.yaml", "--lockstep", "--duration", "2.5"};
+  const ProcessArgs args = parseProcessArgs(6, argv, {true, true});
+  EXPECT_EQ(args.config_path, "a.yaml");
+  EXPECT_TRUE(args.lockStep());
+  EXPECT_DOUBLE_EQ(args.duration_s, 2.5);
+  const char* help[] = {"jolt-sim", "--help"};
+  EXPECT_TRUE(parseProcessArgs(2, help, {}).help);
+  EXPECT_EQ(processUsage("jolt-vision", {false, true}),
+            "usage: jolt-vision --config FILE [--duration S]\n");
+}
+
+TEST(ProcessArgs, RejectsWhatTheProcessDoesNotTake) {
+  auto error = [](std::vector<const char*> argv, const ProcessArgsSpec& spec) {
+    try {
+      parseProcessArgs(static_cast<int>(argv.size()), argv.data(), spec);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error({"p", "--config", "a.yaml", "--fast"}, {false, true}),
+            "unknown or incomplete argument '--fast'");
+  EXPECT_EQ(error({"p", "--config", "a.yaml", "--duration", "-1"}, {true, true}),
+            "--duration: expected seconds >= 0, got '-1'");
+  EXPECT_EQ(error({"p", "--config", "a.yaml", "--duration", "2"}, {true, false}),
+            "unknown or incomplete argument '--duration'");
+  EXPECT_EQ(error({"p", "--lockstep"}, {}), "--config is required");
+  EXPECT_EQ(error({"p", "--config"}, {}), "unknown or incomplete argument '--config'");
 }
 
 }  // namespace
