@@ -26,6 +26,7 @@
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
 #include "jolt/test_assets/clearance.h"
+#include "jolt/test_assets/launch.h"
 #include "planner_node.h"
 #include "sim_node.h"
 
@@ -38,29 +39,10 @@ const std::string kConfig = std::string(JOLT_SOURCE_DIR) + "/configs/governor.ya
 constexpr double kDuration = 6.0;         // [s] of sim time
 constexpr double kReachTolerance = 0.01;  // [m], as the in-process experiment
 
-struct LaunchResult {
-  int exit_status = -1;
-  std::string report;
-  fs::path folder;
-};
+using test_assets::LaunchResult;
 
 LaunchResult launch(const std::string& name) {
-  LaunchResult run;
-  run.folder = fs::path(JOLT_BINARY_DIR) / "test-runs" / name;
-  fs::remove_all(run.folder);
-  fs::create_directories(run.folder.parent_path());
-  std::ostringstream duration;
-  duration << kDuration;
-  const std::string command =
-      std::string("JOLT_BUILD_DIR=") + JOLT_BINARY_DIR + " " + JOLT_SOURCE_DIR + "/tools/launch " +
-      kConfig + " --lockstep --headless --duration " + duration.str() + " --run-dir " +
-      run.folder.string() + " > " + run.folder.string() + ".out 2>&1";
-  run.exit_status = std::system(command.c_str());
-  std::ifstream report(run.folder / "report.txt");
-  std::stringstream text;
-  text << report.rdbuf();
-  run.report = text.str();
-  return run;
+  return test_assets::launchScenario(kConfig, name, kDuration);
 }
 
 // Everything the checks need from one run's log (lcmlog.NN in log order).
@@ -99,66 +81,58 @@ LogMetrics readLog(const fs::path& folder) {
 
   LogMetrics metrics;
   int64_t last_seq = -1;
-  for (int index = 0;; ++index) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "lcmlog.%02d", index);
-    if (!fs::exists(folder / name)) break;
-    lcm::LogFile log((folder / name).string(), "r");
-    EXPECT_TRUE(log.good()) << folder / name;
-    while (const lcm::LogEvent* event = log.readNextEvent()) {
-      if (event->channel == "ROBOT_STATE") {
-        jolt_msgs::robot_state_t state;
-        if (state.decode(event->data, 0, event->datalen) != event->datalen) {
-          ADD_FAILURE() << "undecodable ROBOT_STATE in " << folder;
-          continue;
-        }
-        if (state.seq <= last_seq) continue;  // a lock-step re-publish
-        last_seq = state.seq;
-        const std::string payload(static_cast<const char*>(event->data), event->datalen);
-        metrics.state_hash = metrics.state_hash * 1000003u ^ std::hash<std::string>()(payload);
-        ++metrics.states;
-        metrics.state_seqs.insert(state.seq);
-        const Eigen::Map<const Eigen::VectorXd> q(state.q.data(), model.nv());
-        model::forwardKinematics(model, data, q);
-        const double error =
-            (model::framePose(model, data, planner.end_effector_frame).translation() -
-             planner.goal.position)
-                .norm();
-        metrics.final_error = error;
-        if (metrics.reach_time_s < 0 && error < kReachTolerance) {
-          metrics.reach_time_s = 1e-6 * static_cast<double>(state.utime);
-        }
-        metrics.min_com_margin =
-            std::min(metrics.min_com_margin,
-                     com_offset - com_normal.dot(model::centerOfMass(model, data, q)));
-        for (size_t i = 0; i < qpos_adr.size(); ++i) d->qpos[qpos_adr[i]] = state.q[i];
-        mj_kinematics(m, d);
-        metrics.min_distance = std::min(metrics.min_distance, test_assets::obstacleClearance(m, d));
-      } else if (event->channel == "ROBOT_COMMAND") {
-        jolt_msgs::robot_command_t command;
-        if (command.decode(event->data, 0, event->datalen) != event->datalen) continue;
-        metrics.answered_seqs.insert(command.state_seq);
-      } else if (event->channel == "CONTROL_STATUS") {
-        jolt_msgs::control_status_t status;
-        if (status.decode(event->data, 0, event->datalen) != event->datalen) continue;
-        ++metrics.control_cycles;
-        const bool failed =
-            status.qp_status != jolt_msgs::control_status_t::QP_OPTIMAL || status.fallback_active;
-        if (failed && metrics.first_failure.empty()) {
-          metrics.first_failure =
-              "seq " + std::to_string(status.state_seq) + ": " + status.qp_message;
-        }
-        metrics.qp_failures += failed;
-        metrics.fallback_cycles += status.fallback_active;
-        metrics.relaxed_cycles += status.qp_message.find("relax") != std::string::npos;
-      } else if (event->channel == "PLANNER_STATUS") {
-        jolt_msgs::planner_status_t status;
-        if (status.decode(event->data, 0, event->datalen) != event->datalen) continue;
-        ++metrics.planner_ticks;
-        metrics.planner_failures += status.status != jolt_msgs::planner_status_t::STATUS_OK;
+  test_assets::forEachLogEvent(folder, [&](const lcm::LogEvent& event) {
+    if (event.channel == "ROBOT_STATE") {
+      jolt_msgs::robot_state_t state;
+      if (state.decode(event.data, 0, event.datalen) != event.datalen) {
+        ADD_FAILURE() << "undecodable ROBOT_STATE in " << folder;
+        return;
       }
+      if (state.seq <= last_seq) return;  // a lock-step re-publish
+      last_seq = state.seq;
+      const std::string payload(static_cast<const char*>(event.data), event.datalen);
+      metrics.state_hash = metrics.state_hash * 1000003u ^ std::hash<std::string>()(payload);
+      ++metrics.states;
+      metrics.state_seqs.insert(state.seq);
+      const Eigen::Map<const Eigen::VectorXd> q(state.q.data(), model.nv());
+      model::forwardKinematics(model, data, q);
+      const double error =
+          (model::framePose(model, data, planner.end_effector_frame).translation() -
+           planner.goal.position)
+              .norm();
+      metrics.final_error = error;
+      if (metrics.reach_time_s < 0 && error < kReachTolerance) {
+        metrics.reach_time_s = 1e-6 * static_cast<double>(state.utime);
+      }
+      metrics.min_com_margin = std::min(
+          metrics.min_com_margin, com_offset - com_normal.dot(model::centerOfMass(model, data, q)));
+      for (size_t i = 0; i < qpos_adr.size(); ++i) d->qpos[qpos_adr[i]] = state.q[i];
+      mj_kinematics(m, d);
+      metrics.min_distance = std::min(metrics.min_distance, test_assets::obstacleClearance(m, d));
+    } else if (event.channel == "ROBOT_COMMAND") {
+      jolt_msgs::robot_command_t command;
+      if (command.decode(event.data, 0, event.datalen) != event.datalen) return;
+      metrics.answered_seqs.insert(command.state_seq);
+    } else if (event.channel == "CONTROL_STATUS") {
+      jolt_msgs::control_status_t status;
+      if (status.decode(event.data, 0, event.datalen) != event.datalen) return;
+      ++metrics.control_cycles;
+      const bool failed =
+          status.qp_status != jolt_msgs::control_status_t::QP_OPTIMAL || status.fallback_active;
+      if (failed && metrics.first_failure.empty()) {
+        metrics.first_failure =
+            "seq " + std::to_string(status.state_seq) + ": " + status.qp_message;
+      }
+      metrics.qp_failures += failed;
+      metrics.fallback_cycles += status.fallback_active;
+      metrics.relaxed_cycles += status.qp_message.find("relax") != std::string::npos;
+    } else if (event.channel == "PLANNER_STATUS") {
+      jolt_msgs::planner_status_t status;
+      if (status.decode(event.data, 0, event.datalen) != event.datalen) return;
+      ++metrics.planner_ticks;
+      metrics.planner_failures += status.status != jolt_msgs::planner_status_t::STATUS_OK;
     }
-  }
+  });
   mj_deleteData(d);
   return metrics;
 }

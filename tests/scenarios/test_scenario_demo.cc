@@ -6,6 +6,8 @@
 #include <jolt_msgs/robot_state_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 
+#include "jolt/test_assets/launch.h"
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -19,28 +21,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct LaunchResult {
-  int exit_status = -1;
-  std::string report;
-  fs::path folder;
-};
+using jolt::test_assets::LaunchResult;
 
 LaunchResult launchDemo(const std::string& name, double duration_s) {
-  LaunchResult run;
-  run.folder = fs::path(JOLT_BINARY_DIR) / "test-runs" / name;
-  fs::remove_all(run.folder);
-  const std::string command = std::string("JOLT_BUILD_DIR=") + JOLT_BINARY_DIR + " " +
-                              JOLT_SOURCE_DIR + "/tools/launch " + JOLT_SOURCE_DIR +
-                              "/configs/panda_reach.yaml --lockstep --headless --duration " +
-                              std::to_string(duration_s) + " --run-dir " + run.folder.string() +
-                              " > " + run.folder.string() + ".out 2>&1";
-  fs::create_directories(run.folder.parent_path());
-  run.exit_status = std::system(command.c_str());
-  std::ifstream report(run.folder / "report.txt");
-  std::stringstream text;
-  text << report.rdbuf();
-  run.report = text.str();
-  return run;
+  return jolt::test_assets::launchScenario(
+      std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml", name, duration_s);
 }
 
 // Hash and count of the ROBOT_STATE payloads in the run's log, in log order. A state the
@@ -50,26 +35,19 @@ std::pair<size_t, int> robotStateStream(const fs::path& folder) {
   size_t hash = 0;
   int count = 0;
   int64_t last_seq = -1;
-  for (int index = 0;; ++index) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "lcmlog.%02d", index);
-    if (!fs::exists(folder / name)) break;
-    lcm::LogFile log((folder / name).string(), "r");
-    EXPECT_TRUE(log.good()) << folder / name;
-    while (const lcm::LogEvent* event = log.readNextEvent()) {
-      if (event->channel != "ROBOT_STATE") continue;
-      jolt_msgs::robot_state_t state;
-      if (state.decode(event->data, 0, event->datalen) != event->datalen) {
-        ADD_FAILURE() << "undecodable ROBOT_STATE in " << folder;
-        continue;
-      }
-      if (state.seq <= last_seq) continue;
-      last_seq = state.seq;
-      const std::string payload(static_cast<const char*>(event->data), event->datalen);
-      hash = hash * 1000003u ^ std::hash<std::string>()(payload);
-      ++count;
+  jolt::test_assets::forEachLogEvent(folder, [&](const lcm::LogEvent& event) {
+    if (event.channel != "ROBOT_STATE") return;
+    jolt_msgs::robot_state_t state;
+    if (state.decode(event.data, 0, event.datalen) != event.datalen) {
+      ADD_FAILURE() << "undecodable ROBOT_STATE in " << folder;
+      return;
     }
-  }
+    if (state.seq <= last_seq) return;
+    last_seq = state.seq;
+    const std::string payload(static_cast<const char*>(event.data), event.datalen);
+    hash = hash * 1000003u ^ std::hash<std::string>()(payload);
+    ++count;
+  });
   return {hash, count};
 }
 

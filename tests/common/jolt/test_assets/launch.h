@@ -1,0 +1,59 @@
+// Launching a scenario through tools/launch and reading its LCM log, for the tests that run a
+// whole process group (run them with NETNS).
+#pragma once
+
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+
+namespace jolt::test_assets {
+
+struct LaunchResult {
+  int exit_status = -1;          // std::system's status of tools/launch
+  std::string report;            // the run's report.txt
+  std::filesystem::path folder;  // build/test-runs/<name>; tools/launch's output in <folder>.out
+};
+
+// tools/launch <config> --lockstep --headless --duration <s> into build/test-runs/<name>.
+inline LaunchResult launchScenario(const std::string& config, const std::string& name,
+                                   double duration_s) {
+  namespace fs = std::filesystem;
+  LaunchResult run;
+  run.folder = fs::path(JOLT_BINARY_DIR) / "test-runs" / name;
+  fs::remove_all(run.folder);
+  fs::create_directories(run.folder.parent_path());
+  std::ostringstream duration;
+  duration << duration_s;
+  const std::string command =
+      std::string("JOLT_BUILD_DIR=") + JOLT_BINARY_DIR + " " + JOLT_SOURCE_DIR + "/tools/launch " +
+      config + " --lockstep --headless --duration " + duration.str() + " --run-dir " +
+      run.folder.string() + " > " + run.folder.string() + ".out 2>&1";
+  run.exit_status = std::system(command.c_str());
+  std::ifstream report(run.folder / "report.txt");
+  std::stringstream text;
+  text << report.rdbuf();
+  run.report = text.str();
+  return run;
+}
+
+// Calls `visit` for every event of the run's log files (lcmlog.00, lcmlog.01, ...) in order.
+inline void forEachLogEvent(const std::filesystem::path& folder,
+                            const std::function<void(const lcm::LogEvent&)>& visit) {
+  for (int index = 0;; ++index) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "lcmlog.%02d", index);
+    if (!std::filesystem::exists(folder / name)) break;
+    lcm::LogFile log((folder / name).string(), "r");
+    EXPECT_TRUE(log.good()) << folder / name;
+    while (const lcm::LogEvent* event = log.readNextEvent()) visit(*event);
+  }
+}
+
+}  // namespace jolt::test_assets
