@@ -18,16 +18,10 @@ void onSignal(int) { stop_requested = true; }
 int main(int argc, char** argv) {
   const jolt::lcmio::ProcessArgsSpec spec{/*modes=*/true, /*duration=*/false};
   jolt::lcmio::ProcessArgs args;
-  try {
-    args = jolt::lcmio::parseProcessArgs(argc, argv, spec);
-  } catch (const std::invalid_argument& error) {
-    std::cerr << "jolt-controller: " << error.what() << "\n"
-              << jolt::lcmio::processUsage("jolt-controller", spec);
-    return 2;
-  }
-  if (args.help) {
-    std::cerr << jolt::lcmio::processUsage("jolt-controller", spec);
-    return 0;
+  if (const int code =
+          jolt::lcmio::parseProcessArgsOrExitCode(argc, argv, "jolt-controller", spec, &args);
+      code >= 0) {
+    return code;
   }
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);

@@ -26,16 +26,10 @@ const jolt::lcmio::ProcessArgsSpec kArgs{/*modes=*/true, /*duration=*/true};
 
 int main(int argc, char** argv) {
   jolt::lcmio::ProcessArgs args;
-  try {
-    args = jolt::lcmio::parseProcessArgs(argc, argv, kArgs);
-  } catch (const std::invalid_argument& error) {
-    std::fprintf(stderr, "jolt-sim: %s\n%s", error.what(),
-                 jolt::lcmio::processUsage("jolt-sim", kArgs).c_str());
-    return 2;
-  }
-  if (args.help) {
-    std::fprintf(stderr, "%s", jolt::lcmio::processUsage("jolt-sim", kArgs).c_str());
-    return 0;
+  if (const int code =
+          jolt::lcmio::parseProcessArgsOrExitCode(argc, argv, "jolt-sim", kArgs, &args);
+      code >= 0) {
+    return code;
   }
   try {
     const jolt::config::Node root = jolt::config::loadFile(args.config_path);

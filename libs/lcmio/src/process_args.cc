@@ -1,5 +1,6 @@
 #include "jolt/lcmio/process_args.h"
 
+#include <cstdio>
 #include <cstdlib>
 
 namespace jolt::lcmio {
@@ -36,6 +37,22 @@ std::string processUsage(const std::string& program, const ProcessArgsSpec& spec
   if (spec.modes) usage += " [--lockstep|--realtime|--fast]";
   if (spec.duration) usage += " [--duration S]";
   return usage + "\n";
+}
+
+int parseProcessArgsOrExitCode(int argc, const char* const* argv, const std::string& program,
+                               const ProcessArgsSpec& spec, ProcessArgs* args) {
+  try {
+    *args = parseProcessArgs(argc, argv, spec);
+  } catch (const std::invalid_argument& error) {
+    std::fprintf(stderr, "%s: %s\n%s", program.c_str(), error.what(),
+                 processUsage(program, spec).c_str());
+    return 2;
+  }
+  if (args->help) {
+    std::fprintf(stderr, "%s", processUsage(program, spec).c_str());
+    return 0;
+  }
+  return -1;
 }
 
 }  // namespace jolt::lcmio

@@ -28,4 +28,10 @@ ProcessArgs parseProcessArgs(int argc, const char* const* argv, const ProcessArg
 // "usage: <program> --config FILE [--lockstep|--realtime|--fast] [--duration S]\n"
 std::string processUsage(const std::string& program, const ProcessArgsSpec& spec);
 
+// What every main does with its command line: parses it into `args`; on a bad argument prints
+// "<program>: <why>" and the usage to stderr and returns 2, on --help prints the usage and
+// returns 0, otherwise returns -1 (go on).
+int parseProcessArgsOrExitCode(int argc, const char* const* argv, const std::string& program,
+                               const ProcessArgsSpec& spec, ProcessArgs* args);
+
 }  // namespace jolt::lcmio
