@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "jolt/control/constraints.h"
@@ -254,7 +255,14 @@ bool ControllerNode::computeQp(const jolt_msgs::robot_state_t& state, Eigen::Vec
   // The torque-rate reference is our own command for the previous state, when we sent one.
   const bool has_previous = has_previous_command_ && state.seq == last_seq_ + 1;
   try {
-    if (sequencer_) sequencer_->update(time, q_, *qp_);
+    if (sequencer_) {
+      sequencer_->update(time, q_, *qp_);
+      if (sequencer_->failed() && !reported_sequence_failure_) {
+        reported_sequence_failure_ = true;
+        std::fprintf(stderr, "jolt-controller: sequence %s at t = %.3f s: %s\n",
+                     sequencer_->phaseName().c_str(), time, sequencer_->failureReason().c_str());
+      }
+    }
     applyTargets(state.utime);
     static const Eigen::VectorXd kNoPreviousTorque;
     const control::ControlResult& result =
@@ -447,8 +455,6 @@ int ControllerNode::onTargets(const jolt_msgs::task_targets_t& targets) {
 
 bool ControllerNode::onObjectPose(const jolt_msgs::object_pose_t& pose) {
   if (!qp_ || pose.status != jolt_msgs::object_pose_t::STATUS_OK) return false;
-  auto* collision = qp_->constraintAs<control::CollisionAvoidance>("collision");
-  if (!collision) return false;
   const Eigen::Vector3d position(pose.position[0], pose.position[1], pose.position[2]);
   const Eigen::Quaterniond rotation(pose.orientation[0], pose.orientation[1], pose.orientation[2],
                                     pose.orientation[3]);
@@ -459,7 +465,19 @@ bool ControllerNode::onObjectPose(const jolt_msgs::object_pose_t& pose) {
   Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();
   transform.translation() = position;
   transform.linear() = rotation.normalized().toRotationMatrix();
-  return collision->setObstaclePose(pose.object_name, transform);
+  // Every consumer of tracked objects: obstacles, impact surfaces attached to the object, and
+  // the sequencer's object-relative targets.
+  bool used = false;
+  if (auto* collision = qp_->constraintAs<control::CollisionAvoidance>("collision")) {
+    used |= collision->setObstaclePose(pose.object_name, transform);
+  }
+  for (const auto& constraint : qp_->constraints()) {
+    if (auto* impact = dynamic_cast<control::ImpactConstraint*>(constraint.get())) {
+      used |= impact->setObjectPose(pose.object_name, transform);
+    }
+  }
+  if (sequencer_) used |= sequencer_->setObjectPose(pose.object_name, transform);
+  return used;
 }
 
 void ControllerNode::run(const std::atomic<bool>& stop) {

@@ -118,6 +118,7 @@ class ControllerNode {
   int64_t last_seq_ = -1;
   int64_t last_utime_ = -1;
   int64_t first_utime_ = -1;
+  bool reported_sequence_failure_ = false;
   int64_t rejected_ = 0;
   int64_t deadline_misses_ = 0;
   Eigen::VectorXd q_, qd_, tau_previous_;

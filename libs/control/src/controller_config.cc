@@ -281,8 +281,14 @@ void addConstraints(const model::Model& model, const config::Node& constraints,
       } else if (name == "impact") {
         // One ImpactConstraint per expected contact (docs/impact.md).
         for (ImpactConstraintSettings& settings : impactConstraintsFromConfig(model, node)) {
-          add(node, std::make_unique<ImpactConstraint>(model, std::move(settings.contact),
-                                                       std::move(settings.bounds)));
+          const Eigen::Vector3d object_point = settings.contact.surface_point;
+          const Eigen::Vector3d object_normal = settings.contact.normal;
+          auto constraint = std::make_unique<ImpactConstraint>(model, std::move(settings.contact),
+                                                               std::move(settings.bounds));
+          if (!settings.object.empty()) {
+            constraint->attachToObject(settings.object, object_point, object_normal);
+          }
+          add(node, std::move(constraint));
         }
       } else if (name == "contact") {
         node.checkKeys({"contacts", "enabled"});
@@ -336,7 +342,7 @@ std::vector<ImpactConstraintSettings> impactConstraintsFromConfig(const model::M
     const config::Node entry = list[i];
     entry.checkKeys({"name", "frame", "normal", "surface_point", "restitution", "impact_duration",
                      "zone_distance", "max_impulsive_force", "impulse_model", "prediction_horizon",
-                     "offset", "approach_deceleration"});
+                     "offset", "approach_deceleration", "object"});
     ExpectedContact contact;
     contact.name = entry.get<std::string>("name");
     for (const ImpactConstraintSettings& other : result) {
@@ -363,7 +369,10 @@ std::vector<ImpactConstraintSettings> impactConstraintsFromConfig(const model::M
     } catch (const std::invalid_argument& error) {
       entry.fail(error.what());
     }
-    result.push_back({std::move(contact), bounds});
+    result.push_back({std::move(contact), bounds, entry.get<std::string>("object", "")});
+    if (entry.has("object") && result.back().object.empty()) {
+      entry["object"].fail("empty object name");
+    }
   }
   return result;
 }

@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "jolt/control/joint_hold.h"
@@ -50,6 +51,17 @@ void validateExpectedContact(const model::Model& model, const ExpectedContact& c
 }
 
 // --- ImpactModel -----------------------------------------------------------------------------
+void ImpactModel::setSurface(const Eigen::Vector3d& surface_point, const Eigen::Vector3d& normal) {
+  if (!surface_point.allFinite() || !normal.allFinite() || !(normal.norm() > 1e-9)) {
+    std::ostringstream message;
+    message << "expected contact '" << contact_.name << "': bad surface (point "
+            << surface_point.transpose() << ", normal " << normal.transpose() << ")";
+    throw std::invalid_argument(message.str());
+  }
+  contact_.surface_point = surface_point;
+  contact_.normal = normal.normalized();
+}
+
 ImpactModel::ImpactModel(const model::Model& model, ExpectedContact contact)
     : model_(model), contact_(std::move(contact)) {
   validateExpectedContact(model_, contact_);
@@ -248,11 +260,12 @@ void ImpactConstraint::update(const ControlContext& context, Eigen::Ref<Eigen::M
   const double horizon = impact_model_.contact().prediction_horizon > 0.0
                              ? impact_model_.contact().prediction_horizon
                              : context.dt;
+  affordable_speed_ = allowed_approach_speed_ = kInfinity;
+  if (!surface_known_) return;  // an attached object not seen yet: no rows, nothing to predict
   // The established contacts of this cycle are the supports that share the impulse.
   impact_model_.update(*context.data, horizon, context.contacts);
   const ImpactMaps& maps = impact_model_.maps();
   const ExpectedContact& contact = impact_model_.contact();
-  affordable_speed_ = allowed_approach_speed_ = kInfinity;
   if (!maps.in_impact_zone) {
     if (has_approach_row_) updateApproachRow(context, A, lower);
     return;
@@ -283,6 +296,30 @@ void ImpactConstraint::update(const ControlContext& context, Eigen::Ref<Eigen::M
     A.block(2 * nv, 0, 1, nv) = n.transpose() * maps.impulsive_force.linear;
     upper[2 * nv] = contact.max_impulsive_force - n.dot(maps.impulsive_force.offset);
   }
+}
+
+void ImpactConstraint::attachToObject(const std::string& object,
+                                      const Eigen::Vector3d& surface_point,
+                                      const Eigen::Vector3d& normal) {
+  if (object.empty()) throw std::invalid_argument("impact contact: empty object name");
+  if (!surface_point.allFinite() || !normal.allFinite() || !(normal.norm() > 1e-9)) {
+    throw std::invalid_argument("impact contact '" + impact_model_.contact().name +
+                                "': bad surface in the frame of object '" + object + "'");
+  }
+  object_ = object;
+  object_surface_point_ = surface_point;
+  object_normal_ = normal.normalized();
+  surface_known_ = false;
+}
+
+bool ImpactConstraint::setObjectPose(const std::string& object,
+                                     const Eigen::Isometry3d& world_from_object) {
+  if (object_.empty() || object != object_) return false;
+  requireRotation(world_from_object.linear(), "object '" + object + "' orientation");
+  impact_model_.setSurface(world_from_object * object_surface_point_,
+                           world_from_object.linear() * object_normal_);
+  surface_known_ = true;
+  return true;
 }
 
 void ImpactConstraint::updateApproachRow(const ControlContext& context,

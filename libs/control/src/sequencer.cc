@@ -1,14 +1,23 @@
 #include "jolt/control/sequencer.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
+#include "jolt/control/joint_hold.h"
 #include "jolt/control/tasks.h"
 
 namespace jolt::control {
 namespace {
 
 bool isSet(double value) { return !std::isnan(value); }
+
+std::string formatSeconds(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%g s", seconds);
+  return text;
+}
 
 Eigen::Quaterniond quaternionFrom(const std::vector<double>& v, size_t offset,
                                   const config::Node& where) {
@@ -51,12 +60,22 @@ Sequencer::Sequencer(std::vector<Phase> phases, const QpController& controller,
         throw std::invalid_argument(where + ": the target given for task '" + setting.task +
                                     "' does not fit its kind");
       }
+      if (!setting.relative_to.empty() && !is_pose && !is_velocity) {
+        throw std::invalid_argument(where + ": relative_to on task '" + setting.task +
+                                    "': only pose and velocity tasks take object frames");
+      }
       if (setting.posture && setting.posture->size() != controller.model().nv()) {
         throw std::invalid_argument(where + ": posture target of task '" + setting.task +
                                     "' needs " + std::to_string(controller.model().nv()) +
                                     " values");
       }
     }
+    auto track = [this](const std::string& object) {
+      if (object.empty() || findObject(object)) return;
+      objects_.emplace_back(object, TrackedObject{});
+    };
+    track(phase.until.object_seen);
+    for (const PhaseTaskSetting& setting : phase.tasks) track(setting.relative_to);
     for (const std::string& contact : phase.contacts) {
       bool known = false;
       for (const ContactPoint& point : controller.contactPoints()) known |= point.name == contact;
@@ -86,9 +105,13 @@ Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController
       if (!tasks.isMap()) tasks.fail("expected a map of task name -> settings");
       for (const std::string& name : tasks.keys()) {
         const config::Node entry = tasks[name];
-        entry.checkKeys({"target", "weight", "duration_s"});
+        entry.checkKeys({"target", "weight", "duration_s", "relative_to"});
         PhaseTaskSetting setting;
         setting.task = name;
+        setting.relative_to = entry.get<std::string>("relative_to", "");
+        if (entry.has("relative_to") && setting.relative_to.empty()) {
+          entry["relative_to"].fail("empty object name");
+        }
         if (entry.has("weight")) setting.weight = entry.getInRange("weight", 0.0, 1e12);
         setting.duration_s = entry.get<double>("duration_s", -1.0);
         if (entry.has("duration_s") && !(setting.duration_s > 0.0)) {
@@ -131,7 +154,7 @@ Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController
     const config::Node until = node["until"];
     if (until.isDefined()) {
       until.checkKeys({"ee_position_error_below", "ee_orientation_error_below_deg", "settle_s",
-                       "timeout_s", "elapsed_s", "pose_task", "impact_detected"});
+                       "timeout_s", "elapsed_s", "pose_task", "impact_detected", "object_seen"});
       CompletionCriteria& c = phase.until;
       c.pose_task = until.get<std::string>("pose_task", "ee_pose");
       if (until.has("ee_position_error_below")) {
@@ -142,6 +165,7 @@ Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController
       }
       if (until.has("elapsed_s")) c.elapsed_s = until.getInRange("elapsed_s", 0.0, 1e9);
       c.impact_detected = until.get<bool>("impact_detected", false);
+      c.object_seen = until.get<std::string>("object_seen", "");
       c.settle_s = until.getInRange("settle_s", 0.0, 1e9, 0.0);
       c.timeout_s = until.getInRange("timeout_s", 0.0, 1e9, c.timeout_s);
     } else {
@@ -159,6 +183,34 @@ Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController
   } catch (const std::invalid_argument& error) {
     sequence.fail(error.what());
   }
+}
+
+const Sequencer::TrackedObject* Sequencer::findObject(const std::string& name) const {
+  for (const auto& [object, tracked] : objects_) {
+    if (object == name) return &tracked;
+  }
+  return nullptr;
+}
+
+bool Sequencer::setObjectPose(const std::string& object,
+                              const Eigen::Isometry3d& world_from_object) {
+  requireRotation(world_from_object.linear(), "object '" + object + "' orientation");
+  if (!world_from_object.translation().allFinite()) {
+    throw std::invalid_argument("object '" + object + "' position is not finite");
+  }
+  auto it = std::find_if(objects_.begin(), objects_.end(),
+                         [&](const auto& entry) { return entry.first == object; });
+  if (it == objects_.end()) return false;
+  it->second.world_from_object = world_from_object;
+  it->second.seen = true;
+  ++it->second.poses_in_phase;
+  return true;
+}
+
+void Sequencer::fail(const std::string& reason) {
+  failed_ = true;
+  failed_name_ = "failed:" + phases_[index_].name;
+  failure_reason_ = reason;
 }
 
 void Sequencer::notifyImpact(double time) {
@@ -182,27 +234,51 @@ void Sequencer::enter(int index, double time, const Eigen::Ref<const Eigen::Vect
   if (finished()) return;  // the last references stay
   const Phase& phase = phases_[index_];
   history_.emplace_back(phase.name, time);
-  controller.setEstablishedContacts(phase.contacts);
+  for (auto& object : objects_) object.second.poses_in_phase = 0;
   pose_trajectories_.assign(phase.tasks.size(), std::nullopt);
   joint_trajectories_.assign(phase.tasks.size(), std::nullopt);
+  // Object frames first: a phase aimed at an object that was never seen must change nothing.
+  for (const PhaseTaskSetting& setting : phase.tasks) {
+    if (!setting.relative_to.empty() && !findObject(setting.relative_to)->seen) {
+      fail("task '" + setting.task + "' is relative to object '" + setting.relative_to +
+           "', which has not been seen");
+      return;
+    }
+  }
+  controller.setEstablishedContacts(phase.contacts);
   model::forwardKinematics(controller.model(), data_, q);
   for (size_t i = 0; i < phase.tasks.size(); ++i) {
     const PhaseTaskSetting& setting = phase.tasks[i];
     Task* task = controller.task(setting.task);
     if (setting.weight) task->setWeight(*setting.weight);
+    // The target frame: world, or the object's pose now (latched for the phase).
+    Eigen::Isometry3d world_from_target = Eigen::Isometry3d::Identity();
+    if (!setting.relative_to.empty()) {
+      world_from_target = findObject(setting.relative_to)->world_from_object;
+    }
+    const Eigen::Matrix3d target_axes = world_from_target.linear();
+    if (auto* pose_task = dynamic_cast<EndEffectorPoseTask*>(task)) {
+      pose_task->setTaskAxes(target_axes);
+    } else if (auto* velocity_task = dynamic_cast<EndEffectorVelocityTask*>(task)) {
+      velocity_task->setTaskAxes(target_axes);
+    }
     if (setting.position) {
       auto* pose_task = static_cast<EndEffectorPoseTask*>(task);
       const Eigen::Isometry3d start =
           model::framePose(controller.model(), data_, pose_task->frame());
       const Eigen::Quaterniond start_rotation(start.linear());
-      const Eigen::Quaterniond goal_rotation = setting.orientation.value_or(start_rotation);
+      const Eigen::Vector3d goal_position = world_from_target * *setting.position;
+      const Eigen::Quaterniond goal_rotation =
+          setting.orientation
+              ? Eigen::Quaterniond(target_axes * setting.orientation->toRotationMatrix())
+              : start_rotation;
       const double duration =
           setting.duration_s > 0.0
               ? setting.duration_s
-              : PoseTrajectory::durationFor(start.translation(), start_rotation, *setting.position,
+              : PoseTrajectory::durationFor(start.translation(), start_rotation, goal_position,
                                             goal_rotation, limits_.max_linear_speed,
                                             limits_.max_angular_speed, limits_.min_duration);
-      pose_trajectories_[i].emplace(start.translation(), start_rotation, *setting.position,
+      pose_trajectories_[i].emplace(start.translation(), start_rotation, goal_position,
                                     goal_rotation, duration);
     }
     if (setting.posture) {
@@ -214,7 +290,7 @@ void Sequencer::enter(int index, double time, const Eigen::Ref<const Eigen::Vect
       joint_trajectories_[i].emplace(q, *setting.posture, duration);
     }
     if (setting.velocity) {
-      static_cast<EndEffectorVelocityTask*>(task)->setReference(*setting.velocity);
+      static_cast<EndEffectorVelocityTask*>(task)->setReference(target_axes * *setting.velocity);
     }
     if (setting.force) static_cast<ContactForceTask*>(task)->setTarget(*setting.force);
   }
@@ -233,6 +309,11 @@ bool Sequencer::complete(double time, const QpController& controller) {
   if (until.impact_detected) {
     any_criterion = true;
     holding = holding && impact_in_phase_;
+  }
+  if (!until.object_seen.empty()) {
+    any_criterion = true;
+    const TrackedObject* tracked = findObject(until.object_seen);
+    holding = holding && tracked && tracked->poses_in_phase > 0;
   }
   if (isSet(until.position_error_below) || isSet(until.orientation_error_below_deg)) {
     any_criterion = true;
@@ -280,8 +361,7 @@ void Sequencer::update(double time, const Eigen::Ref<const Eigen::VectorXd>& q,
         case Phase::OnTimeout::kStay:
           break;
         case Phase::OnTimeout::kFail:
-          failed_ = true;
-          failed_name_ = "failed:" + phases_[index_].name;
+          fail("timeout after " + formatSeconds(phases_[index_].until.timeout_s));
           break;
       }
     }

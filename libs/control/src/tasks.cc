@@ -45,6 +45,11 @@ void EndEffectorPoseTask::setReference(const PoseReference& reference) {
   has_reference_ = true;
 }
 
+void EndEffectorPoseTask::setTaskAxes(const Eigen::Matrix3d& world_from_task) {
+  requireRotation(world_from_task, "task '" + name() + "' axes");
+  task_axes_ = world_from_task;
+}
+
 void EndEffectorPoseTask::update(const ControlContext& context) {
   const model::Model& model = *context.model;
   const model::Data& data = *context.data;
@@ -56,14 +61,26 @@ void EndEffectorPoseTask::update(const ControlContext& context) {
     has_reference_ = true;
   }
   model::frameJacobian(model, data, frame_, full_jacobian_);
-  jacobian_ = full_jacobian_;
-  bias_ = model::frameJdotQd(model, data, frame_);
   const Vector6d velocity = full_jacobian_ * data.qd;
   Vector6d error;
   error.head<3>() = reference_.position - pose_.translation();
   error.tail<3>() = orientationError(reference_.orientation.toRotationMatrix(), pose_.linear());
-  desired_ = reference_.acceleration + damping_.cwiseProduct(reference_.velocity - velocity) +
-             stiffness_.cwiseProduct(error);
+  // Rows in the task axes: R^T on the linear and the angular halves, before the per-axis gains.
+  const Eigen::Matrix3d task_from_world = task_axes_.transpose();
+  const Vector6d frame_bias = model::frameJdotQd(model, data, frame_);
+  Vector6d acceleration_error = reference_.acceleration;
+  Vector6d velocity_error = reference_.velocity - velocity;
+  Vector6d pose_error = error;
+  for (int half = 0; half < 6; half += 3) {
+    jacobian_.middleRows<3>(half).noalias() = task_from_world * full_jacobian_.middleRows<3>(half);
+    bias_.segment<3>(half) = task_from_world * frame_bias.segment<3>(half);
+    acceleration_error.segment<3>(half) =
+        task_from_world * reference_.acceleration.segment<3>(half);
+    velocity_error.segment<3>(half) = task_from_world * velocity_error.segment<3>(half);
+    pose_error.segment<3>(half) = task_from_world * error.segment<3>(half);
+  }
+  desired_ = acceleration_error + damping_.cwiseProduct(velocity_error) +
+             stiffness_.cwiseProduct(pose_error);
   error_values_[0] = error.head<3>().norm();
   error_values_[1] = error.tail<3>().norm() * 180.0 / M_PI;
 }
@@ -87,12 +104,18 @@ void EndEffectorVelocityTask::setReference(const Eigen::Vector3d& velocity,
   acceleration_ = acceleration;
 }
 
+void EndEffectorVelocityTask::setTaskAxes(const Eigen::Matrix3d& world_from_task) {
+  requireRotation(world_from_task, "task '" + name() + "' axes");
+  task_axes_ = world_from_task;
+}
+
 void EndEffectorVelocityTask::update(const ControlContext& context) {
   model::frameJacobian(*context.model, *context.data, frame_, full_jacobian_);
-  jacobian_ = full_jacobian_.topRows<3>();
-  bias_ = model::frameJdotQd(*context.model, *context.data, frame_).head<3>();
-  const Eigen::Vector3d error = velocity_ - jacobian_ * context.qd();
-  desired_ = acceleration_ + damping_.cwiseProduct(error);
+  const Eigen::Matrix3d task_from_world = task_axes_.transpose();
+  jacobian_.noalias() = task_from_world * full_jacobian_.topRows<3>();
+  bias_ = task_from_world * model::frameJdotQd(*context.model, *context.data, frame_).head<3>();
+  const Eigen::Vector3d error = velocity_ - full_jacobian_.topRows<3>() * context.qd();
+  desired_ = task_from_world * acceleration_ + damping_.cwiseProduct(task_from_world * error);
   error_values_[0] = error.norm();
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "jolt/config/config.h"
@@ -21,6 +22,9 @@ std::unique_ptr<QpController> buildQpController(const model::Model& model,
 struct ImpactConstraintSettings {
   ExpectedContact contact;
   ImpactBounds bounds;
+  // `object: <name>`: contact.normal and contact.surface_point are in that object's frame and
+  // the surface follows its OBJECT_POSE (ImpactConstraint::attachToObject).
+  std::string object;
 };
 
 // Parses `controller.qp.constraints.impact` (schema in docs/impact.md): every contact of

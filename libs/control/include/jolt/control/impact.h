@@ -22,6 +22,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
 
@@ -120,6 +121,10 @@ class ImpactModel {
               const std::vector<EstablishedContact>& supports = {});
 
   const ExpectedContact& contact() const { return contact_; }
+  // Moves the contact surface (world point and unit normal, surface -> robot), e.g. to the face
+  // of an object seen by the camera. std::invalid_argument on a non-finite point or normal, or
+  // a zero normal (normalised otherwise).
+  void setSurface(const Eigen::Vector3d& surface_point, const Eigen::Vector3d& normal);
   const ImpactMaps& maps() const { return maps_; }
   // The 3 x nv translational Jacobian of the contact point at the last update.
   const model::Matrix3Xd& contactJacobian() const { return jacobian_; }
@@ -178,7 +183,18 @@ class ImpactConstraint : public Constraint {
               BoundSet& bounds) override;
 
   const ImpactModel& impactModel() const { return impact_model_; }
-  bool active() const { return impact_model_.maps().in_impact_zone; }
+  bool active() const { return surface_known_ && impact_model_.maps().in_impact_zone; }
+
+  // Attaches the contact surface to a tracked object: `surface_point` and `normal` are then in
+  // that object's frame and follow setObjectPose() (OBJECT_POSE from vision, never SIM_TRUTH).
+  // Until the first pose arrives the surface is unknown and every row stays inactive (nothing to
+  // predict an impact against; the sequencer waits for the object before it strikes).
+  void attachToObject(const std::string& object, const Eigen::Vector3d& surface_point,
+                      const Eigen::Vector3d& normal);
+  // Moves an attached surface; false (nothing changes) when not attached to `object`.
+  bool setObjectPose(const std::string& object, const Eigen::Isometry3d& world_from_object);
+  const std::string& attachedObject() const { return object_; }
+  bool surfaceKnown() const { return surface_known_; }
   // Braking envelope: the affordable contact speed v_cap estimated at the last update and the
   // allowed approach speed [m/s] (infinite when off or inside the zone).
   double affordableSpeed() const { return affordable_speed_; }
@@ -191,6 +207,10 @@ class ImpactConstraint : public Constraint {
   ImpactModel impact_model_;
   ImpactBounds bounds_;
   bool has_force_row_, has_approach_row_;
+  std::string object_;  // "" = fixed in the world
+  Eigen::Vector3d object_surface_point_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d object_normal_ = Eigen::Vector3d::UnitZ();
+  bool surface_known_ = true;
   double affordable_speed_ = kInfinity, allowed_approach_speed_ = kInfinity;
 };
 

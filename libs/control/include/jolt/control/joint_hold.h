@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
@@ -49,5 +50,8 @@ class JointHold {
 // ("<what>[i] is not finite: <value>"). Shared by the controller's boundary checks.
 void requireFiniteVector(const Eigen::Ref<const Eigen::VectorXd>& vector, int expected_size,
                          const char* what);
+// Throws std::invalid_argument("<what>: not a rotation (...)") unless R is finite, orthonormal
+// and right-handed to 1e-6.
+void requireRotation(const Eigen::Matrix3d& rotation, const std::string& what);
 
 }  // namespace jolt::control

@@ -15,6 +15,19 @@
 //       tasks: {ee_velocity: {target: [0.5, 0, 0], weight: 100}}
 //       until: {impact_detected: true, timeout_s: 3}   # or: on_impact: retreat
 //
+// Object-relative targets: `relative_to: <object>` on a task expresses its target (pose,
+// velocity) in the frame of a tracked object (setObjectPose: OBJECT_POSE from vision), resolved
+// once when the phase begins, and turns the task's rows (selection, per-axis gains) into the
+// object's axes, e.g. strike along the normal of the box face the camera found:
+//     - name: look
+//       until: {object_seen: box, settle_s: 0.3, timeout_s: 5}
+//     - name: strike
+//       tasks:
+//         ee_hold: {target: [-0.2, 0, 0.02, 1, 0, 0, 0], relative_to: box}
+//         ee_velocity: {target: [0.5, 0, 0], relative_to: box}
+// A phase whose object has not been seen fails ("failed:<phase>"; the tasks keep their last
+// references).
+//
 // Pose and posture targets are reached along min-jerk trajectories starting from the measured
 // state when the phase begins (duration_s, or one derived from the speed limits).
 // Time is the state stamp time, never the wall clock.
@@ -22,6 +35,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <string>
@@ -42,6 +56,9 @@ struct PhaseTaskSetting {
   std::optional<Eigen::Vector3d> velocity;  // ee_velocity target
   std::optional<Eigen::Vector3d> force;     // contact_force target
   double duration_s = -1.0;                 // < 0: derived from the speed limits
+  // "" = world; else the tracked object whose frame the pose/velocity target and the task axes
+  // are expressed in (resolved when the phase begins).
+  std::string relative_to;
 };
 
 struct CompletionCriteria {
@@ -53,6 +70,8 @@ struct CompletionCriteria {
   // Done once an impact was detected in this phase (Sequencer::notifyImpact, from the
   // momentum observer: measured signals only).
   bool impact_detected = false;
+  // Done once a pose of this object arrived during the phase (Sequencer::setObjectPose).
+  std::string object_seen;
   double settle_s = 0.0;  // criteria must hold this long
   double timeout_s = std::numeric_limits<double>::infinity();
 };
@@ -92,6 +111,12 @@ class Sequencer {
   // An impact was detected at `time` (state time [s]): the next update() ends the running phase
   // if it waits for `until: {impact_detected: true}` or jumps to its `on_impact` phase.
   void notifyImpact(double time);
+  // The latest pose of an object the phases refer to (relative_to, object_seen), e.g. from
+  // OBJECT_POSE; returns false (and ignores it) for an object no phase refers to.
+  // std::invalid_argument when the rotation is not orthonormal or the translation not finite.
+  bool setObjectPose(const std::string& object, const Eigen::Isometry3d& world_from_object);
+  // Why the sequence failed ("" while it has not).
+  const std::string& failureReason() const { return failure_reason_; }
 
   const std::string& phaseName() const;
   int phaseIndex() const { return index_; }
@@ -121,7 +146,15 @@ class Sequencer {
   std::vector<std::optional<JointTrajectory>> joint_trajectories_;
   model::Data data_;
   std::vector<std::pair<std::string, double>> history_;
-  std::string done_name_ = "done", failed_name_;
+  std::string done_name_ = "done", failed_name_, failure_reason_;
+  struct TrackedObject {
+    Eigen::Isometry3d world_from_object = Eigen::Isometry3d::Identity();
+    bool seen = false;
+    int64_t poses_in_phase = 0;
+  };
+  std::vector<std::pair<std::string, TrackedObject>> objects_;
+  const TrackedObject* findObject(const std::string& name) const;
+  void fail(const std::string& reason);
   Eigen::VectorXd joint_position_, joint_velocity_, joint_acceleration_;
 };
 

@@ -27,12 +27,19 @@ Eigen::Vector3d orientationError(const Eigen::Matrix3d& target, const Eigen::Mat
 // 6D pose of a frame, rows [linear; angular] world-aligned (the model's Jacobian layout):
 //   desired = a* + Kd (v* - v) + Kp [p* - p; log(R* R^T)]   (seed 000 eq. (29)).
 // Errors reported: position [m] and orientation [deg].
+// Task axes: the rows (and so the per-row gains, weights and selection) are expressed in the
+// axes of a task frame, world by default; setTaskAxes(R) with R = world_from_task makes e.g.
+// selection [0, 1, 1, 1, 1, 1] free the motion along an object's x axis (mc_rtc's task
+// "dimWeight" in a frame), for strikes along a face normal the camera found.
 class EndEffectorPoseTask : public Task {
  public:
   EndEffectorPoseTask(std::string name, const model::Model& model, int frame);
   void setGains(const Vector6d& stiffness, const Vector6d& damping);
   void setReference(const PoseReference& reference);
   const PoseReference& reference() const { return reference_; }
+  // world_from_task rotation (orthonormal, det +1; std::invalid_argument otherwise).
+  void setTaskAxes(const Eigen::Matrix3d& world_from_task);
+  const Eigen::Matrix3d& taskAxes() const { return task_axes_; }
   int frame() const { return frame_; }
   void update(const ControlContext& context) override;
 
@@ -47,11 +54,13 @@ class EndEffectorPoseTask : public Task {
   PoseReference reference_;
   model::Matrix6Xd full_jacobian_;
   Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
+  Eigen::Matrix3d task_axes_ = Eigen::Matrix3d::Identity();
   bool has_reference_ = false;
 };
 
 // Linear velocity of a frame (the contact-velocity reference of an impact task):
-//   desired = a* + Kd (v* - v). Error reported: |v* - v| [m/s].
+//   desired = a* + Kd (v* - v). Error reported: |v* - v| [m/s]. References are world-frame;
+// the rows are expressed in the task axes (see EndEffectorPoseTask).
 class EndEffectorVelocityTask : public Task {
  public:
   EndEffectorVelocityTask(std::string name, const model::Model& model, int frame);
@@ -59,6 +68,8 @@ class EndEffectorVelocityTask : public Task {
   void setReference(const Eigen::Vector3d& velocity,
                     const Eigen::Vector3d& acceleration = Eigen::Vector3d::Zero());
   const Eigen::Vector3d& referenceVelocity() const { return velocity_; }
+  void setTaskAxes(const Eigen::Matrix3d& world_from_task);
+  const Eigen::Matrix3d& taskAxes() const { return task_axes_; }
   void update(const ControlContext& context) override;
 
  private:
@@ -66,6 +77,7 @@ class EndEffectorVelocityTask : public Task {
   Eigen::Vector3d damping_ = Eigen::Vector3d::Constant(20.0);
   Eigen::Vector3d velocity_ = Eigen::Vector3d::Zero(), acceleration_ = Eigen::Vector3d::Zero();
   model::Matrix6Xd full_jacobian_;
+  Eigen::Matrix3d task_axes_ = Eigen::Matrix3d::Identity();
 };
 
 // Joint posture: desired = qdd* + Kd (qd* - qd) + Kp (q* - q)   (seed 000 eq. (30)).
