@@ -2,7 +2,7 @@
 add_library(jolt_sim_node sim_node.cc)
 target_include_directories(jolt_sim_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(jolt_sim_node PUBLIC jolt::sim jolt::lcmio jolt::config jolt::lcmtypes
-                                           Threads::Threads)
+                                           Threads::Threads PRIVATE Eigen3::Eigen)
 
 add_executable(jolt-sim main.cc)
 target_link_libraries(jolt-sim PRIVATE jolt_sim_node)

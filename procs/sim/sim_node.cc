@@ -5,9 +5,13 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <random>
+#include <sstream>
 #include <stdexcept>
 
 #include "jolt/lcmio/channels.h"
@@ -24,6 +28,96 @@ std::vector<double> optionalVector(const config::Node& node, const std::string& 
 
 std::vector<std::string> optionalStrings(const config::Node& node, const std::string& key) {
   return node.has(key) ? node.getStrings(key) : std::vector<std::string>{};
+}
+
+// SplitMix64: a portable, seedable generator (std:: distributions differ between standard
+// libraries, and a scenario's random placement must be the same everywhere for a seed).
+class SplitMix64 {
+ public:
+  explicit SplitMix64(uint64_t seed) : state_(seed) {}
+  // Uniform in [-1, 1).
+  double symmetric() {
+    uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    z ^= z >> 31;
+    return 2.0 * static_cast<double>(z >> 11) * 0x1.0p-53 - 1.0;
+  }
+
+ private:
+  uint64_t state_;
+};
+
+// `sim.object_poses`: [{object, position, yaw_deg | orientation, random: {seed, position_range,
+// yaw_range_deg}}]. Random placements draw position += U(-range, range) per axis and yaw +=
+// U(-range, range) about world z; seed: an integer (reproducible) or "random".
+std::vector<sim::ObjectPlacement> parseObjectPlacements(const config::Node& list,
+                                                        std::vector<std::string>* notes) {
+  std::vector<sim::ObjectPlacement> placements;
+  if (!list.isDefined()) return placements;
+  if (!list.isSequence()) list.fail("expected a list of {object, position, yaw_deg | orientation}");
+  for (size_t i = 0; i < list.size(); ++i) {
+    const config::Node entry = list[i];
+    entry.checkKeys({"object", "position", "yaw_deg", "orientation", "random"});
+    sim::ObjectPlacement placement;
+    placement.object = entry.get<std::string>("object");
+    const std::vector<double> position = entry.getVector("position", 3);
+    for (int k = 0; k < 3; ++k) {
+      if (!std::isfinite(position[k])) entry["position"][k].fail("position is not finite");
+      placement.position[k] = position[k];
+    }
+    if (entry.has("yaw_deg") && entry.has("orientation")) {
+      entry.fail("give yaw_deg or orientation, not both");
+    }
+    Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+    if (entry.has("orientation")) {
+      const std::vector<double> q = entry.getVector("orientation", 4);
+      orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+      if (!orientation.coeffs().allFinite() || !(orientation.norm() > 1e-6)) {
+        entry["orientation"].fail("quaternion (w, x, y, z) is not finite or has zero norm");
+      }
+      orientation.normalize();
+    } else {
+      const double yaw = entry.getInRange("yaw_deg", -360.0, 360.0, 0.0) * M_PI / 180.0;
+      orientation = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
+    }
+    const config::Node random = entry["random"];
+    if (random.isDefined()) {
+      random.checkKeys({"seed", "position_range", "yaw_range_deg"});
+      uint64_t seed = 0;
+      const std::string seed_text = random.get<std::string>("seed");
+      if (seed_text == "random") {
+        // 53 bits: the printed seed, put back in the config, reproduces the placement.
+        seed = ((static_cast<uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}()) &
+               ((uint64_t{1} << 53) - 1);
+      } else {
+        const double value = random.getInRange("seed", 0.0, 9.007199254740992e15);
+        if (value != std::floor(value)) random["seed"].fail("seed must be an integer or random");
+        seed = static_cast<uint64_t>(value);
+      }
+      const std::vector<double> range = random.has("position_range")
+                                            ? random.getVector("position_range", 3)
+                                            : std::vector<double>{0, 0, 0};
+      for (int k = 0; k < 3; ++k) {
+        if (!(range[k] >= 0.0 && range[k] <= 1.0)) {
+          random["position_range"][k].fail("range must be in [0, 1] m");
+        }
+      }
+      const double yaw_range = random.getInRange("yaw_range_deg", 0.0, 180.0, 0.0);
+      SplitMix64 generator(seed);
+      for (int k = 0; k < 3; ++k) placement.position[k] += range[k] * generator.symmetric();
+      const double yaw = yaw_range * generator.symmetric();
+      orientation = Eigen::AngleAxisd(yaw * M_PI / 180.0, Eigen::Vector3d::UnitZ()) * orientation;
+      std::ostringstream note;
+      note << "object '" << placement.object << "' placed at (" << placement.position[0] << ", "
+           << placement.position[1] << ", " << placement.position[2] << ") m, yaw offset " << yaw
+           << " deg (seed " << seed << ")";
+      notes->push_back(note.str());
+    }
+    placement.orientation = {orientation.w(), orientation.x(), orientation.y(), orientation.z()};
+    placements.push_back(placement);
+  }
+  return placements;
 }
 
 }  // namespace
@@ -71,7 +165,8 @@ SimNodeConfig parseConfig(const config::Node& root) {
                   "publish_truth",
                   "heartbeat_period_ms",
                   "impact",
-                  "cameras"});
+                  "cameras",
+                  "object_poses"});
   SimNodeConfig c;
   c.sim.scene_path = config::resolveAssetPath(node.get<std::string>("scene"));
   c.mode = parseMode(node.getChoice("mode", {"realtime", "lockstep", "fast"}, "realtime"));
@@ -81,6 +176,7 @@ SimNodeConfig parseConfig(const config::Node& root) {
   c.sim.objects = optionalStrings(node, "objects");
   c.sim.keyframe = node.get<std::string>("keyframe", "");
   c.sim.initial_q = optionalVector(node, "initial_q");
+  c.sim.object_placements = parseObjectPlacements(node["object_poses"], &c.placement_notes);
   c.sim.brake_damping = node.getInRange("brake_damping", 0.0, 1e6, c.sim.brake_damping);
   c.sim.qd_max = optionalVector(node, "qd_max");
   c.sim.tau_max = optionalVector(node, "tau_max");
@@ -245,6 +341,9 @@ SimNode::SimNode(SimNodeConfig config, lcmio::Bus& bus)
       heartbeat_(bus, "sim", config_.heartbeat,
                  static_cast<int64_t>(config_.heartbeat_period_ms * 1000.0)) {
   sim_ = std::make_unique<sim::Simulator>(config_.sim);
+  for (const std::string& note : config_.placement_notes) {
+    std::fprintf(stderr, "jolt-sim: %s\n", note.c_str());
+  }
   sim::GatePolicy policy;
   policy.max_age_steps = config_.mode == Mode::kLockstep
                              ? 0

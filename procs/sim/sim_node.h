@@ -60,6 +60,8 @@ struct SimNodeConfig {
               sim_control = "SIM_CONTROL", heartbeat = "HEARTBEAT";
   std::string lcm_url;
   bool allow_remote = false;
+  // One line per randomly placed object (pose and seed), printed when the node starts.
+  std::vector<std::string> placement_notes;
 };
 
 // Reads the `sim:` section (and `channels:`, `lcm:`) of a scenario config. Throws

@@ -157,7 +157,16 @@ TEST(Simulator, RecordsTheImpactOfADroppedBox) {
     sim.step(applyTorque(gravity.torque()));
     for (const ImpactRecord& r : sim.truth().impacts) impacts.push_back(r);
   }
-  ASSERT_EQ(impacts.size(), 1u);
+  // The drop, then (restitution ~0.18 on the table plane) decaying bounces: each one slower.
+  ASSERT_GE(impacts.size(), 1u);
+  for (size_t i = 1; i < impacts.size(); ++i) {
+    EXPECT_GT(impacts[i].normal_velocity_before, impacts[i - 1].normal_velocity_before);
+    EXPECT_GT(impacts[i].utime_start, impacts[i - 1].utime_end);
+    // Flight time of the bounce: 2 v_after / g.
+    const double flight = 2.0 * impacts[i - 1].normal_velocity_after / 9.81;
+    EXPECT_NEAR(1e-6 * static_cast<double>(impacts[i].utime_start - impacts[i - 1].utime_end),
+                flight, 0.01);
+  }
   const ImpactRecord& impact = impacts[0];
   EXPECT_TRUE((impact.body1 == "world" && impact.body2 == "box") ||
               (impact.body1 == "box" && impact.body2 == "world"))

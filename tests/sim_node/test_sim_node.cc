@@ -5,8 +5,13 @@
 #include <jolt_msgs/sim_control_t.hpp>
 #include <jolt_msgs/sim_truth_t.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "sim_node_test_util.h"
 
@@ -251,9 +256,10 @@ TEST(SimNode, SimControlPausesStepsResetsAndMovesObjects) {
             (std::vector<int64_t>{0, 1, 2, 3, 4}));
   EXPECT_EQ(node.counter("resets"), 1);
   EXPECT_EQ(node.counter("sim_control_rejected"), 1);
-  // After the reset the box is back in its initial pose.
+  // After the reset the box is back in its initial pose (0.3 m up before it). The last truth is
+  // one step after the reset: on the table plane the box settles ~1e-5 m into its contact.
   ASSERT_EQ(last_truth.num_objects, 1);
-  EXPECT_NEAR(last_truth.objects[0].position[2], 0.06, 1e-6);
+  EXPECT_NEAR(last_truth.objects[0].position[2], 0.06, 1e-4);
 }
 
 TEST(SimNode, SynchronousCamerasRenderAtTheirSimRate) {
@@ -302,6 +308,208 @@ TEST(SimNode, BadConfigsNameTheKey) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("cam_nope"), std::string::npos) << e.what();
+  }
+}
+
+// --- sim.object_poses ------------------------------------------------------------------------
+
+// The Panda scene config of pandaConfig() with `sim_lines` appended to the sim section.
+SimNodeConfig parseSim(const std::string& sim_lines) {
+  const std::string text = "sim:\n  scene: " + std::string(JOLT_BINARY_DIR) +
+                           "/assets/panda_scene.xml\n"
+                           "  initial_q: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]\n" +
+                           sim_lines;
+  return parseConfig(config::loadString(text, "poses.yaml"));
+}
+
+std::string configError(const std::string& sim_lines) {
+  try {
+    parseSim(sim_lines);
+  } catch (const config::ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// A placement of the box around (0.69, -0.10, 0.06), yaw 10 deg, drawn with `seed`.
+sim::ObjectPlacement randomBox(const std::string& seed, std::vector<std::string>* notes = nullptr) {
+  const SimNodeConfig config = parseSim(
+      "  object_poses:\n"
+      "    - object: box\n"
+      "      position: [0.69, -0.10, 0.06]\n"
+      "      yaw_deg: 10\n"
+      "      random: {seed: " +
+      seed + ", position_range: [0.03, 0.06, 0.0], yaw_range_deg: 15}\n");
+  EXPECT_EQ(config.sim.object_placements.size(), 1u);
+  if (notes) *notes = config.placement_notes;
+  return config.sim.object_placements.at(0);
+}
+
+// Yaw [deg] of a (w, x, y, z) rotation about world z; checks that it is one.
+double yawDeg(const std::array<double, 4>& q) {
+  EXPECT_NEAR(q[1], 0.0, 1e-12);
+  EXPECT_NEAR(q[2], 0.0, 1e-12);
+  EXPECT_NEAR(q[0] * q[0] + q[3] * q[3], 1.0, 1e-12);
+  return 2.0 * std::atan2(q[3], q[0]) * 180.0 / M_PI;
+}
+
+const sim::ObjectState& boxTruth(const sim::Simulator& simulator) {
+  for (const sim::ObjectState& object : simulator.truth().objects) {
+    if (object.name == "box") return object;
+  }
+  throw std::logic_error("no box on SIM_TRUTH");
+}
+
+// The truth pose matches the placement (the box rests on the table: it hardly moves in a step).
+void expectBoxAt(const sim::Simulator& simulator, const sim::ObjectPlacement& placement) {
+  const sim::ObjectState& box = boxTruth(simulator);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(box.position[k], placement.position[k], 1e-3) << k;
+  double dot = 0;
+  for (int k = 0; k < 4; ++k) dot += box.orientation[k] * placement.orientation[k];
+  EXPECT_GT(std::abs(dot), 1.0 - 1e-6) << "orientation";
+}
+
+sim::DriveDecision brake(int joints) {
+  sim::DriveDecision decision;
+  decision.tau_requested.assign(joints, 0.0);
+  decision.tau_applied.assign(joints, 0.0);
+  return decision;
+}
+
+TEST(SimObjectPoses, FixedPlacementsParse) {
+  EXPECT_TRUE(parseSim("").sim.object_placements.empty());
+  const SimNodeConfig config = parseSim(R"(
+  object_poses:
+    - {object: box, position: [0.6, 0.05, 0.06], yaw_deg: 90}
+    - {object: other, position: [0.1, 0.2, 0.3], orientation: [2, 0, 0, 0]}
+    - {object: third, position: [0, 0, 1]}
+)");
+  ASSERT_EQ(config.sim.object_placements.size(), 3u);
+  const sim::ObjectPlacement& box = config.sim.object_placements[0];
+  EXPECT_EQ(box.object, "box");
+  EXPECT_EQ(box.position, (std::array<double, 3>{0.6, 0.05, 0.06}));
+  EXPECT_NEAR(box.orientation[0], std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(box.orientation[3], std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(yawDeg(box.orientation), 90.0, 1e-9);
+  const sim::ObjectPlacement& other = config.sim.object_placements[1];
+  EXPECT_EQ(other.object, "other");
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(other.orientation[k], k == 0 ? 1.0 : 0.0, 1e-12) << k;
+  EXPECT_EQ(config.sim.object_placements[2].orientation, (std::array<double, 4>{1, 0, 0, 0}));
+  EXPECT_TRUE(config.placement_notes.empty()) << "notes are for random placements only";
+}
+
+TEST(SimObjectPoses, RandomPlacementsAreReproducibleAndInRange) {
+  std::vector<std::string> notes_a, notes_b;
+  const sim::ObjectPlacement a = randomBox("7", &notes_a);
+  const sim::ObjectPlacement b = randomBox("7", &notes_b);
+  EXPECT_EQ(a.position, b.position);
+  EXPECT_EQ(a.orientation, b.orientation);
+  ASSERT_EQ(notes_a.size(), 1u);
+  EXPECT_EQ(notes_a, notes_b);
+  EXPECT_NE(notes_a[0].find("'box'"), std::string::npos) << notes_a[0];
+  EXPECT_NE(notes_a[0].find("seed 7"), std::string::npos) << notes_a[0];
+  const sim::ObjectPlacement c = randomBox("8");
+  EXPECT_NE(a.position, c.position);
+  EXPECT_NE(a.orientation, c.orientation);
+  // Every draw stays in the ranges; together they spread over them.
+  double min_dx = 1, max_dx = -1, min_dy = 1, max_dy = -1, min_yaw = 1e3, max_yaw = -1e3;
+  for (int seed = 0; seed < 40; ++seed) {
+    SCOPED_TRACE(seed);
+    const sim::ObjectPlacement p = randomBox(std::to_string(seed));
+    const double dx = p.position[0] - 0.69, dy = p.position[1] + 0.10;
+    const double yaw = yawDeg(p.orientation);
+    EXPECT_LE(std::abs(dx), 0.03);
+    EXPECT_LE(std::abs(dy), 0.06);
+    EXPECT_EQ(p.position[2], 0.06) << "zero range: z unchanged";
+    EXPECT_LE(std::abs(yaw - 10.0), 15.0 + 1e-9) << yaw;
+    min_dx = std::min(min_dx, dx), max_dx = std::max(max_dx, dx);
+    min_dy = std::min(min_dy, dy), max_dy = std::max(max_dy, dy);
+    min_yaw = std::min(min_yaw, yaw), max_yaw = std::max(max_yaw, yaw);
+  }
+  EXPECT_GT(max_dx - min_dx, 0.03);
+  EXPECT_GT(max_dy - min_dy, 0.06);
+  EXPECT_GT(max_yaw - min_yaw, 15.0);
+  // seed: random draws a seed and reports it.
+  std::vector<std::string> notes;
+  randomBox("random", &notes);
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_NE(notes[0].find("(seed "), std::string::npos) << notes[0];
+}
+
+TEST(SimObjectPoses, BadPlacementsNameTheKey) {
+  const std::string both = configError(
+      "  object_poses: [{object: box, position: [0.6, 0, 0.06], yaw_deg: 5, "
+      "orientation: [1, 0, 0, 0]}]\n");
+  EXPECT_NE(both.find("yaw_deg or orientation"), std::string::npos) << both;
+  EXPECT_NE(both.find("object_poses[0]"), std::string::npos) << both;
+  const std::string typo =
+      configError("  object_poses: [{object: box, position: [0.6, 0, 0.06], yaw: 5}]\n");
+  EXPECT_NE(typo.find("yaw"), std::string::npos) << typo;
+  const std::string random_typo = configError(
+      "  object_poses: [{object: box, position: [0.6, 0, 0.06], random: {seed: 1, range: 3}}]\n");
+  EXPECT_NE(random_typo.find("range"), std::string::npos) << random_typo;
+  const std::string missing = configError("  object_poses: [{object: box}]\n");
+  EXPECT_NE(missing.find("position"), std::string::npos) << missing;
+  const std::string short_position =
+      configError("  object_poses: [{object: box, position: [0.6, 0]}]\n");
+  EXPECT_NE(short_position.find("position"), std::string::npos) << short_position;
+  const std::string zero_quaternion = configError(
+      "  object_poses: [{object: box, position: [0.6, 0, 0.06], orientation: [0, 0, 0, 0]}]\n");
+  EXPECT_NE(zero_quaternion.find("orientation"), std::string::npos) << zero_quaternion;
+  const std::string range = configError(
+      "  object_poses: [{object: box, position: [0.6, 0, 0.06], "
+      "random: {seed: 1, position_range: [0.1, 2, 0]}}]\n");
+  EXPECT_NE(range.find("position_range[1]"), std::string::npos) << range;
+  const std::string yaw_range = configError(
+      "  object_poses: [{object: box, position: [0.6, 0, 0.06], "
+      "random: {seed: 1, yaw_range_deg: 200}}]\n");
+  EXPECT_NE(yaw_range.find("yaw_range_deg"), std::string::npos) << yaw_range;
+  const std::string seed = configError(
+      "  object_poses: [{object: box, position: [0.6, 0, 0.06], random: {seed: -3}}]\n");
+  EXPECT_NE(seed.find("seed"), std::string::npos) << seed;
+  const std::string not_a_list = configError("  object_poses: {object: box}\n");
+  EXPECT_NE(not_a_list.find("object_poses"), std::string::npos) << not_a_list;
+}
+
+TEST(SimObjectPoses, SimulatorPlacesTheBoxAtStartAndOnReset) {
+  SimNodeConfig config = parseSim(
+      "  object_poses:\n"
+      "    - {object: box, position: [0.69, -0.10, 0.06], yaw_deg: 10,\n"
+      "       random: {seed: 3, position_range: [0.03, 0.06, 0], yaw_range_deg: 15}}\n");
+  const sim::ObjectPlacement placement = config.sim.object_placements.at(0);
+  ASSERT_GT(std::abs(placement.position[0] - 0.55), 0.05) << "away from the scene's box pose";
+  sim::Simulator simulator(config.sim);
+  const int n = simulator.numJoints();
+  expectBoxAt(simulator, placement);
+  simulator.step(brake(n));
+  expectBoxAt(simulator, placement);
+  // Moved elsewhere, then reset: back at the configured placement.
+  simulator.setObjectPose("box", {0.4, 0.3, 0.06}, {1, 0, 0, 0});
+  simulator.step(brake(n));
+  EXPECT_NEAR(boxTruth(simulator).position[0], 0.4, 1e-3);
+  simulator.reset();
+  expectBoxAt(simulator, placement);
+  simulator.step(brake(n));
+  expectBoxAt(simulator, placement);
+  // The node applies the same placement.
+  lcmio::Bus bus("memq://");
+  config.mode = Mode::kFast;
+  config.duration = 0.0;
+  SimNode node(config, bus);
+  expectBoxAt(node.simulator(), placement);
+}
+
+TEST(SimObjectPoses, UnknownObjectFailsAtStartNamingIt) {
+  for (const char* name : {"nope", "table"}) {  // not in the scene / not free-jointed
+    const SimNodeConfig config = parseSim("  object_poses: [{object: " + std::string(name) +
+                                          ", position: [0.6, 0, 0.06]}]\n");
+    try {
+      sim::Simulator simulator(config.sim);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("'") + name + "'"), std::string::npos)
+          << e.what();
+    }
   }
 }
 

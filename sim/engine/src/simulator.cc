@@ -195,6 +195,9 @@ void Simulator::applyInitialState() {
   }
   data_->time = 0;
   for (int i = 0; i < numJoints(); ++i) model_->dof_damping[dof_adr_[i]] = nominal_damping_[i];
+  for (const ObjectPlacement& placement : options_.object_placements) {
+    setObjectPose(placement.object, placement.position, placement.orientation);
+  }
   mj_forward(m, data_);
 
   const int n = numJoints();
@@ -229,7 +232,9 @@ void Simulator::setObjectPose(const std::string& name, const std::array<double, 
   const int body = mj_name2id(model_, mjOBJ_BODY, name.c_str());
   if (body < 0 ||
       std::find(object_body_ids_.begin(), object_body_ids_.end(), body) == object_body_ids_.end()) {
-    throw std::invalid_argument("set object pose: '" + name + "' is not a free-jointed object");
+    throw std::invalid_argument("set object pose: '" + name +
+                                "' is not a free-jointed object of the scene (or is left out "
+                                "of sim option objects)");
   }
   double norm = 0;
   for (double c : orientation) norm += c * c;

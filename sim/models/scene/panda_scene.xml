@@ -45,7 +45,15 @@
     <light name="key" pos="0.5 -0.5 2.0" dir="0 0.25 -1" directional="false" castshadow="true"/>
     <geom name="floor" type="plane" pos="0 0 -0.75" size="3 3 0.1" material="floor"/>
     <!-- Table: top surface at z = 0, x in [-0.35, 1.05], y in [-0.8, 0.8]. -->
-    <geom name="table" type="box" pos="0.35 0 -0.025" size="0.7 0.8 0.025" material="table"/>
+    <!-- The table top collides as a plane at z = 0 (invisible; the box below is the visual):
+         MuJoCo 2.2's box-box collider once reported a 0.75 m penetration between the pushed
+         box and a table box, which threw the box into the arm. friction 0.5 (box too): MuJoCo
+         takes the larger of two geoms' coefficients, so the box slides on the table at 0.5
+         and does not tip when pushed below 0.12 m (0.06 / 0.5). -->
+    <geom name="table" type="plane" pos="0.35 0 0" size="0.7 0.8 0.1" rgba="0 0 0 0"
+          friction="0.5 0.005 0.0001"/>
+    <geom name="table_top" type="box" pos="0.35 0 -0.025" size="0.7 0.8 0.025" material="table"
+          contype="0" conaffinity="0"/>
     <geom name="table_leg_1" type="box" pos="-0.3 -0.75 -0.4" size="0.03 0.03 0.35"
           material="table" contype="0" conaffinity="0"/>
     <geom name="table_leg_2" type="box" pos="-0.3 0.75 -0.4" size="0.03 0.03 0.35"
@@ -65,7 +73,8 @@
     <body name="box" pos="0.55 -0.1 0.06">
       <freejoint name="box_joint"/>
       <inertial pos="0 0 0" mass="1" diaginertia="0.0024 0.0024 0.0024"/>
-      <geom name="box" class="impact" type="box" size="0.06 0.06 0.06" material="box_tags"/>
+      <geom name="box" class="impact" type="box" size="0.06 0.06 0.06" material="box_tags"
+            friction="0.5 0.005 0.0001"/>
     </body>
     <!-- Cameras look at the box area: cam_front from 1.05 m (pointing along -x, tilted down),
          cam_top from 1.24 m straight down (image up = +x). -->

@@ -25,6 +25,13 @@ struct mjData_;
 
 namespace jolt::sim {
 
+// Initial pose of a free-jointed object (world frame), applied at start and on every reset.
+struct ObjectPlacement {
+  std::string object;
+  std::array<double, 3> position{};
+  std::array<double, 4> orientation{1, 0, 0, 0};  // w, x, y, z (normalised when applied)
+};
+
 struct SimOptions {
   std::string scene_path;  // MJCF (or URDF) file
   double timestep = 0.0;   // [s]; 0 keeps the scene's
@@ -35,7 +42,8 @@ struct SimOptions {
   std::vector<std::string> objects;
   std::string keyframe;           // initial state from this keyframe ("" = the scene's qpos0)
   std::vector<double> initial_q;  // robot joint positions overriding the keyframe (optional)
-  double brake_damping = 1000.0;  // joint damping added while braking [Nm s/rad]
+  std::vector<ObjectPlacement> object_placements;  // overriding the keyframe (optional)
+  double brake_damping = 1000.0;                   // joint damping added while braking [Nm s/rad]
   // Hardware bounds; empty vectors take the scene's (joint range, actuator ctrlrange x gear);
   // qd_max defaults to +inf (no flag) when neither the config nor the scene gives it.
   std::vector<double> qd_max, tau_max, q_min, q_max;
