@@ -37,7 +37,11 @@ int main(int argc, char** argv) {
     jolt::vision_node::VisionNodeConfig config =
         jolt::vision_node::parseConfig(jolt::config::loadFile(args.config_path));
     if (args.duration_s >= 0) config.duration = args.duration_s;
-    jolt::lcmio::Bus bus(config.lcm_url, config.allow_remote);
+    // A 640x480 RGB frame is ~0.9 MB (15 UDP fragments): with the default socket buffer the
+    // kernel dropped 2 of 3 frames while a detection ran (docs/vision.md).
+    jolt::lcmio::Bus bus(jolt::lcmio::withReceiveBuffer(
+                             jolt::lcmio::resolveUrl(config.lcm_url, config.allow_remote), 8 << 20),
+                         config.allow_remote);
     jolt::vision_node::VisionNode node(std::move(config), bus);
     g_node = &node;
     std::signal(SIGINT, onSignal);

@@ -77,7 +77,7 @@ object_pose_t toMessage(const vision::ObjectEstimate& estimate, const std::strin
 VisionNode::VisionNode(VisionNodeConfig config, lcmio::Bus& bus)
     : config_(std::move(config)),
       bus_(bus),
-      heartbeat_(bus, "jolt-vision", config_.heartbeat,
+      heartbeat_(bus, "vision", config_.heartbeat,
                  static_cast<int64_t>(config_.vision.heartbeat_period_ms * 1000)),
       pipeline_(std::make_unique<vision::VisionPipeline>(config_.vision.pipeline)),
       pending_(config_.camera_channels.size()) {
