@@ -23,7 +23,9 @@
 #include <vector>
 
 #include "controller_node.h"
+#include "jolt/control/impact.h"
 #include "jolt/lcmio/bus.h"
+#include "jolt/model/algorithms.h"
 #include "jolt/sim/camera.h"
 #include "jolt/test_assets/launch.h"
 #include "sim_node.h"
@@ -74,6 +76,9 @@ struct StrikeRun {
   Eigen::Vector3d hit_in_box = Eigen::Vector3d::Zero();  // first contact point, true box frame
   double contact_velocity = 0;                           // SIM_TRUTH impact record [m/s]
   double impulse = 0;                                    // [N s]
+  // The impact-aware rows' prediction for the measured pre-impact state (wall model: the
+  // surface does not move) [N s].
+  double impulse_predicted = 0;
   bool detected = false;
   int64_t violations = 0;
   int64_t robot_other_impacts = 0;  // robot impacts on anything but the box
@@ -126,6 +131,7 @@ StrikeRun runStrike(uint64_t seed) {
   };
   std::map<int64_t, Truth> truth_at_image;
   std::map<int64_t, Eigen::Isometry3d> box_by_utime;
+  std::map<int64_t, std::vector<double>> q_by_utime;
 
   // One braked step (no command yet) fills SIM_TRUTH.
   simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
@@ -136,6 +142,7 @@ StrikeRun runStrike(uint64_t seed) {
   for (int step = 0; step < max_steps; ++step) {
     const int64_t utime = simulator.utime();
     box_by_utime[utime] = trueBox().first;
+    q_by_utime[utime] = simulator.state().q;
     // Camera frame of this state -> jolt-vision.
     if (simulator.seq() % render_every == 0) {
       mju_copy(view->qpos, simulator.data()->qpos, simulator.model()->nq);
@@ -197,6 +204,19 @@ StrikeRun runStrike(uint64_t seed) {
       run.hit_box = true;
       run.contact_velocity = -record.normal_velocity_before;
       run.impulse = std::abs(record.impulse_normal);
+      const auto q = q_by_utime.find(record.utime_start - 1000);
+      const auto* impact =
+          controller.qp()->constraintAs<control::ImpactConstraint>("impact[box_face]");
+      if (q != q_by_utime.end() && impact) {
+        const model::Model& model = controller.model();
+        model::Data data(model);
+        model::update(
+            model, data, Eigen::Map<const Eigen::VectorXd>(q->second.data(), model.nv()),
+            Eigen::Map<const Eigen::VectorXd>(record.joint_velocity_before.data(), model.nv()));
+        control::ImpactModel prediction(model, impact->impactModel().contact());
+        prediction.update(data, 0.0);
+        run.impulse_predicted = prediction.contact().normal.dot(prediction.maps().impulse.offset);
+      }
       auto box = box_by_utime.lower_bound(record.utime_start);
       if (box == box_by_utime.end()) box = std::prev(box_by_utime.end());
       run.hit_in_box = box->second.inverse() *
@@ -227,17 +247,18 @@ class VisionStrike : public ::testing::Test {
     // Seeds whose draws spread over the placement range (x, y, yaw).
     for (uint64_t seed : {4, 6, 7, 10}) runs_.push_back(runStrike(seed));
     std::printf(
-        "\nseed  box x, y [m]  yaw [deg] | hit (box frame) [mm]    v_c [m/s] impulse [Ns] | "
-        "travel [mm] tilt [deg] | end\n");
+        "\nseed  box x, y [m]  yaw [deg] | hit (box frame) [mm]    v_c [m/s] impulse [Ns] "
+        "(predicted) | travel [mm] tilt [deg] | end\n");
     for (const StrikeRun& run : runs_) {
       const Eigen::Vector3d p = run.box_initial.translation();
       const double yaw = std::atan2(run.box_initial.linear()(1, 0), run.box_initial.linear()(0, 0));
       std::printf(
-          "%4llu  %6.3f %6.3f  %8.2f | %6.1f %6.1f %6.1f  %8.3f  %8.3f | %8.1f  %6.2f | %s\n",
+          "%4llu  %6.3f %6.3f  %8.2f | %6.1f %6.1f %6.1f  %8.3f  %8.3f (%6.3f) | %8.1f  %6.2f | "
+          "%s\n",
           static_cast<unsigned long long>(run.seed), p.x(), p.y(), yaw * 180.0 / M_PI,
           1e3 * run.hit_in_box.x(), 1e3 * run.hit_in_box.y(), 1e3 * run.hit_in_box.z(),
-          run.contact_velocity, run.impulse, 1e3 * run.box_travel, run.box_tilt_deg,
-          run.end_phase.c_str());
+          run.contact_velocity, run.impulse, run.impulse_predicted, 1e3 * run.box_travel,
+          run.box_tilt_deg, run.end_phase.c_str());
     }
     std::printf(
         "\nvision error against SIM_TRUTH at the image time (seed %llu):\n"
@@ -285,6 +306,8 @@ TEST_F(VisionStrike, PadHitsTheAimedFaceWhereVisionSaidItWas) {
     EXPECT_NEAR(run.hit_in_box.y(), kAimPoint.y(), 0.010) << "seed " << run.seed;
     EXPECT_NEAR(run.hit_in_box.z(), kAimPoint.z(), 0.010) << "seed " << run.seed;
     EXPECT_GT(run.contact_velocity, 0.1) << "seed " << run.seed << ": not a swift hit";
+    // The wall model of the rows over-predicts the free box's impulse: conservative.
+    EXPECT_GT(run.impulse_predicted, run.impulse) << "seed " << run.seed;
   }
 }
 
