@@ -33,18 +33,7 @@ std::unique_ptr<QpController> makeController() {
   return buildQpController(panda(), controllerSection()["qp"], holdGains());
 }
 
-// Rigid-body plant: semi-implicit Euler on the model's forward dynamics.
-struct Plant {
-  Eigen::VectorXd q = readyPosture(), qd = Eigen::VectorXd::Zero(7), tau_applied;
-  model::Data data{panda()};
-  void step(const Eigen::VectorXd& tau, double dt) {
-    model::update(panda(), data, q, qd);
-    const Eigen::VectorXd qdd = data.mass_matrix.ldlt().solve(tau - data.bias);
-    qd += dt * qdd;
-    q += dt * qd;
-    tau_applied = tau;
-  }
-};
+using Plant = test_assets::PandaPlant;
 
 TEST(QpController, TorqueIsTheInverseDynamicsOfTheSolution) {
   auto controller = makeController();
