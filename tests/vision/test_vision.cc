@@ -171,7 +171,7 @@ TEST(StaticBox, PoseErrorAgainstTruth) {
       {"cam_front", 640, 480, 1.00, 0.00, 0.00, 0, 0, 0},
       {"cam_front", 640, 480, 1.00, 0.15, -0.05, 0, 0, -50},
       {"cam_top", 640, 480, 0.60, 0.10, 0.10, 20, 10, 30},
-      {"cam_top", 640, 480, 0.90, -0.10, 0.05, 0, 25, -60},
+      {"cam_top", 640, 480, 0.90, 0.12, 0.12, 0, 25, -60},
       {"cam_front", 640, 480, 1.25, -0.30, -0.25, 0, 0, 35},
       {"cam_front", 640, 480, 1.50, -0.35, -0.30, 0, 10, -30},
       {"cam_front", 1280, 720, 1.50, -0.35, -0.30, 0, 10, -30},
@@ -207,14 +207,11 @@ TEST(StaticBox, PoseErrorAgainstTruth) {
     }
     ASSERT_EQ(e.status, Status::kOk) << "case " << index << ": " << e.message;
     EXPECT_GE(e.num_tags, 1);
-    if (distance <= 1.0 + 0.06 && c.width == 640) {
-      EXPECT_LT(err.position_mm, 3.0) << "case " << index;
-      EXPECT_LT(err.orientation_deg, 1.0) << "case " << index;
-    } else {
-      // Beyond 1 m (and at 1280x720 up to 1.5 m): looser bounds.
-      EXPECT_LT(err.position_mm, 8.0) << "case " << index;
-      EXPECT_LT(err.orientation_deg, 2.0) << "case " << index;
-    }
+    // The targets (3 mm, 1 deg at 640x480 within 1 m) hold for every case, up to 1.5 m
+    // and at 1280x720 (beyond 1 m the bound was 8 mm / 2 deg while white clipped on the box:
+    // docs/vision.md "Accuracy").
+    EXPECT_LT(err.position_mm, 3.0) << "case " << index << " at " << distance << " m";
+    EXPECT_LT(err.orientation_deg, 1.0) << "case " << index << " at " << distance << " m";
     ++index;
   }
 }
@@ -292,7 +289,7 @@ TEST(MovingBox, FallingBoxAgainstSimTruth) {
   EXPECT_GE(ok, 12) << "poses in 15 frames";
   // No motion blur in the renderer. While the box rests tilted on the table two tags at
   // 45-60 deg are fused and the error reaches ~4.7 mm (3 of 15 frames above 3 mm).
-  EXPECT_LT(worst_position, 5.0);
+  EXPECT_LT(worst_position, 2.0);  // 5 mm while white clipped (docs/vision.md "Accuracy")
   EXPECT_LT(worst_orientation, 1.0);
   sim.reset();
 }

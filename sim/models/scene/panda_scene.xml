@@ -14,7 +14,10 @@
   <visual>
     <global offwidth="1280" offheight="720"/>
     <quality shadowsize="2048"/>
-    <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
+    <!-- Lights sum to < 1 on the box's top face: with headlight 0.4 + 0.6 and the key light
+         at its default 0.7, white clipped to 255 there and shifted the tag edges inward
+         (cam_top depth bias +2.2 mm at 0.6 m, +6.5 mm at 1.2 m; 0.0-0.05 mm now). -->
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.4 0.4 0.4"/>
   </visual>
 
   <default>
@@ -30,19 +33,20 @@
     <texture name="box_tags" type="cube" fileright="tag_px.png" fileleft="tag_nx.png"
              fileup="tag_py.png" filedown="tag_ny.png" filefront="tag_pz.png"
              fileback="tag_nz.png"/>
-    <material name="box_tags" texture="box_tags"/>
+    <material name="box_tags" texture="box_tags" specular="0"/>
     <texture name="floor_grid" type="2d" builtin="checker" rgb1="0.25 0.3 0.35"
              rgb2="0.15 0.2 0.25" width="512" height="512"/>
     <material name="floor" texture="floor_grid" texrepeat="6 6"/>
     <material name="table" rgba="0.55 0.42 0.3 1"/>
     <material name="wall" rgba="0.7 0.7 0.75 1"/>
-    <material name="obstacle" rgba="1 0.3 0.2 0.5"/>
+    <material name="obstacle" rgba="1 0.3 0.2 0.3"/>
   </asset>
 
   <include file="panda_robot.xml"/>
 
   <worldbody>
-    <light name="key" pos="0.5 -0.5 2.0" dir="0 0.25 -1" directional="false" castshadow="true"/>
+    <light name="key" pos="0.5 -0.5 2.0" dir="0 0.25 -1" directional="false" castshadow="true"
+           diffuse="0.25 0.25 0.25"/>
     <geom name="floor" type="plane" pos="0 0 -0.75" size="3 3 0.1" material="floor"/>
     <!-- Table: top surface at z = 0, x in [-0.35, 1.05], y in [-0.8, 0.8]. -->
     <!-- The table top collides as a plane at z = 0 (invisible; the box below is the visual):
