@@ -18,6 +18,7 @@
 #include <string>
 
 #include "jolt/model/algorithms.h"
+#include "jolt/model/inverse_kinematics.h"
 #include "jolt/model/model.h"
 
 // Heap allocation counter for the allocation-free test: counts only while enabled.
@@ -852,6 +853,76 @@ TEST(SceneConsistency, GeneratedSceneMatchesUrdf) {
 TEST(SceneConsistency, SourceUrdfIsTheBuiltOne) {
   EXPECT_EQ(ReadFile(kSources + "urdf/panda.urdf"), ReadFile(kAssets + "panda.urdf"))
       << "assets are stale: rebuild jolt_assets";
+}
+
+// --- Inverse kinematics -------------------------------------------------------------------------
+// Poses of random configurations are reached again from perturbed starts, within tolerance and
+// inside the limits with the margin; an unreachable pose is reported, not faked.
+TEST(InverseKinematics, ReachesThePosesOfRandomConfigurations) {
+  const Model model = Model::fromUrdfFile(kAssets + "panda.urdf");
+  Data data(model);
+  const int frame = model.frameId("panda_contact");
+  const Eigen::VectorXd lower = model.lowerPositionLimits(), upper = model.upperPositionLimits();
+  std::mt19937 generator(7);
+  std::uniform_real_distribution<double> unit(0.0, 1.0), perturbation(-0.3, 0.3);
+  InverseKinematicsOptions options;
+  int converged = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    Eigen::VectorXd q_goal(model.nv()), q_start(model.nv());
+    for (int i = 0; i < model.nv(); ++i) {
+      q_goal[i] = lower[i] + 0.3 + (upper[i] - lower[i] - 0.6) * unit(generator);
+      q_start[i] = q_goal[i] + perturbation(generator);
+    }
+    forwardKinematics(model, data, q_goal);
+    const Eigen::Isometry3d target = framePose(model, data, frame);
+    const InverseKinematicsResult ik = inverseKinematics(model, frame, target, q_start, q_start);
+    ASSERT_EQ(ik.q.size(), model.nv());
+    EXPECT_TRUE((ik.q.array() >= lower.array() + options.limit_margin - 1e-12).all());
+    EXPECT_TRUE((ik.q.array() <= upper.array() - options.limit_margin + 1e-12).all());
+    if (!ik.converged) continue;
+    ++converged;
+    forwardKinematics(model, data, ik.q);
+    const Eigen::Isometry3d reached = framePose(model, data, frame);
+    EXPECT_LT((reached.translation() - target.translation()).norm(), options.position_tolerance);
+    EXPECT_LT(Eigen::AngleAxisd(reached.linear().transpose() * target.linear()).angle(),
+              options.orientation_tolerance);
+    EXPECT_NEAR(ik.position_error, (reached.translation() - target.translation()).norm(), 1e-12);
+  }
+  // From 0.3 rad away the damped iteration finds all but (rarely) a pose near a singularity.
+  EXPECT_GE(converged, 28);
+}
+
+TEST(InverseKinematics, UnreachablePoseIsReportedAndBadInputNamed) {
+  const Model model = Model::fromUrdfFile(kAssets + "panda.urdf");
+  const int frame = model.frameId("panda_contact");
+  Eigen::VectorXd q(model.nv());
+  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
+  far.translation() = Eigen::Vector3d(3.0, 0.0, 0.5);  // the arm reaches ~0.95 m
+  const InverseKinematicsResult ik = inverseKinematics(model, frame, far, q, q);
+  EXPECT_FALSE(ik.converged);
+  EXPECT_GT(ik.position_error, 1.5);
+  EXPECT_TRUE(ik.q.allFinite());
+  auto message = [&](auto&& call) {
+    try {
+      call();
+    } catch (const std::invalid_argument& error) {
+      return std::string(error.what());
+    }
+    return std::string("no exception");
+  };
+  EXPECT_NE(message([&] { inverseKinematics(model, -1, far, q, q); }).find("frame index"),
+            std::string::npos);
+  EXPECT_NE(message([&] { inverseKinematics(model, frame, far, q.head(3), q); }).find("q_start"),
+            std::string::npos);
+  Eigen::VectorXd nan = q;
+  nan[2] = std::nan("");
+  EXPECT_NE(message([&] { inverseKinematics(model, frame, far, q, nan); }).find("q_preferred"),
+            std::string::npos);
+  Eigen::Isometry3d bad = far;
+  bad.translation().x() = std::nan("");
+  EXPECT_NE(message([&] { inverseKinematics(model, frame, bad, q, q); }).find("target"),
+            std::string::npos);
 }
 
 }  // namespace
