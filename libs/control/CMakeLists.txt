@@ -11,7 +11,8 @@ add_library(jolt_control
   src/trajectory.cc
   src/sequencer.cc
   src/impact.cc src/momentum_observer.cc
-  src/controller_config.cc)
+  src/controller_config.cc
+  src/validation.cc)
 add_library(jolt::control ALIAS jolt_control)
 target_include_directories(jolt_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(jolt_control PUBLIC jolt::model jolt::qp jolt::collision jolt::config

@@ -1,8 +1,10 @@
 #include "controller_node.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 #include "jolt/control/constraints.h"
@@ -98,6 +100,7 @@ ControllerNode::ControllerNode(const config::Node& root, lcmio::Bus& bus)
       sequencer_ = std::make_unique<control::Sequencer>(control::Sequencer::fromConfig(
           sequence, *qp_, control::sequencerLimitsFromConfig(section["qp"])));
     }
+    checkAttachedObjects(root);
     status_.phase = "idle";
     status_.qp_message = "waiting for " + state_channel_;
   } else {
@@ -105,6 +108,37 @@ ControllerNode::ControllerNode(const config::Node& root, lcmio::Bus& bus)
     status_.qp_message = "joint_hold law: no QP";
   }
   status_.qp_status = jolt_msgs::control_status_t::QP_NOT_RUN;
+}
+
+void ControllerNode::checkAttachedObjects(const config::Node& root) const {
+  // An impact surface attached to an object nobody names never becomes known, which would
+  // silently leave the impact-aware rows off (a typo: `object: Box`). Known objects: those
+  // the sequence refers to, the collision obstacles and the scenario's vision objects.
+  const config::Node contacts = root["controller"]["qp"]["constraints"]["impact"]["contacts"];
+  if (!contacts.isSequence()) return;
+  std::vector<std::string> known;
+  const config::Node vision_objects = root["vision"]["objects"];
+  if (vision_objects.isSequence()) {
+    for (size_t i = 0; i < vision_objects.size(); ++i) {
+      known.push_back(vision_objects[i].get<std::string>("name", ""));
+    }
+  }
+  const config::Node obstacles = root["controller"]["qp"]["constraints"]["collision"]["obstacles"];
+  if (obstacles.isSequence()) {
+    for (size_t i = 0; i < obstacles.size(); ++i) {
+      known.push_back(obstacles[i].get<std::string>("name", ""));
+    }
+  }
+  for (size_t i = 0; i < contacts.size(); ++i) {
+    if (!contacts[i].has("object")) continue;
+    const std::string object = contacts[i].get<std::string>("object");
+    const bool tracked = sequencer_ && sequencer_->tracksObject(object);
+    if (tracked || std::find(known.begin(), known.end(), object) != known.end()) continue;
+    contacts[i]["object"].fail(
+        "no phase (relative_to, object_seen), obstacle or vision object "
+        "is named '" +
+        object + "': its surface would never be known");
+  }
 }
 
 void ControllerNode::reject(const std::string& reason, const std::string& detail) {
@@ -476,7 +510,12 @@ bool ControllerNode::onObjectPose(const jolt_msgs::object_pose_t& pose) {
       used |= impact->setObjectPose(pose.object_name, transform);
     }
   }
-  if (sequencer_) used |= sequencer_->setObjectPose(pose.object_name, transform);
+  if (sequencer_) {
+    // The image time on the sequencer's clock (state time since the first state).
+    const double time = first_utime_ >= 0 ? 1e-6 * static_cast<double>(pose.utime - first_utime_)
+                                          : std::numeric_limits<double>::quiet_NaN();
+    used |= sequencer_->setObjectPose(pose.object_name, transform, time);
+  }
   return used;
 }
 

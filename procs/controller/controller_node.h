@@ -88,6 +88,8 @@ class ControllerNode {
   int64_t deadlineMisses() const { return deadline_misses_; }
 
  private:
+  // ConfigError when an impact contact is attached to an object no part of the scenario names.
+  void checkAttachedObjects(const config::Node& root) const;
   void reject(const std::string& reason, const std::string& detail);
   void rejectTarget(const std::string& reason, const std::string& detail);
   bool computeHold(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau);

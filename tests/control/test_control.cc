@@ -584,6 +584,149 @@ TEST(SequencerObjects, TargetsAreResolvedInTheObjectFrameWhenThePhaseBegins) {
   EXPECT_TRUE(pose->taskAxes().isApprox(R, 1e-15));
 }
 
+TEST(SequencerObjects, WeightOnlySettingKeepsTheTaskAxes) {
+  auto controller = strikeController();
+  Sequencer sequencer = sequenceFrom(R"(
+- name: look
+  until: {object_seen: box}
+- name: strike
+  tasks:
+    ee_hold: {target: [-0.2, 0, 0.1], relative_to: box, weight: 1000}
+  until: {elapsed_s: 0.01}
+- name: soften
+  tasks:
+    ee_hold: {weight: 500}
+  until: {elapsed_s: 1}
+)",
+                                     *controller);
+  auto* hold = controller->taskAs<EndEffectorPoseTask>("ee_hold");
+  const Eigen::VectorXd q = readyPosture();
+  const Eigen::Matrix3d R = rotationZ(30);
+  sequencer.update(0.0, q, *controller);
+  sequencer.setObjectPose("box", boxPose(R, Eigen::Vector3d(0.6, -0.1, 0.06)), 0.0);
+  sequencer.update(0.001, q, *controller);
+  ASSERT_EQ(sequencer.phaseName(), "strike");
+  sequencer.update(0.012, q, *controller);
+  ASSERT_EQ(sequencer.phaseName(), "soften");
+  // Only the weight changed: the selection still frees the box's x axis, not world x.
+  EXPECT_TRUE(hold->taskAxes().isApprox(R, 1e-15));
+}
+
+TEST(SequencerObjects, StalePoseFailsThePhaseAndFailureHoldsTheArm) {
+  auto controller = strikeController();
+  SequencerLimits limits;
+  limits.max_object_age = 0.2;
+  Sequencer sequencer = Sequencer::fromConfig(config::loadString(R"(
+- name: look
+  until: {object_seen: box}
+- name: wait
+  tasks:
+    ee_velocity: {target: [0.3, 0, 0], weight: 100}
+  until: {elapsed_s: 0.5}
+- name: strike
+  tasks:
+    ee_velocity: {target: [0.5, 0, 0], relative_to: box, weight: 100}
+  until: {elapsed_s: 1}
+)",
+                                                                 "sequence.yaml"),
+                                              *controller, limits);
+  auto* velocity = controller->taskAs<EndEffectorVelocityTask>("ee_velocity");
+  auto* pose = controller->taskAs<EndEffectorPoseTask>("ee_pose");
+  const Eigen::VectorXd q = readyPosture();
+  sequencer.update(0.0, q, *controller);
+  sequencer.setObjectPose("box", boxPose(rotationZ(10), Eigen::Vector3d(0.6, 0, 0.06)), 0.0);
+  sequencer.update(0.001, q, *controller);
+  ASSERT_EQ(sequencer.phaseName(), "wait");
+  EXPECT_TRUE(velocity->referenceVelocity().isApprox(Eigen::Vector3d(0.3, 0, 0), 0.0));
+  // The last pose is 0.5 s old when `strike` begins (max_object_age 0.2 s): it must not start.
+  sequencer.update(0.502, q, *controller);
+  ASSERT_TRUE(sequencer.failed());
+  EXPECT_EQ(sequencer.phaseName(), "failed:strike");
+  EXPECT_NE(sequencer.failureReason().find("last seen"), std::string::npos)
+      << sequencer.failureReason();
+  // Failure holds the arm: no velocity target left over from `wait`, pose held where it is.
+  EXPECT_TRUE(velocity->referenceVelocity().isZero(0.0));
+  model::Data data(panda());
+  model::forwardKinematics(panda(), data, q);
+  const Eigen::Isometry3d here = model::framePose(panda(), data, pose->frame());
+  EXPECT_LT((pose->reference().position - here.translation()).norm(), 1e-12);
+  EXPECT_TRUE(pose->reference().velocity.isZero(0.0));
+  // A fresh pose (timestamped now) would have been accepted.
+  Sequencer fresh = Sequencer::fromConfig(config::loadString(R"(
+- name: strike
+  tasks:
+    ee_velocity: {target: [0.5, 0, 0], relative_to: box, weight: 100}
+  until: {elapsed_s: 1}
+)",
+                                                             "sequence.yaml"),
+                                          *controller, limits);
+  fresh.setObjectPose("box", boxPose(rotationZ(10), Eigen::Vector3d(0.6, 0, 0.06)), 0.9);
+  fresh.update(1.0, q, *controller);
+  EXPECT_EQ(fresh.phaseName(), "strike");
+  EXPECT_FALSE(fresh.failed());
+}
+
+TEST(SequencerObjects, PostureFromInverseKinematicsOfAnObjectRelativePose) {
+  auto controller = strikeController();
+  Sequencer sequencer = sequenceFrom(R"(
+- name: look
+  until: {object_seen: box}
+- name: get_ready
+  tasks:
+    posture: {ik: {task: ee_pose, relative_to: box,
+                   target: [-0.1746, 0, 0.0846, 0.7329629, 0.2329629, 0.5624222, 0.3036032],
+                   seed: [-1.1693, 0.7149, 0.6355, -2.6066, 2.4361, 1.5061, 1.2101]},
+              duration_s: 1.0}
+  until: {elapsed_s: 2}
+- name: unreachable
+  tasks:
+    posture: {ik: {task: ee_pose, target: [3, 0, 0.5, 1, 0, 0, 0]}}
+  until: {elapsed_s: 1}
+)",
+                                     *controller);
+  auto* posture = controller->taskAs<PostureTask>("posture");
+  const Eigen::VectorXd q = readyPosture();
+  const Eigen::Isometry3d box = boxPose(rotationZ(12), Eigen::Vector3d(0.71, -0.13, 0.06));
+  sequencer.update(0.0, q, *controller);
+  sequencer.setObjectPose("box", box, 0.0);
+  sequencer.update(0.001, q, *controller);
+  ASSERT_EQ(sequencer.phaseName(), "get_ready");
+  sequencer.update(1.5, q, *controller);  // past duration_s: the reference is the IK goal
+  ASSERT_EQ(sequencer.phaseName(), "get_ready");
+  model::Data data(panda());
+  model::forwardKinematics(panda(), data, posture->referencePosition());
+  const Eigen::Isometry3d reached =
+      model::framePose(panda(), data, panda().frameId("panda_contact"));
+  const Eigen::Vector3d aim = box * Eigen::Vector3d(-0.1746, 0, 0.0846);
+  EXPECT_LT((reached.translation() - aim).norm(), 1e-4) << reached.translation().transpose();
+  const Eigen::Matrix3d aim_rotation =
+      box.linear() * Eigen::Quaterniond(0.7329629, 0.2329629, 0.5624222, 0.3036032)
+                         .normalized()
+                         .toRotationMatrix();
+  EXPECT_LT(Eigen::AngleAxisd(reached.linear().transpose() * aim_rotation).angle(), 1e-3);
+  // A pose out of reach fails the phase at entry with the residual in the reason.
+  sequencer.update(2.002, q, *controller);
+  ASSERT_TRUE(sequencer.failed());
+  EXPECT_EQ(sequencer.phaseName(), "failed:unreachable");
+  EXPECT_NE(sequencer.failureReason().find("inverse kinematics"), std::string::npos)
+      << sequencer.failureReason();
+  // ik belongs to posture tasks, and excludes a posture target.
+  EXPECT_THROW(sequenceFrom(R"(
+- name: bad
+  tasks:
+    ee_pose: {ik: {task: ee_pose, target: [0.5, 0, 0.5, 1, 0, 0, 0]}}
+)",
+                            *controller),
+               config::ConfigError);
+  EXPECT_THROW(sequenceFrom(R"(
+- name: bad
+  tasks:
+    posture: {target: [0, 0, 0, -2, 0, 2, 0], ik: {task: ee_pose, target: [0.5, 0, 0.5, 1, 0, 0, 0]}}
+)",
+                            *controller),
+               config::ConfigError);
+}
+
 TEST(SequencerObjects, StrikeAlongARotatedObjectAxisInClosedLoop) {
   auto controller = strikeController();
   Plant plant;

@@ -1,12 +1,14 @@
 // ControllerNode with the `qp` law: CONTROL_STATUS contents, stale/re-sent states, planner
 // target validation, OBJECT_POSE updates of the collision obstacles.
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <limits>
 
 #include "controller_node.h"
 #include "jolt/control/constraints.h"
+#include "jolt/control/impact.h"
 
 namespace jolt::controller {
 namespace {
@@ -114,6 +116,42 @@ TEST(ControllerNodeQp, ObjectPoseMovesTheObstacle) {
   pose.status = jolt_msgs::object_pose_t::STATUS_OK;
   pose.object_name = "unknown";
   EXPECT_FALSE(node.onObjectPose(pose));
+}
+
+// configs/vision_strike.yaml: OBJECT_POSE of the box moves the attached impact surface and is
+// used by the sequencer; an attached object nobody names (a typo) stops the node at start.
+TEST(ControllerNodeQp, AttachedImpactSurfacesFollowTheirObjectAndTyposAreConfigErrors) {
+  const std::string path = std::string(JOLT_SOURCE_DIR) + "/configs/vision_strike.yaml";
+  lcmio::Bus bus("memq://");
+  {
+    ControllerNode node(config::loadFile(path), bus);
+    const auto* impact = node.qp()->constraintAs<control::ImpactConstraint>("impact[box_face]");
+    ASSERT_NE(impact, nullptr);
+    EXPECT_FALSE(impact->surfaceKnown());
+    jolt_msgs::object_pose_t pose{};
+    pose.object_name = "box";
+    pose.position[0] = 0.7;
+    pose.position[2] = 0.06;
+    pose.orientation[0] = 1.0;
+    pose.status = jolt_msgs::object_pose_t::STATUS_OK;
+    EXPECT_TRUE(node.onObjectPose(pose));
+    EXPECT_TRUE(impact->surfaceKnown());
+    EXPECT_TRUE(impact->impactModel().contact().surface_point.isApprox(
+        Eigen::Vector3d(0.64, 0, 0.06)));
+    EXPECT_TRUE(node.sequencer()->tracksObject("box"));
+  }
+  YAML::Node yaml = YAML::LoadFile(path);
+  yaml["controller"]["qp"]["constraints"]["impact"]["contacts"][0]["object"] = "Box";
+  YAML::Emitter out;
+  out << yaml;
+  try {
+    ControllerNode node(config::loadString(out.c_str(), "typo.yaml"), bus);
+    ADD_FAILURE() << "a contact attached to an unknown object was accepted";
+  } catch (const config::ConfigError& error) {
+    const std::string what = error.what();
+    EXPECT_NE(what.find("contacts[0].object"), std::string::npos) << what;
+    EXPECT_NE(what.find("'Box'"), std::string::npos) << what;
+  }
 }
 
 }  // namespace

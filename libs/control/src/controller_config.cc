@@ -404,12 +404,14 @@ SequencerLimits sequencerLimitsFromConfig(const config::Node& qp) {
   SequencerLimits limits;
   const config::Node node = qp["sequencer_limits"];
   if (!node.isDefined()) return limits;
-  node.checkKeys({"max_linear_speed", "max_angular_speed", "max_joint_speed", "min_duration"});
+  node.checkKeys({"max_linear_speed", "max_angular_speed", "max_joint_speed", "min_duration",
+                  "max_object_age"});
   limits.max_linear_speed = node.getInRange("max_linear_speed", 1e-3, 10, limits.max_linear_speed);
   limits.max_angular_speed =
       node.getInRange("max_angular_speed", 1e-3, 20, limits.max_angular_speed);
   limits.max_joint_speed = node.getInRange("max_joint_speed", 1e-3, 20, limits.max_joint_speed);
   limits.min_duration = node.getInRange("min_duration", 0.0, 100, limits.min_duration);
+  limits.max_object_age = node.getInRange("max_object_age", 0.0, 1e6, limits.max_object_age);
   return limits;
 }
 

@@ -6,34 +6,6 @@
 
 namespace jolt::control {
 
-void requireFiniteVector(const Eigen::Ref<const Eigen::VectorXd>& vector, int expected_size,
-                         const char* what) {
-  if (vector.size() != expected_size) {
-    std::ostringstream message;
-    message << what << ": expected size " << expected_size << ", got " << vector.size();
-    throw std::invalid_argument(message.str());
-  }
-  for (int i = 0; i < vector.size(); ++i) {
-    if (!std::isfinite(vector[i])) {
-      std::ostringstream message;
-      message << what << "[" << i << "] is not finite: " << vector[i];
-      throw std::invalid_argument(message.str());
-    }
-  }
-}
-
-void requireRotation(const Eigen::Matrix3d& rotation, const std::string& what) {
-  const double orthogonality =
-      (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (!rotation.allFinite() || !(orthogonality < 1e-6) ||
-      !(std::abs(rotation.determinant() - 1.0) < 1e-6)) {
-    std::ostringstream message;
-    message << what << ": not a rotation (|R^T R - I| = " << orthogonality
-            << ", det = " << rotation.determinant() << ")";
-    throw std::invalid_argument(message.str());
-  }
-}
-
 namespace {
 void requireNonNegativeGains(const Eigen::VectorXd& gains, int nv, const char* what) {
   requireFiniteVector(gains, nv, what);

@@ -7,6 +7,7 @@
 
 #include "jolt/control/joint_hold.h"
 #include "jolt/control/tasks.h"
+#include "jolt/model/inverse_kinematics.h"
 
 namespace jolt::control {
 namespace {
@@ -55,7 +56,7 @@ Sequencer::Sequencer(std::vector<Phase> phases, const QpController& controller,
       const bool is_posture = dynamic_cast<PostureTask*>(task) != nullptr;
       const bool is_velocity = dynamic_cast<EndEffectorVelocityTask*>(task) != nullptr;
       const bool is_force = dynamic_cast<ContactForceTask*>(task) != nullptr;
-      if ((setting.position && !is_pose) || (setting.posture && !is_posture) ||
+      if ((setting.position && !is_pose) || ((setting.posture || setting.ik) && !is_posture) ||
           (setting.velocity && !is_velocity) || (setting.force && !is_force)) {
         throw std::invalid_argument(where + ": the target given for task '" + setting.task +
                                     "' does not fit its kind");
@@ -75,7 +76,10 @@ Sequencer::Sequencer(std::vector<Phase> phases, const QpController& controller,
       objects_.emplace_back(object, TrackedObject{});
     };
     track(phase.until.object_seen);
-    for (const PhaseTaskSetting& setting : phase.tasks) track(setting.relative_to);
+    for (const PhaseTaskSetting& setting : phase.tasks) {
+      track(setting.relative_to);
+      if (setting.ik) track(setting.ik->relative_to);
+    }
     for (const std::string& contact : phase.contacts) {
       bool known = false;
       for (const ContactPoint& point : controller.contactPoints()) known |= point.name == contact;
@@ -105,7 +109,7 @@ Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController
       if (!tasks.isMap()) tasks.fail("expected a map of task name -> settings");
       for (const std::string& name : tasks.keys()) {
         const config::Node entry = tasks[name];
-        entry.checkKeys({"target", "weight", "duration_s", "relative_to"});
+        entry.checkKeys({"target", "weight", "duration_s", "relative_to", "ik"});
         PhaseTaskSetting setting;
         setting.task = name;
         setting.relative_to = entry.get<std::string>("relative_to", "");
@@ -146,6 +150,33 @@ Sequencer Sequencer::fromConfig(const config::Node& sequence, const QpController
           } else {
             entry["target"].fail("task '" + name + "' takes no target");
           }
+        }
+        if (entry.has("ik")) {
+          const config::Node ik_node = entry["ik"];
+          ik_node.checkKeys({"task", "target", "relative_to", "seed"});
+          Task* task = const_cast<QpController&>(controller).task(name);
+          if (!dynamic_cast<PostureTask*>(task)) entry["ik"].fail("ik is for posture tasks");
+          if (entry.has("target")) entry["ik"].fail("give a posture target or ik, not both");
+          IkGoal goal;
+          goal.pose_task = ik_node.get<std::string>("task");
+          if (!dynamic_cast<EndEffectorPoseTask*>(
+                  const_cast<QpController&>(controller).task(goal.pose_task))) {
+            ik_node["task"].fail("not a pose task: '" + goal.pose_task + "'");
+          }
+          const std::vector<double> pose = ik_node.getVector("target", 7);
+          for (size_t i = 0; i < pose.size(); ++i) {
+            if (!std::isfinite(pose[i])) ik_node["target"][i].fail("target is not finite");
+          }
+          goal.position = Eigen::Vector3d(pose[0], pose[1], pose[2]);
+          goal.orientation = quaternionFrom(pose, 3, ik_node["target"]);
+          goal.relative_to = ik_node.get<std::string>("relative_to", "");
+          const int nv = controller.model().nv();
+          if (ik_node.has("seed")) {
+            const std::vector<double> seed = ik_node.getVector("seed", nv);
+            goal.seed = Eigen::Map<const Eigen::VectorXd>(seed.data(), nv);
+            if (!goal.seed.allFinite()) ik_node["seed"].fail("seed is not finite");
+          }
+          setting.ik = goal;
         }
         phase.tasks.push_back(setting);
       }
@@ -192,8 +223,8 @@ const Sequencer::TrackedObject* Sequencer::findObject(const std::string& name) c
   return nullptr;
 }
 
-bool Sequencer::setObjectPose(const std::string& object,
-                              const Eigen::Isometry3d& world_from_object) {
+bool Sequencer::setObjectPose(const std::string& object, const Eigen::Isometry3d& world_from_object,
+                              double time) {
   requireRotation(world_from_object.linear(), "object '" + object + "' orientation");
   if (!world_from_object.translation().allFinite()) {
     throw std::invalid_argument("object '" + object + "' position is not finite");
@@ -203,14 +234,36 @@ bool Sequencer::setObjectPose(const std::string& object,
   if (it == objects_.end()) return false;
   it->second.world_from_object = world_from_object;
   it->second.seen = true;
+  it->second.time = time;
   ++it->second.poses_in_phase;
   return true;
 }
 
-void Sequencer::fail(const std::string& reason) {
+void Sequencer::fail(const std::string& reason, const Eigen::Ref<const Eigen::VectorXd>& q,
+                     QpController& controller) {
   failed_ = true;
   failed_name_ = "failed:" + phases_[index_].name;
   failure_reason_ = reason;
+  pose_trajectories_.assign(phases_[index_].tasks.size(), std::nullopt);
+  joint_trajectories_.assign(phases_[index_].tasks.size(), std::nullopt);
+  // Hold where the arm is: nothing the failed phase asked for (a strike velocity, a pose
+  // through an object) may go on.
+  model::forwardKinematics(controller.model(), data_, q);
+  for (const auto& task : controller.tasks()) {
+    if (auto* pose_task = dynamic_cast<EndEffectorPoseTask*>(task.get())) {
+      const Eigen::Isometry3d here =
+          model::framePose(controller.model(), data_, pose_task->frame());
+      PoseReference hold;
+      hold.position = here.translation();
+      hold.orientation = Eigen::Quaterniond(here.linear());
+      pose_task->setReference(hold);
+    } else if (auto* velocity_task = dynamic_cast<EndEffectorVelocityTask*>(task.get())) {
+      velocity_task->setReference(Eigen::Vector3d::Zero());
+    } else if (auto* posture_task = dynamic_cast<PostureTask*>(task.get())) {
+      posture_task->setReference(q, Eigen::VectorXd::Zero(q.size()),
+                                 Eigen::VectorXd::Zero(q.size()));
+    }
+  }
 }
 
 void Sequencer::notifyImpact(double time) {
@@ -237,13 +290,52 @@ void Sequencer::enter(int index, double time, const Eigen::Ref<const Eigen::Vect
   for (auto& object : objects_) object.second.poses_in_phase = 0;
   pose_trajectories_.assign(phase.tasks.size(), std::nullopt);
   joint_trajectories_.assign(phase.tasks.size(), std::nullopt);
-  // Object frames first: a phase aimed at an object that was never seen must change nothing.
+  // Object frames first: a phase aimed at an object that was never seen, or not lately, must
+  // not start (the arm holds where it is).
   for (const PhaseTaskSetting& setting : phase.tasks) {
-    if (!setting.relative_to.empty() && !findObject(setting.relative_to)->seen) {
-      fail("task '" + setting.task + "' is relative to object '" + setting.relative_to +
-           "', which has not been seen");
+    for (const std::string& name :
+         {setting.relative_to, setting.ik ? setting.ik->relative_to : std::string()}) {
+      if (name.empty()) continue;
+      const TrackedObject& object = *findObject(name);
+      if (!object.seen) {
+        fail("task '" + setting.task + "' is relative to object '" + name +
+                 "', which has not been seen",
+             q, controller);
+        return;
+      }
+      if (time - object.time > limits_.max_object_age) {
+        fail("task '" + setting.task + "' is relative to object '" + name + "', last seen " +
+                 formatSeconds(time - object.time) + " ago (max_object_age " +
+                 formatSeconds(limits_.max_object_age) + ")",
+             q, controller);
+        return;
+      }
+    }
+  }
+  // Inverse kinematics goals, before anything is applied: one that does not converge fails
+  // the phase.
+  std::vector<std::optional<Eigen::VectorXd>> ik_postures(phase.tasks.size());
+  for (size_t i = 0; i < phase.tasks.size(); ++i) {
+    const PhaseTaskSetting& setting = phase.tasks[i];
+    if (!setting.ik) continue;
+    const IkGoal& goal = *setting.ik;
+    Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+    target.translation() = goal.position;
+    target.linear() = goal.orientation.toRotationMatrix();
+    if (!goal.relative_to.empty())
+      target = findObject(goal.relative_to)->world_from_object * target;
+    const int frame = static_cast<EndEffectorPoseTask*>(controller.task(goal.pose_task))->frame();
+    const Eigen::VectorXd seed = goal.seed.size() ? goal.seed : Eigen::VectorXd(q);
+    const model::InverseKinematicsResult ik =
+        model::inverseKinematics(controller.model(), frame, target, seed, seed);
+    if (!ik.converged) {
+      fail("inverse kinematics for '" + goal.pose_task + "' did not converge (" +
+               std::to_string(1e3 * ik.position_error) + " mm, " +
+               std::to_string(ik.orientation_error * 180.0 / M_PI) + " deg left)",
+           q, controller);
       return;
     }
+    ik_postures[i] = ik.q;
   }
   controller.setEstablishedContacts(phase.contacts);
   model::forwardKinematics(controller.model(), data_, q);
@@ -257,9 +349,12 @@ void Sequencer::enter(int index, double time, const Eigen::Ref<const Eigen::Vect
       world_from_target = findObject(setting.relative_to)->world_from_object;
     }
     const Eigen::Matrix3d target_axes = world_from_target.linear();
-    if (auto* pose_task = dynamic_cast<EndEffectorPoseTask*>(task)) {
+    // A new target sets the task's axes (the object's, or world); a weight alone keeps them.
+    const bool new_target = setting.position || setting.velocity || !setting.relative_to.empty();
+    if (auto* pose_task = dynamic_cast<EndEffectorPoseTask*>(task); pose_task && new_target) {
       pose_task->setTaskAxes(target_axes);
-    } else if (auto* velocity_task = dynamic_cast<EndEffectorVelocityTask*>(task)) {
+    } else if (auto* velocity_task = dynamic_cast<EndEffectorVelocityTask*>(task);
+               velocity_task && new_target) {
       velocity_task->setTaskAxes(target_axes);
     }
     if (setting.position) {
@@ -281,13 +376,14 @@ void Sequencer::enter(int index, double time, const Eigen::Ref<const Eigen::Vect
       pose_trajectories_[i].emplace(start.translation(), start_rotation, goal_position,
                                     goal_rotation, duration);
     }
-    if (setting.posture) {
-      const double largest_step = (*setting.posture - q).cwiseAbs().maxCoeff();
+    if (setting.posture || ik_postures[i]) {
+      const Eigen::VectorXd& goal = ik_postures[i] ? *ik_postures[i] : *setting.posture;
+      const double largest_step = (goal - q).cwiseAbs().maxCoeff();
       const double duration =
           setting.duration_s > 0.0
               ? setting.duration_s
               : std::max(limits_.min_duration, 1.875 * largest_step / limits_.max_joint_speed);
-      joint_trajectories_[i].emplace(q, *setting.posture, duration);
+      joint_trajectories_[i].emplace(q, goal, duration);
     }
     if (setting.velocity) {
       static_cast<EndEffectorVelocityTask*>(task)->setReference(target_axes * *setting.velocity);
@@ -361,12 +457,12 @@ void Sequencer::update(double time, const Eigen::Ref<const Eigen::VectorXd>& q,
         case Phase::OnTimeout::kStay:
           break;
         case Phase::OnTimeout::kFail:
-          fail("timeout after " + formatSeconds(phases_[index_].until.timeout_s));
+          fail("timeout after " + formatSeconds(phases_[index_].until.timeout_s), q, controller);
           break;
       }
     }
   }
-  if (!finished()) applyReferences(time, controller);
+  if (!finished() && !failed_) applyReferences(time, controller);
 }
 
 void Sequencer::applyReferences(double time, QpController& controller) {

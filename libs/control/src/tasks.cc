@@ -68,18 +68,18 @@ void EndEffectorPoseTask::update(const ControlContext& context) {
   // Rows in the task axes: R^T on the linear and the angular halves, before the per-axis gains.
   const Eigen::Matrix3d task_from_world = task_axes_.transpose();
   const Vector6d frame_bias = model::frameJdotQd(model, data, frame_);
-  Vector6d acceleration_error = reference_.acceleration;
-  Vector6d velocity_error = reference_.velocity - velocity;
-  Vector6d pose_error = error;
+  // In the task axes: the reference acceleration, velocity error and pose error.
+  Vector6d acceleration_reference, velocity_error, pose_error;
+  const Vector6d world_velocity_error = reference_.velocity - velocity;
   for (int half = 0; half < 6; half += 3) {
     jacobian_.middleRows<3>(half).noalias() = task_from_world * full_jacobian_.middleRows<3>(half);
     bias_.segment<3>(half) = task_from_world * frame_bias.segment<3>(half);
-    acceleration_error.segment<3>(half) =
+    acceleration_reference.segment<3>(half) =
         task_from_world * reference_.acceleration.segment<3>(half);
-    velocity_error.segment<3>(half) = task_from_world * velocity_error.segment<3>(half);
+    velocity_error.segment<3>(half) = task_from_world * world_velocity_error.segment<3>(half);
     pose_error.segment<3>(half) = task_from_world * error.segment<3>(half);
   }
-  desired_ = acceleration_error + damping_.cwiseProduct(velocity_error) +
+  desired_ = acceleration_reference + damping_.cwiseProduct(velocity_error) +
              stiffness_.cwiseProduct(pose_error);
   error_values_[0] = error.head<3>().norm();
   error_values_[1] = error.tail<3>().norm() * 180.0 / M_PI;

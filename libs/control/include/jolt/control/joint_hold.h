@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <string>
 
+#include "jolt/control/validation.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
 
@@ -45,13 +46,5 @@ class JointHold {
   bool has_hold_posture_ = false;
   bool saturated_ = false;
 };
-
-// Throws std::invalid_argument("<what>: expected size <n>, got <m>") or
-// ("<what>[i] is not finite: <value>"). Shared by the controller's boundary checks.
-void requireFiniteVector(const Eigen::Ref<const Eigen::VectorXd>& vector, int expected_size,
-                         const char* what);
-// Throws std::invalid_argument("<what>: not a rotation (...)") unless R is finite, orthonormal
-// and right-handed to 1e-6.
-void requireRotation(const Eigen::Matrix3d& rotation, const std::string& what);
 
 }  // namespace jolt::control

@@ -25,8 +25,15 @@
 //       tasks:
 //         ee_hold: {target: [-0.2, 0, 0.02, 1, 0, 0, 0], relative_to: box}
 //         ee_velocity: {target: [0.5, 0, 0], relative_to: box}
-// A phase whose object has not been seen fails ("failed:<phase>"; the tasks keep their last
-// references).
+// A posture task can take its goal from inverse kinematics of a pose (also relative_to an
+// object): `posture: {ik: {task: ee_pose, target: [x, y, z, qw, qx, qy, qz], relative_to: box,
+// seed: [q1..q7]}, duration_s: 2.5}`; a phase whose IK does not converge fails.
+// A phase whose object has not been seen, or was last seen longer ago than
+// SequencerLimits::max_object_age, fails.
+//
+// Failure ("failed:<phase>", failureReason()): every task then holds where the arm is (pose
+// targets = the current pose, posture = the current q, velocity targets = 0, weights as they
+// were), so a failed strike stops instead of driving on.
 //
 // Pose and posture targets are reached along min-jerk trajectories starting from the measured
 // state when the phase begins (duration_s, or one derived from the speed limits).
@@ -47,12 +54,24 @@
 
 namespace jolt::control {
 
+// A posture goal from inverse kinematics (posture task `ik:`): the joint positions that put the
+// frame of `pose_task` at the pose (object frame when relative_to is set), solved when the
+// phase begins from `seed` (also the null-space preference).
+struct IkGoal {
+  std::string pose_task;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+  std::string relative_to;
+  Eigen::VectorXd seed;
+};
+
 struct PhaseTaskSetting {
   std::string task;
   std::optional<double> weight;
   std::optional<Eigen::Vector3d> position;  // ee_pose target
   std::optional<Eigen::Quaterniond> orientation;
   std::optional<Eigen::VectorXd> posture;   // posture target
+  std::optional<IkGoal> ik;                 // posture target from inverse kinematics
   std::optional<Eigen::Vector3d> velocity;  // ee_velocity target
   std::optional<Eigen::Vector3d> force;     // contact_force target
   double duration_s = -1.0;                 // < 0: derived from the speed limits
@@ -93,6 +112,8 @@ struct SequencerLimits {
   double max_angular_speed = 1.0;  // [rad/s] peak
   double max_joint_speed = 0.5;    // [rad/s] peak, posture trajectories
   double min_duration = 0.5;       // [s]
+  // Oldest object pose a phase may latch a relative_to target from [s] (older: the phase fails).
+  double max_object_age = 0.5;
 };
 
 class Sequencer {
@@ -112,9 +133,13 @@ class Sequencer {
   // if it waits for `until: {impact_detected: true}` or jumps to its `on_impact` phase.
   void notifyImpact(double time);
   // The latest pose of an object the phases refer to (relative_to, object_seen), e.g. from
-  // OBJECT_POSE; returns false (and ignores it) for an object no phase refers to.
+  // OBJECT_POSE, with its time on the clock of update() (the image time; NaN: unknown, no age
+  // check). Returns false (and ignores it) for an object no phase refers to.
   // std::invalid_argument when the rotation is not orthonormal or the translation not finite.
-  bool setObjectPose(const std::string& object, const Eigen::Isometry3d& world_from_object);
+  bool setObjectPose(const std::string& object, const Eigen::Isometry3d& world_from_object,
+                     double time = std::numeric_limits<double>::quiet_NaN());
+  // Whether some phase refers to `object` (relative_to or object_seen).
+  bool tracksObject(const std::string& object) const { return findObject(object) != nullptr; }
   // Why the sequence failed ("" while it has not).
   const std::string& failureReason() const { return failure_reason_; }
 
@@ -128,10 +153,21 @@ class Sequencer {
   const std::vector<std::pair<std::string, double>>& history() const { return history_; }
 
  private:
+  struct TrackedObject {
+    Eigen::Isometry3d world_from_object = Eigen::Isometry3d::Identity();
+    bool seen = false;
+    double time = std::numeric_limits<double>::quiet_NaN();  // of the last pose
+    int64_t poses_in_phase = 0;
+  };
+
   void enter(int index, double time, const Eigen::Ref<const Eigen::VectorXd>& q,
              QpController& controller);
   bool complete(double time, const QpController& controller);
   void applyReferences(double time, QpController& controller);
+  const TrackedObject* findObject(const std::string& name) const;
+  // Ends the sequence as failed and makes every task hold where the arm is.
+  void fail(const std::string& reason, const Eigen::Ref<const Eigen::VectorXd>& q,
+            QpController& controller);
 
   std::vector<Phase> phases_;
   SequencerLimits limits_;
@@ -147,14 +183,7 @@ class Sequencer {
   model::Data data_;
   std::vector<std::pair<std::string, double>> history_;
   std::string done_name_ = "done", failed_name_, failure_reason_;
-  struct TrackedObject {
-    Eigen::Isometry3d world_from_object = Eigen::Isometry3d::Identity();
-    bool seen = false;
-    int64_t poses_in_phase = 0;
-  };
-  std::vector<std::pair<std::string, TrackedObject>> objects_;
-  const TrackedObject* findObject(const std::string& name) const;
-  void fail(const std::string& reason);
+  std::vector<std::pair<std::string, TrackedObject>> objects_;  // the objects phases refer to
   Eigen::VectorXd joint_position_, joint_velocity_, joint_acceleration_;
 };
 
