@@ -102,9 +102,11 @@ controller:
         frame: panda_contact
         damping: 30
         weight: 0
+      # Stiff enough to track get_ready's joint-space move: at k = 10 the wrist's PD torque
+      # (inertia ~0.01 kg m^2) stayed below the joints' 0.1 Nm dry friction and lagged by 1 rad.
       posture:
         type: posture
-        stiffness: 10
+        stiffness: 100
         weight: 1
         target: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]
       regularisation:
@@ -127,9 +129,14 @@ controller:
           - {name: panda_link6, frame: panda_link6, a: [0, 0, -0.07], b: [0, 0, 0.01], radius: 0.05}
           - {name: panda_link7, frame: panda_link7, a: [0, 0, -0.06], b: [0, 0, 0.08], radius: 0.04}
           - {name: panda_hand, frame: panda_hand, a: [0, -0.05, 0.04], b: [0, 0.05, 0.04], radius: 0.04}
-        # The box is the impact target, not an obstacle.
+        # The box is an obstacle for the arm links (its pose follows OBJECT_POSE; the nominal
+        # pose until vision sees it) but not for the hand, which carries the pad: the impact
+        # target.
         obstacles:
           - {name: table, type: half_space, normal: [0, 0, 1], offset: 0.0}
+          - {name: box, type: box, position: [0.69, -0.10, 0.06], orientation: [1, 0, 0, 0],
+             half_extents: [0.06, 0.06, 0.06]}
+        ignore: [[panda_hand, box]]
       # Impact-aware constraints (docs/impact.md), one-step-ahead prediction inside the zone.
       impact:
         # 0.9 x the datasheet velocity limits (the SIM_TRUTH bounds): margin for the one-step lag.
@@ -153,7 +160,7 @@ controller:
             # Outside the zone: brake at 5 m/s^2 at most so as to enter it at the affordable
             # contact speed (docs/impact.md "Braking envelope").
             approach_deceleration: 5.0
-            max_impulsive_force: 2000       # [N]
+            max_impulsive_force: 2000       # [N] (not binding here: the rows predict <= 360 N)
             impulse_model: sticking
             # Prediction horizon 2 delta_t (docs/impact.md): braking lowers the torque rows.
             prediction_horizon: 0.014
@@ -166,9 +173,10 @@ controller:
   # sits 5.5 cm below the pad centre. Aim: that corner on the -x face, 3 cm above the face
   # centre (high enough for the wrist to clear the table; pushed below 0.12 m the box slides
   # instead of tipping: box-table friction 0.5).
-  # get_ready moves in joint space to an IK solution of the aim pose for the nominal box (0.46
+  # get_ready moves in joint space to an IK solution of the aim pose (the nominal box's is 0.46
   # rad inside every joint limit); from the ready posture a Cartesian move would run the wrist
-  # into its limits.
+  # into its limits, and from the nominal solution one to a box turned by +15 deg ends on the
+  # joint-2 limit.
   sequence:
     - name: look
       until: {object_seen: box, settle_s: 0.3, timeout_s: 5}
@@ -176,7 +184,11 @@ controller:
     - name: get_ready
       tasks:
         ee_pose: {weight: 0}
-        posture: {target: [-1.1693, 0.7149, 0.6355, -2.6066, 2.4361, 1.5061, 1.2101],
+        # Joint-space move to the inverse kinematics of the aim pose for the box as seen now,
+        # seeded with (and preferring) the solution for the nominal box.
+        posture: {ik: {task: ee_pose, relative_to: box,
+                       target: [-0.1746, 0.0, 0.0846, 0.7329629, 0.2329629, 0.5624222, 0.3036032],
+                       seed: [-1.1693, 0.7149, 0.6355, -2.6066, 2.4361, 1.5061, 1.2101]},
                   duration_s: 2.5, weight: 1}
       until: {elapsed_s: 2.7}
     - name: aim
@@ -184,8 +196,11 @@ controller:
         ee_pose: {target: [-0.1746, 0.0, 0.0846, 0.7329629, 0.2329629, 0.5624222, 0.3036032],
                   relative_to: box, weight: 1000, duration_s: 1.0}
         posture: {weight: 10}   # stay on the IK branch of get_ready
+      # 1.2 s typically; up to 3.7 s for a box turned +15 deg: the wrist (joint 7) lags get_ready
+      # by ~0.5 rad, its 20 rad/s^2 acceleration limit is ~0.16 Nm on the hand's inertia and the
+      # simulator's 0.1 Nm dry friction (unmodelled by the controller) eats most of it.
       until: {ee_position_error_below: 0.002, ee_orientation_error_below_deg: 1, settle_s: 0.2,
-              timeout_s: 4}
+              timeout_s: 6}
       on_timeout: fail
     - name: strike
       tasks:
@@ -198,6 +213,9 @@ controller:
       on_timeout: fail
     - name: push
       tasks:
+        # Both re-latched to the box as vision sees it after the hit (it may have turned).
+        ee_hold: {target: [-0.1746, 0.0, 0.0846, 0.7329629, 0.2329629, 0.5624222, 0.3036032],
+                  relative_to: box}
         ee_velocity: {target: [0.15, 0, 0], relative_to: box, weight: 100}
       until: {elapsed_s: 0.6}
     - name: retreat

@@ -13,6 +13,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <deque>
@@ -68,7 +69,7 @@ struct VisionSample {
 };
 
 struct StrikeRun {
-  uint64_t seed = 0;
+  std::string label;  // "seed N" or the explicit placement
   Eigen::Isometry3d box_initial = Eigen::Isometry3d::Identity();  // truth
   bool finished = false;
   std::string end_phase;
@@ -87,14 +88,46 @@ struct StrikeRun {
   std::vector<VisionSample> samples;
   int poses_delivered = 0, frames = 0;
   std::string last_status;  // task errors and active rows of the last cycle (diagnostics)
+  // Each phase entered and how long it ran [s] (the last one until the sequence ended).
+  std::vector<std::pair<std::string, double>> phase_durations;
 };
 
-StrikeRun runStrike(uint64_t seed) {
+// Where the simulator puts the box: a seeded random draw of the scenario's placement, or an
+// explicit pose (the corners of the placement range).
+struct Placement {
+  uint64_t seed = 0;
+  bool explicit_pose = false;
+  double x = 0, y = 0, yaw_deg = 0;
+};
+
+const Placement kCorners[] = {
+    {0, true, 0.66, -0.04, 15},  {0, true, 0.66, -0.16, 15},  {0, true, 0.66, -0.04, -15},
+    {0, true, 0.66, -0.16, -15}, {0, true, 0.72, -0.04, 15},  {0, true, 0.72, -0.16, 15},
+    {0, true, 0.72, -0.04, -15}, {0, true, 0.72, -0.16, -15},
+};
+
+StrikeRun runStrike(const Placement& placement) {
   StrikeRun run;
-  run.seed = seed;
+  char label[96];
+  if (placement.explicit_pose) {
+    std::snprintf(label, sizeof(label), "box at (%.2f, %.2f) yaw %+.0f deg", placement.x,
+                  placement.y, placement.yaw_deg);
+  } else {
+    std::snprintf(label, sizeof(label), "seed %llu",
+                  static_cast<unsigned long long>(placement.seed));
+  }
+  run.label = label;
   config::Node root = config::loadFile(kConfig);
   YAML::Node yaml = root.yaml();
-  yaml["sim"]["object_poses"][0]["random"]["seed"] = seed;
+  YAML::Node box = yaml["sim"]["object_poses"][0];
+  if (placement.explicit_pose) {
+    box.remove("random");
+    box["position"][0] = placement.x;
+    box["position"][1] = placement.y;
+    box["yaw_deg"] = placement.yaw_deg;
+  } else {
+    box["random"]["seed"] = placement.seed;
+  }
   const sim_node::SimNodeConfig sim_config = sim_node::parseConfig(root);
   sim::Simulator simulator(sim_config.sim);
   sim::CommandGate gate(simulator.limits(), sim::GatePolicy{});
@@ -136,8 +169,13 @@ StrikeRun runStrike(uint64_t seed) {
   // One braked step (no command yet) fills SIM_TRUTH.
   simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
   run.box_initial = trueBox().first;
-  std::ofstream csv(kOutputDir + "/strike_seed" + std::to_string(seed) + ".csv");
+  std::string file = run.label;
+  for (char& c : file) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '.' && c != '-') c = '_';
+  }
+  std::ofstream csv(kOutputDir + "/strike_" + file + ".csv");
   csv << "t,phase,position_error_mm,orientation_error_deg,box_speed,num_tags\n";
+  const int64_t first_utime = simulator.utime();  // the controller's clock starts here
   const int max_steps = 14000;
   for (int step = 0; step < max_steps; ++step) {
     const int64_t utime = simulator.utime();
@@ -182,10 +220,20 @@ StrikeRun runStrike(uint64_t seed) {
     }
     const auto command = controller.onState(sim_node::toMessage(simulator.state()));
     if (!command) {
-      ADD_FAILURE() << "seed " << seed << ": state rejected at step " << step;
+      ADD_FAILURE() << run.label << ": state rejected at step " << step;
       break;
     }
     const control::Sequencer& sequencer = *controller.sequencer();
+    if (!sequencer.failed() && step % 50 == 0) {
+      // Task errors and active rows while the sequence runs (diagnostics when it fails).
+      const jolt_msgs::control_status_t& status = controller.lastStatus();
+      run.last_status = status.phase + ": ";
+      for (int k = 0; k < status.num_tasks; ++k) {
+        run.last_status += status.task_names[k] + "=" + std::to_string(status.task_errors[k]) + " ";
+      }
+      run.last_status += "| active:";
+      for (const std::string& row : status.active_rows) run.last_status += " " + row;
+    }
     if (sequencer.finished() || sequencer.failed()) {
       run.finished = sequencer.finished() && !sequencer.failed();
       break;
@@ -224,13 +272,14 @@ StrikeRun runStrike(uint64_t seed) {
     }
   }
   mj_deleteData(view);
-  const jolt_msgs::control_status_t& status = controller.lastStatus();
-  for (int k = 0; k < status.num_tasks; ++k) {
-    run.last_status += status.task_names[k] + "=" + std::to_string(status.task_errors[k]) + " ";
-  }
-  run.last_status += "| active:";
-  for (const std::string& row : status.active_rows) run.last_status += " " + row;
   run.end_phase = controller.sequencer()->phaseName();
+  const auto& history = controller.sequencer()->history();
+  const double end_time =
+      1e-6 * static_cast<double>(simulator.utime()) - 1e-6 * static_cast<double>(first_utime);
+  for (size_t i = 0; i < history.size(); ++i) {
+    const double next = i + 1 < history.size() ? history[i + 1].second : end_time;
+    run.phase_durations.emplace_back(history[i].first, next - history[i].second);
+  }
   run.detected = controller.impactEventCount() > 0;
   run.violations = simulator.truth().total_bound_violations;
   const Eigen::Isometry3d box_final = trueBox().first;
@@ -244,26 +293,36 @@ class VisionStrike : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     std::filesystem::create_directories(kOutputDir);
-    // Seeds whose draws spread over the placement range (x, y, yaw).
-    for (uint64_t seed : {4, 6, 7, 10}) runs_.push_back(runStrike(seed));
+    // Seeds whose draws spread over the placement range (x, y, yaw), then the corners of the
+    // range (0.69 +- 0.03, -0.10 +- 0.06, +-15 deg) where the reach is tightest.
+    for (uint64_t seed : {4, 6, 7, 10}) runs_.push_back(runStrike({seed}));
+    for (const Placement& corner : kCorners) runs_.push_back(runStrike(corner));
     std::printf(
-        "\nseed  box x, y [m]  yaw [deg] | hit (box frame) [mm]    v_c [m/s] impulse [Ns] "
-        "(predicted) | travel [mm] tilt [deg] | end\n");
+        "\n%-32s  box x, y [m]  yaw [deg] | hit (box frame) [mm]    v_c [m/s] impulse [Ns] "
+        "(predicted) | travel [mm] tilt [deg] | end\n",
+        "run");
     for (const StrikeRun& run : runs_) {
       const Eigen::Vector3d p = run.box_initial.translation();
       const double yaw = std::atan2(run.box_initial.linear()(1, 0), run.box_initial.linear()(0, 0));
       std::printf(
-          "%4llu  %6.3f %6.3f  %8.2f | %6.1f %6.1f %6.1f  %8.3f  %8.3f (%6.3f) | %8.1f  %6.2f | "
+          "%-32s  %6.3f %6.3f  %8.2f | %6.1f %6.1f %6.1f  %8.3f  %8.3f (%6.3f) | %8.1f  %6.2f | "
           "%s\n",
-          static_cast<unsigned long long>(run.seed), p.x(), p.y(), yaw * 180.0 / M_PI,
-          1e3 * run.hit_in_box.x(), 1e3 * run.hit_in_box.y(), 1e3 * run.hit_in_box.z(),
-          run.contact_velocity, run.impulse, run.impulse_predicted, 1e3 * run.box_travel,
-          run.box_tilt_deg, run.end_phase.c_str());
+          run.label.c_str(), p.x(), p.y(), yaw * 180.0 / M_PI, 1e3 * run.hit_in_box.x(),
+          1e3 * run.hit_in_box.y(), 1e3 * run.hit_in_box.z(), run.contact_velocity, run.impulse,
+          run.impulse_predicted, 1e3 * run.box_travel, run.box_tilt_deg, run.end_phase.c_str());
+    }
+    std::printf("\nphase durations [s]:\n");
+    for (const StrikeRun& run : runs_) {
+      std::printf("  %-32s", run.label.c_str());
+      for (const auto& [phase, duration] : run.phase_durations) {
+        std::printf(" %s %.2f", phase.c_str(), duration);
+      }
+      std::printf("\n");
     }
     std::printf(
-        "\nvision error against SIM_TRUTH at the image time (seed %llu):\n"
+        "\nvision error against SIM_TRUTH at the image time (%s):\n"
         "   t [s]  phase      |dp| [mm] |dR| [deg] box speed [m/s] tags\n",
-        static_cast<unsigned long long>(runs_[0].seed));
+        runs_[0].label.c_str());
     for (const VisionSample& s : runs_[0].samples) {
       std::printf("  %6.2f  %-9s  %8.2f  %8.2f  %10.3f  %d\n", s.time, s.phase.c_str(),
                   s.position_error_mm, s.orientation_error_deg, s.box_speed, s.num_tags);
@@ -281,44 +340,52 @@ TEST_F(VisionStrike, RandomBoxPosesDiffer) {
       const double distance =
           (runs_[i].box_initial.translation() - runs_[j].box_initial.translation()).norm();
       const double angle = angleDeg(runs_[i].box_initial.linear(), runs_[j].box_initial.linear());
-      EXPECT_TRUE(distance > 0.02 || angle > 5.0)
-          << "seeds " << runs_[i].seed << ", " << runs_[j].seed;
+      EXPECT_TRUE(distance > 0.02 || angle > 5.0) << runs_[i].label << ", " << runs_[j].label;
     }
   }
 }
 
 TEST_F(VisionStrike, SequenceCompletesAndTheImpactIsDetected) {
   for (const StrikeRun& run : runs_) {
-    EXPECT_TRUE(run.finished) << "seed " << run.seed << " ended in " << run.end_phase << ": "
+    EXPECT_TRUE(run.finished) << run.label << " ended in " << run.end_phase << ": "
                               << run.last_status;
-    EXPECT_TRUE(run.detected) << "seed " << run.seed;
-    EXPECT_GT(run.frames, 30) << "seed " << run.seed;
-    EXPECT_GT(run.poses_delivered, 20) << "seed " << run.seed;
+    EXPECT_TRUE(run.detected) << run.label;
+    // Every phase ended on its own criteria, not on its timeout (on_timeout: next would hide a
+    // retreat that never gets there): the timeouts of configs/vision_strike.yaml.
+    const std::map<std::string, double> timeouts = {
+        {"look", 5.0}, {"aim", 6.0}, {"strike", 2.0}, {"retreat", 3.0}};
+    for (const auto& [phase, duration] : run.phase_durations) {
+      const auto timeout = timeouts.find(phase);
+      if (timeout == timeouts.end()) continue;
+      EXPECT_LT(duration, timeout->second - 0.01) << run.label << ": phase " << phase;
+    }
+    EXPECT_GT(run.frames, 30) << run.label;
+    EXPECT_GT(run.poses_delivered, 20) << run.label;
   }
 }
 
 TEST_F(VisionStrike, PadHitsTheAimedFaceWhereVisionSaidItWas) {
   for (const StrikeRun& run : runs_) {
-    ASSERT_TRUE(run.hit_box) << "seed " << run.seed;
-    EXPECT_EQ(run.robot_other_impacts, 0) << "seed " << run.seed;
+    ASSERT_TRUE(run.hit_box) << run.label;
+    EXPECT_EQ(run.robot_other_impacts, 0) << run.label;
     // On the -x face (the contact lies on it) and within 1 cm of the aim point on the face.
-    EXPECT_NEAR(run.hit_in_box.x(), kAimPoint.x(), 0.004) << "seed " << run.seed;
-    EXPECT_NEAR(run.hit_in_box.y(), kAimPoint.y(), 0.010) << "seed " << run.seed;
-    EXPECT_NEAR(run.hit_in_box.z(), kAimPoint.z(), 0.010) << "seed " << run.seed;
-    EXPECT_GT(run.contact_velocity, 0.1) << "seed " << run.seed << ": not a swift hit";
+    EXPECT_NEAR(run.hit_in_box.x(), kAimPoint.x(), 0.004) << run.label;
+    EXPECT_NEAR(run.hit_in_box.y(), kAimPoint.y(), 0.010) << run.label;
+    EXPECT_NEAR(run.hit_in_box.z(), kAimPoint.z(), 0.010) << run.label;
+    EXPECT_GT(run.contact_velocity, 0.1) << run.label << ": not a swift hit";
     // The wall model of the rows over-predicts the free box's impulse: conservative.
-    EXPECT_GT(run.impulse_predicted, run.impulse) << "seed " << run.seed;
+    EXPECT_GT(run.impulse_predicted, run.impulse) << run.label;
   }
 }
 
 TEST_F(VisionStrike, NoHardwareBoundIsExceeded) {
-  for (const StrikeRun& run : runs_) EXPECT_EQ(run.violations, 0) << "seed " << run.seed;
+  for (const StrikeRun& run : runs_) EXPECT_EQ(run.violations, 0) << run.label;
 }
 
 TEST_F(VisionStrike, TheBoxIsPushedAlongTheStrikeDirection) {
   for (const StrikeRun& run : runs_) {
-    EXPECT_GT(run.box_travel, 0.04) << "seed " << run.seed;
-    EXPECT_LT(run.box_tilt_deg, 2.0) << "seed " << run.seed << ": the box tipped";
+    EXPECT_GT(run.box_travel, 0.04) << run.label;
+    EXPECT_LT(run.box_tilt_deg, 2.0) << run.label << ": the box tipped";
   }
 }
 
@@ -337,16 +404,15 @@ TEST_F(VisionStrike, VisionErrorStaticAndWhilePushed) {
       }
     }
     std::printf(
-        "seed %llu: vision max error static %.2f mm / %.2f deg, moving (%d frames) %.2f mm"
+        "%s: vision max error static %.2f mm / %.2f deg, moving (%d frames) %.2f mm"
         " / %.2f deg\n",
-        static_cast<unsigned long long>(run.seed), static_position, static_angle, moving,
-        moving_position, moving_angle);
+        run.label.c_str(), static_position, static_angle, moving, moving_position, moving_angle);
     // The box stands ~1 m from cam_front (docs/vision.md targets: 3 mm / 1 deg within 1 m).
-    EXPECT_LT(static_position, 3.0) << "seed " << run.seed;
-    EXPECT_LT(static_angle, 1.0) << "seed " << run.seed;
-    EXPECT_GE(moving, 3) << "seed " << run.seed << ": the pushed box was hardly seen moving";
-    EXPECT_LT(moving_position, 5.0) << "seed " << run.seed;
-    EXPECT_LT(moving_angle, 2.0) << "seed " << run.seed;
+    EXPECT_LT(static_position, 3.0) << run.label;
+    EXPECT_LT(static_angle, 1.0) << run.label;
+    EXPECT_GE(moving, 3) << run.label << ": the pushed box was hardly seen moving";
+    EXPECT_LT(moving_position, 5.0) << run.label;
+    EXPECT_LT(moving_angle, 2.0) << run.label;
   }
 }
 
