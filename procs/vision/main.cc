@@ -39,9 +39,13 @@ int main(int argc, char** argv) {
     if (args.duration_s >= 0) config.duration = args.duration_s;
     // A 640x480 RGB frame is ~0.9 MB (15 UDP fragments): with the default socket buffer the
     // kernel dropped 2 of 3 frames while a detection ran (docs/vision.md).
-    jolt::lcmio::Bus bus(jolt::lcmio::withReceiveBuffer(
-                             jolt::lcmio::resolveUrl(config.lcm_url, config.allow_remote), 8 << 20),
-                         config.allow_remote);
+    const std::string url = jolt::lcmio::withReceiveBuffer(
+        jolt::lcmio::resolveUrl(config.lcm_url, config.allow_remote), 8 << 20);
+    if (const std::string warning = jolt::lcmio::receiveBufferWarning(url, 8 << 20);
+        !warning.empty()) {
+      std::fprintf(stderr, "jolt-vision: warning: %s\n", warning.c_str());
+    }
+    jolt::lcmio::Bus bus(url, config.allow_remote);
     jolt::vision_node::VisionNode node(std::move(config), bus);
     g_node = &node;
     std::signal(SIGINT, onSignal);

@@ -3,7 +3,9 @@
 #include <jolt_msgs/robot_state_t.hpp>
 
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
+#include <fstream>
 
 #include "jolt/lcmio/bus.h"
 #include "jolt/lcmio/channels.h"
@@ -97,6 +99,19 @@ TEST(ResolveUrl, ReceiveBufferIsAddedToMulticastUrlsOnly) {
   EXPECT_EQ(withReceiveBuffer("udpm://239.255.76.67:7667?recv_buf_size=1", 4096),
             "udpm://239.255.76.67:7667?recv_buf_size=1");
   EXPECT_EQ(withReceiveBuffer("memq://", 4096), "memq://");
+}
+
+TEST(ResolveUrl, ReceiveBufferWarningNamesTheKernelLimit) {
+  std::ifstream limit_file("/proc/sys/net/core/rmem_max");
+  int64_t limit = 0;
+  ASSERT_TRUE(limit_file >> limit) << "no /proc/sys/net/core/rmem_max here";
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  EXPECT_EQ(receiveBufferWarning(url, static_cast<int>(limit)), "");
+  const std::string warning = receiveBufferWarning(url, static_cast<int>(limit) + 1);
+  EXPECT_NE(warning.find("net.core.rmem_max = " + std::to_string(limit)), std::string::npos)
+      << warning;
+  EXPECT_NE(warning.find("sysctl -w"), std::string::npos) << warning;
+  EXPECT_EQ(receiveBufferWarning("memq://", 1 << 30), "");
 }
 
 TEST(Channels, DefaultsToLogicalNameAndHonoursTheMap) {

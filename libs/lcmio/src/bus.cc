@@ -3,8 +3,10 @@
 #include <sys/select.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 
 namespace jolt::lcmio {
 
@@ -35,6 +37,16 @@ std::string withReceiveBuffer(const std::string& url, int bytes) {
   }
   const char separator = url.find('?') == std::string::npos ? '?' : '&';
   return url + separator + "recv_buf_size=" + std::to_string(bytes);
+}
+
+std::string receiveBufferWarning(const std::string& url, int bytes) {
+  if (url.rfind("udpm://", 0) != 0) return "";
+  std::ifstream limit_file("/proc/sys/net/core/rmem_max");
+  int64_t limit = 0;
+  if (!(limit_file >> limit) || limit >= bytes) return "";
+  return "net.core.rmem_max = " + std::to_string(limit) + " caps the socket buffer below the " +
+         std::to_string(bytes) + " bytes asked for: messages may be dropped under load (as root: " +
+         "sysctl -w net.core.rmem_max=" + std::to_string(bytes) + ")";
 }
 
 Bus::Bus(const std::string& url, bool allow_remote)

@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <iostream>
@@ -108,9 +109,13 @@ int main(int argc, char** argv) {
     for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &action, nullptr);
 
     // The logger hears every channel: give its socket room for bursts while it is descheduled.
-    jolt::lcmio::Bus bus(
-        jolt::lcmio::withReceiveBuffer(jolt::lcmio::resolveUrl(url, allow_remote), 4 << 20),
-        allow_remote);
+    const std::string buffered_url =
+        jolt::lcmio::withReceiveBuffer(jolt::lcmio::resolveUrl(url, allow_remote), 4 << 20);
+    if (const std::string warning = jolt::lcmio::receiveBufferWarning(buffered_url, 4 << 20);
+        !warning.empty()) {
+      std::fprintf(stderr, "jolt-logger: warning: %s\n", warning.c_str());
+    }
+    jolt::lcmio::Bus bus(buffered_url, allow_remote);
     jolt::logger::EventLogWriter writer(output,
                                         static_cast<int64_t>(max_file_mb * 1024.0 * 1024.0));
     jolt::lcmio::Heartbeat heartbeat(bus, name, heartbeat_channel);

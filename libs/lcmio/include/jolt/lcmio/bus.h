@@ -28,6 +28,9 @@ std::string resolveUrl(const std::string& configured = "", bool allow_remote = f
 // socket buffer (~200 KiB) overflows within milliseconds at 1 kHz when the process is
 // descheduled. The kernel caps it at net.core.rmem_max.
 std::string withReceiveBuffer(const std::string& url, int bytes);
+// "" when net.core.rmem_max lets a udpm `url` have a `bytes` receive buffer (or the URL is not
+// udpm, or the limit cannot be read), else a warning naming the limit and the sysctl to raise it.
+std::string receiveBufferWarning(const std::string& url, int bytes);
 
 // Metadata of one received message.
 struct ReceiveInfo {
