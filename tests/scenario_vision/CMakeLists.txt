@@ -1,6 +1,7 @@
 # Vision-guided strike (docs/vision.md "Closed loop"): jolt::sim + OSMesa cam_front + VisionNode +
-# ControllerNode in lock-step on configs/vision_strike.yaml, three random box poses, judged on
-# SIM_TRUTH (hit point, bounds, vision error static and while the box is pushed).
+# ControllerNode in lock-step on configs/vision_strike.yaml: four seeded random box poses and the
+# eight corners of the placement range, judged on SIM_TRUTH (hit point, bounds, push, vision
+# error static and while the box is pushed).
 jolt_add_test(NAME test_scenario_vision
   SOURCES test_scenario_vision.cc
   LIBS jolt_controller_node jolt_sim_node jolt_vision_node mujoco::mujoco

@@ -407,7 +407,7 @@ TEST_F(VisionStrike, VisionErrorStaticAndWhilePushed) {
         "%s: vision max error static %.2f mm / %.2f deg, moving (%d frames) %.2f mm"
         " / %.2f deg\n",
         run.label.c_str(), static_position, static_angle, moving, moving_position, moving_angle);
-    // The box stands ~1 m from cam_front (docs/vision.md targets: 3 mm / 1 deg within 1 m).
+    // The box stands ~0.9 m from cam_front (docs/vision.md targets: 3 mm / 1 deg within 1 m).
     EXPECT_LT(static_position, 3.0) << run.label;
     EXPECT_LT(static_angle, 1.0) << run.label;
     EXPECT_GE(moving, 3) << run.label << ": the pushed box was hardly seen moving";

@@ -429,6 +429,11 @@ TEST(SimObjectPoses, RandomPlacementsAreReproducibleAndInRange) {
   EXPECT_GT(max_dx - min_dx, 0.03);
   EXPECT_GT(max_dy - min_dy, 0.06);
   EXPECT_GT(max_yaw - min_yaw, 15.0);
+  // Golden draw (SplitMix64, draws in the order x, y, z, yaw): a seed names the same placement
+  // on every machine and in every version (docs/vision.md's seeds rely on it).
+  EXPECT_NEAR(a.position[0], 0.6833897849034762, 1e-12);
+  EXPECT_NEAR(a.position[1], -0.15798540465662125, 1e-12);
+  EXPECT_NEAR(yawDeg(a.orientation), 12.487908790842344, 1e-9);
   // seed: random draws a seed and reports it.
   std::vector<std::string> notes;
   randomBox("random", &notes);

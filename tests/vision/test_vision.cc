@@ -171,6 +171,7 @@ TEST(StaticBox, PoseErrorAgainstTruth) {
       {"cam_front", 640, 480, 1.00, 0.00, 0.00, 0, 0, 0},
       {"cam_front", 640, 480, 1.00, 0.15, -0.05, 0, 0, -50},
       {"cam_top", 640, 480, 0.60, 0.10, 0.10, 20, 10, 30},
+      // Offset so that the (visual-only, translucent) obstacle sphere does not cover the tag.
       {"cam_top", 640, 480, 0.90, 0.12, 0.12, 0, 25, -60},
       {"cam_front", 640, 480, 1.25, -0.30, -0.25, 0, 0, 35},
       {"cam_front", 640, 480, 1.50, -0.35, -0.30, 0, 10, -30},
@@ -288,8 +289,8 @@ TEST(MovingBox, FallingBoxAgainstSimTruth) {
   }
   EXPECT_GE(ok, 12) << "poses in 15 frames";
   // No motion blur in the renderer. While the box rests tilted on the table two tags at
-  // 45-60 deg are fused and the error reaches ~4.7 mm (3 of 15 frames above 3 mm).
-  EXPECT_LT(worst_position, 2.0);  // 5 mm while white clipped (docs/vision.md "Accuracy")
+  // 45-60 deg are fused: <= 1.2 mm (4.7 mm while white clipped: docs/vision.md "Accuracy").
+  EXPECT_LT(worst_position, 2.0);
   EXPECT_LT(worst_orientation, 1.0);
   sim.reset();
 }
