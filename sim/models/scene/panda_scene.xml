@@ -49,7 +49,8 @@
            diffuse="0.25 0.25 0.25"/>
     <geom name="floor" type="plane" pos="0 0 -0.75" size="3 3 0.1" material="floor"/>
     <!-- Table: top surface at z = 0, x in [-0.35, 1.05], y in [-0.8, 0.8]. -->
-    <!-- The table top collides as a plane at z = 0 (invisible; the box below is the visual):
+    <!-- The table top collides as a plane at z = 0 (invisible; the box below is the visual;
+         MuJoCo planes are unbounded for collision: nothing falls off the drawn edge):
          MuJoCo 2.2's box-box collider once reported a 0.75 m penetration between the pushed
          box and a table box, which threw the box into the arm. friction 0.5 (box too): MuJoCo
          takes the larger of two geoms' coefficients, so the box slides on the table at 0.5
