@@ -136,8 +136,8 @@ TEST(ControllerNodeQp, AttachedImpactSurfacesFollowTheirObjectAndTyposAreConfigE
     pose.status = jolt_msgs::object_pose_t::STATUS_OK;
     EXPECT_TRUE(node.onObjectPose(pose));
     EXPECT_TRUE(impact->surfaceKnown());
-    EXPECT_TRUE(impact->impactModel().contact().surface_point.isApprox(
-        Eigen::Vector3d(0.64, 0, 0.06)));
+    EXPECT_TRUE(
+        impact->impactModel().contact().surface_point.isApprox(Eigen::Vector3d(0.64, 0, 0.06)));
     EXPECT_TRUE(node.sequencer()->tracksObject("box"));
   }
   YAML::Node yaml = YAML::LoadFile(path);

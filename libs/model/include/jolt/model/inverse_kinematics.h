@@ -13,7 +13,7 @@ namespace jolt::model {
 
 struct InverseKinematicsOptions {
   int max_iterations = 300;
-  double position_tolerance = 1e-4;    // [m]
+  double position_tolerance = 1e-4;     // [m]
   double orientation_tolerance = 1e-3;  // [rad]
   double damping = 1e-2;                // lambda of (J J^T + lambda^2 I), [m] / [rad] scale
   double limit_margin = 0.05;           // [rad] kept from every finite joint limit
