@@ -134,10 +134,9 @@ void ControllerNode::checkAttachedObjects(const config::Node& root) const {
     const std::string object = contacts[i].get<std::string>("object");
     const bool tracked = sequencer_ && sequencer_->tracksObject(object);
     if (tracked || std::find(known.begin(), known.end(), object) != known.end()) continue;
-    contacts[i]["object"].fail(
-        "no phase (relative_to, object_seen), obstacle or vision object "
-        "is named '" +
-        object + "': its surface would never be known");
+    std::string why = "'" + object + "' is named by no phase (relative_to, object_seen),";
+    why += " obstacle or vision object: its surface would never be known";
+    contacts[i]["object"].fail(why);
   }
 }
 

@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "jolt/control/joint_hold.h"
 #include "jolt/control/tasks.h"
+#include "jolt/control/validation.h"
 #include "jolt/model/inverse_kinematics.h"
 
 namespace jolt::control {
@@ -60,6 +60,16 @@ Sequencer::Sequencer(std::vector<Phase> phases, const QpController& controller,
           (setting.velocity && !is_velocity) || (setting.force && !is_force)) {
         throw std::invalid_argument(where + ": the target given for task '" + setting.task +
                                     "' does not fit its kind");
+      }
+      if (setting.ik &&
+          !dynamic_cast<EndEffectorPoseTask*>(mutable_controller.task(setting.ik->pose_task))) {
+        throw std::invalid_argument(where + ": ik of task '" + setting.task +
+                                    "' names no pose task: '" + setting.ik->pose_task + "'");
+      }
+      if (setting.ik && setting.ik->seed.size() != 0 &&
+          setting.ik->seed.size() != controller.model().nv()) {
+        throw std::invalid_argument(where + ": ik seed of task '" + setting.task + "' needs " +
+                                    std::to_string(controller.model().nv()) + " values");
       }
       if (!setting.relative_to.empty() && !is_pose && !is_velocity) {
         throw std::invalid_argument(where + ": relative_to on task '" + setting.task +
