@@ -84,6 +84,10 @@ controller:
   qp:
     period_s: 0.001
     sequencer_limits: {max_linear_speed: 1.0, max_angular_speed: 2.0, min_duration: 0.3}
+    # The joints' friction as identified on the simulated arm (sim/models: damping 0.2 Nm s/rad,
+    # frictionloss 0.1 Nm), compensated feed-forward: without it the wrist lags the joint-space
+    # move (joint 7's acceleration limit is only ~0.16 Nm on the hand's inertia).
+    joint_friction: {viscous: 0.2, coulomb: 0.1, coulomb_velocity: 0.01}
     tasks:
       ee_pose:
         type: ee_pose
@@ -102,8 +106,8 @@ controller:
         frame: panda_contact
         damping: 30
         weight: 0
-      # Stiff enough to track get_ready's joint-space move: at k = 10 the wrist's PD torque
-      # (inertia ~0.01 kg m^2) stayed below the joints' 0.1 Nm dry friction and lagged by 1 rad.
+      # Stiff enough to track get_ready's joint-space move: at k = 10 (and without joint_friction)
+      # the wrist's PD torque stayed below its 0.1 Nm dry friction and lagged by 1 rad.
       posture:
         type: posture
         stiffness: 100
@@ -196,11 +200,10 @@ controller:
         ee_pose: {target: [-0.1746, 0.0, 0.0846, 0.7329629, 0.2329629, 0.5624222, 0.3036032],
                   relative_to: box, weight: 1000, duration_s: 1.0}
         posture: {weight: 10}   # stay on the IK branch of get_ready
-      # 1.2 s typically; up to 3.7 s for a box turned +15 deg: the wrist (joint 7) lags get_ready
-      # by ~0.5 rad, its 20 rad/s^2 acceleration limit is ~0.16 Nm on the hand's inertia and the
-      # simulator's 0.1 Nm dry friction (unmodelled by the controller) eats most of it.
+      # 1.2 s (the 1 s trajectory + settle) in every tested placement with joint_friction; up to
+      # 3.7 s without it, for a box turned +15 deg (the wrist lagged get_ready).
       until: {ee_position_error_below: 0.002, ee_orientation_error_below_deg: 1, settle_s: 0.2,
-              timeout_s: 6}
+              timeout_s: 4}
       on_timeout: fail
     - name: strike
       tasks:

@@ -1,6 +1,7 @@
 // The QP controller on the Panda model, closed-loop against the model's own forward dynamics
 // (no simulator): interfaces, stacking, limits, naming of blocking rows, fallback, sequencer.
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <limits>
@@ -48,6 +49,41 @@ TEST(QpController, TorqueIsTheInverseDynamicsOfTheSolution) {
   EXPECT_TRUE(result.tau.isApprox(expected, 1e-9)) << result.tau.transpose();
   EXPECT_EQ(controller->numRows(), 7 /*torque*/ + 7 /*torque rate*/ + 10 * 3 -
                                        1 /*collision pairs*/ + 20 /*self-collision pairs*/);
+}
+
+// Joint friction (qp.joint_friction) enters the bias: the torque is the inverse dynamics of the
+// solution plus viscous .* qd + coulomb .* tanh(qd / v_c); bad coefficients are named.
+TEST(QpController, JointFrictionIsCompensatedFeedForward) {
+  YAML::Node qp = YAML::Clone(controllerSection()["qp"].yaml());
+  qp["joint_friction"] = YAML::Load("{viscous: 0.2, coulomb: [0.1, 0.1, 0.1, 0.1, 0.3, 0.3, 0.3]}");
+  YAML::Emitter out;
+  out << qp;
+  const config::Node section = config::loadString(out.c_str(), "friction.yaml");
+  auto controller = buildQpController(panda(), section, holdGains());
+  Plant plant;
+  plant.qd << 0.3, -0.2, 0.0, 0.1, 0.5, -0.005, 0.05;
+  const ControlResult& result = controller->compute(0.0, plant.q, plant.qd, Eigen::VectorXd());
+  ASSERT_EQ(result.status, qp::Status::kOptimal) << result.message;
+  model::Data data(panda());
+  Eigen::VectorXd expected = model::inverseDynamics(panda(), data, plant.q, plant.qd, result.qdd);
+  Eigen::VectorXd coulomb(7);
+  coulomb << 0.1, 0.1, 0.1, 0.1, 0.3, 0.3, 0.3;
+  expected.array() += 0.2 * plant.qd.array() + coulomb.array() * (plant.qd.array() / 0.01).tanh();
+  EXPECT_TRUE(result.tau.isApprox(expected, 1e-9)) << result.tau.transpose() << "\n"
+                                                   << expected.transpose();
+  // Without friction the same state gives the plain inverse dynamics.
+  auto plain = makeController();
+  const ControlResult& plain_result = plain->compute(0.0, plant.q, plant.qd, Eigen::VectorXd());
+  EXPECT_TRUE(plain_result.tau.isApprox(
+      model::inverseDynamics(panda(), data, plant.q, plant.qd, plain_result.qdd), 1e-9));
+  QpControllerOptions options;
+  options.friction.coulomb = Eigen::VectorXd::Constant(7, -0.1);
+  EXPECT_THROW(QpController(panda(), options), std::invalid_argument);
+  options.friction.coulomb = Eigen::VectorXd::Constant(3, 0.1);
+  EXPECT_THROW(QpController(panda(), options), std::invalid_argument);
+  options.friction.coulomb.resize(0);
+  options.friction.coulomb_velocity = 0.0;
+  EXPECT_THROW(QpController(panda(), options), std::invalid_argument);
 }
 
 TEST(QpController, ReachesAPoseInClosedLoop) {

@@ -353,7 +353,7 @@ TEST_F(VisionStrike, SequenceCompletesAndTheImpactIsDetected) {
     // Every phase ended on its own criteria, not on its timeout (on_timeout: next would hide a
     // retreat that never gets there): the timeouts of configs/vision_strike.yaml.
     const std::map<std::string, double> timeouts = {
-        {"look", 5.0}, {"aim", 6.0}, {"strike", 2.0}, {"retreat", 3.0}};
+        {"look", 5.0}, {"aim", 4.0}, {"strike", 2.0}, {"retreat", 3.0}};
     for (const auto& [phase, duration] : run.phase_durations) {
       const auto timeout = timeouts.find(phase);
       if (timeout == timeouts.end()) continue;

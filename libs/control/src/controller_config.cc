@@ -380,13 +380,20 @@ std::vector<ImpactConstraintSettings> impactConstraintsFromConfig(const model::M
 std::unique_ptr<QpController> buildQpController(const model::Model& model, const config::Node& qp,
                                                 const JointHoldGains& fallback_gains) {
   qp.checkKeys({"period_s", "force_regularisation", "warm_start", "tasks", "constraints",
-                "sequencer_limits", "max_iterations"});
+                "sequencer_limits", "max_iterations", "joint_friction"});
   QpControllerOptions options;
   options.dt = qp.getInRange("period_s", 1e-5, 1.0, 0.001);
   options.force_regularisation = qp.getInRange("force_regularisation", 1e-12, 1.0, 1e-6);
   options.warm_start = qp.get<bool>("warm_start", true);
   options.solver.max_iterations = static_cast<int>(qp.getInRange("max_iterations", 0, 1e6, 0));
   options.fallback_gains = fallback_gains;
+  const config::Node friction = qp["joint_friction"];
+  if (friction.isDefined()) {
+    friction.checkKeys({"viscous", "coulomb", "coulomb_velocity"});
+    options.friction.viscous = scalarOrVector(friction, "viscous", model.nv(), 0.0);
+    options.friction.coulomb = scalarOrVector(friction, "coulomb", model.nv(), 0.0);
+    options.friction.coulomb_velocity = friction.getInRange("coulomb_velocity", 1e-6, 10.0, 0.01);
+  }
   auto controller = std::make_unique<QpController>(model, options);
   const config::Node tasks = qp["tasks"];
   if (!tasks.isDefined()) qp.fail("missing required key 'tasks'");

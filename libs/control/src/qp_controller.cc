@@ -30,6 +30,22 @@ QpController::QpController(const model::Model& model, QpControllerOptions option
   if (!(options_.force_regularisation > 0.0) || !(options_.acceleration_regularisation >= 0.0)) {
     throw std::invalid_argument("controller regularisations must be > 0");
   }
+  const int nv = model.nv();
+  JointFriction& friction = options_.friction;
+  for (Eigen::VectorXd* coefficients : {&friction.viscous, &friction.coulomb}) {
+    const char* what =
+        coefficients == &friction.viscous ? "joint friction viscous" : "joint friction coulomb";
+    if (coefficients->size() == 0) coefficients->setZero(nv);
+    requireFiniteVector(*coefficients, nv, what);
+    if ((coefficients->array() < 0.0).any()) {
+      throw std::invalid_argument(std::string(what) + " coefficients must be >= 0");
+    }
+  }
+  if (!(friction.coulomb_velocity > 0.0) || !std::isfinite(friction.coulomb_velocity)) {
+    throw std::invalid_argument("joint friction coulomb_velocity must be > 0, got " +
+                                std::to_string(friction.coulomb_velocity));
+  }
+  has_friction_ = !friction.viscous.isZero(0.0) || !friction.coulomb.isZero(0.0);
   context_.model = &model_;
   context_.data = &data_;
   context_.dt = options_.dt;
@@ -300,6 +316,12 @@ const ControlResult& QpController::compute(double time, const Eigen::Ref<const E
   result_.fallback_active = false;
 
   model::update(model_, data_, q, qd);
+  if (has_friction_) {
+    const JointFriction& friction = options_.friction;
+    data_.bias.array() +=
+        friction.viscous.array() * qd.array() +
+        friction.coulomb.array() * (qd.array() / friction.coulomb_velocity).tanh();
+  }
   updateContacts();
   stackTasks();
   buildConstraints(/*skip_relaxable=*/false);

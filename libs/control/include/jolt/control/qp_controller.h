@@ -28,6 +28,16 @@
 
 namespace jolt::control {
 
+// Joint friction the rigid-body model leaves out, per joint (empty: none): added to the bias h,
+// so every torque the QP computes or bounds includes it (feed-forward compensation, as for a
+// real arm's identified friction):
+//   tau_friction = viscous .* qd + coulomb .* tanh(qd / coulomb_velocity)
+struct JointFriction {
+  Eigen::VectorXd viscous;         // [Nm s/rad], >= 0
+  Eigen::VectorXd coulomb;         // [Nm], >= 0
+  double coulomb_velocity = 0.01;  // [rad/s] smoothing of sign(qd), > 0
+};
+
 struct QpControllerOptions {
   double dt = 0.001;                          // control period [s] (one-step horizon of the limits)
   double force_regularisation = 1e-6;         // eps_f: keeps H positive definite in lambda
@@ -35,6 +45,7 @@ struct QpControllerOptions {
   JointHoldGains fallback_gains;              // the fallback hold (size nv)
   qp::Options solver;
   bool warm_start = true;
+  JointFriction friction;
 };
 
 struct ControlResult {
@@ -111,6 +122,7 @@ class QpController {
 
   const model::Model& model_;
   QpControllerOptions options_;
+  bool has_friction_ = false;
   model::Data data_;
   ControlContext context_;
   JointHold hold_;
