@@ -14,5 +14,5 @@ add_library(jolt_lcmio src/auth.cc src/bus.cc src/heartbeat.cc src/channels.cc s
             src/realtime.cc)
 add_library(jolt::lcmio ALIAS jolt_lcmio)
 target_include_directories(jolt_lcmio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(jolt_lcmio PUBLIC jolt::lcmio_decode jolt::lcmtypes jolt::config
+target_link_libraries(jolt_lcmio PUBLIC jolt::lcmio_decode jolt::lcmtypes jolt::config jolt::cli
                                  PRIVATE PkgConfig::SODIUM)

@@ -10,4 +10,4 @@ target_include_directories(jolt_logtool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_link_libraries(jolt_logtool PUBLIC jolt::lcmio jolt::config jolt::lcmtypes)
 
 add_executable(jolt-log src/main.cc)
-target_link_libraries(jolt-log PRIVATE jolt::logtool)
+target_link_libraries(jolt-log PRIVATE jolt::logtool jolt::cli)

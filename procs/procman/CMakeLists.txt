@@ -9,5 +9,5 @@ target_include_directories(jolt_procman PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_link_libraries(jolt_procman PUBLIC jolt::lcmio jolt::config jolt::lcmtypes)
 
 add_executable(jolt-procman src/main.cc)
-target_link_libraries(jolt-procman PRIVATE jolt::procman)
+target_link_libraries(jolt-procman PRIVATE jolt::procman jolt::cli)
 target_compile_definitions(jolt-procman PRIVATE JOLT_PROCMAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

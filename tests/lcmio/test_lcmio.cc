@@ -213,8 +213,9 @@ TEST(ProcessArgs, ParsesTheSharedCommandLine) {
   EXPECT_DOUBLE_EQ(args.duration_s, 2.5);
   const char* help[] = {"jolt-sim", "--help"};
   EXPECT_TRUE(parseProcessArgs(2, help, {}).help);
-  EXPECT_EQ(processUsage("jolt-vision", {false, true}),
-            "usage: jolt-vision --config FILE [--duration S]\n");
+  const std::string usage = processUsage("jolt-vision", {false, true});
+  EXPECT_EQ(usage.substr(0, usage.find('\n')), "usage: jolt-vision --config FILE [--duration S]");
+  EXPECT_NE(usage.find("stop after S seconds of sim time (>= 0)"), std::string::npos) << usage;
 }
 
 TEST(ProcessArgs, RejectsWhatTheProcessDoesNotTake) {
@@ -226,14 +227,15 @@ TEST(ProcessArgs, RejectsWhatTheProcessDoesNotTake) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(error({"p", "--config", "a.yaml", "--fast"}, {false, true}),
-            "unknown or incomplete argument '--fast'");
+  EXPECT_EQ(error({"p", "--config", "a.yaml", "--fast"}, {false, true}), "unknown option '--fast'");
   EXPECT_EQ(error({"p", "--config", "a.yaml", "--duration", "-1"}, {true, true}),
-            "--duration: expected seconds >= 0, got '-1'");
+            "--duration: expected a number >= 0, got '-1'");
   EXPECT_EQ(error({"p", "--config", "a.yaml", "--duration", "2"}, {true, false}),
-            "unknown or incomplete argument '--duration'");
+            "unknown option '--duration'");
   EXPECT_EQ(error({"p", "--lockstep"}, {}), "--config is required");
-  EXPECT_EQ(error({"p", "--config"}, {}), "unknown or incomplete argument '--config'");
+  EXPECT_EQ(error({"p", "--config"}, {}), "--config needs a value (FILE)");
+  EXPECT_EQ(error({"p", "--config", "a.yaml", "--fast", "--lockstep"}, {}),
+            "give only one of --lockstep and --fast");
 }
 
 }  // namespace

@@ -1,58 +1,52 @@
 #include "jolt/lcmio/process_args.h"
 
-#include <cstdio>
-#include <cstdlib>
+#include "jolt/cli/arg_parser.h"
 
 namespace jolt::lcmio {
+namespace {
+
+static_assert(kExitConfigError == cli::kExitUsageError, "one exit code for usage and config");
+
+// The one declaration of the shared command line (parsing and usage both come from it).
+cli::ArgParser makeParser(const std::string& program, const ProcessArgsSpec& spec,
+                          ProcessArgs* args) {
+  cli::ArgParser parser(program);
+  parser.option("--config", &args->config_path, "FILE", "scenario config (YAML)").required();
+  if (spec.modes) {
+    parser.flagSetting("--lockstep", &args->mode, "lockstep", "lock-step with jolt-sim");
+    parser.flagSetting("--realtime", &args->mode, "realtime", "real time (wall clock)");
+    parser.flagSetting("--fast", &args->mode, "fast", "as fast as possible");
+    parser.exclusive({"--lockstep", "--realtime", "--fast"});
+  }
+  if (spec.duration) {
+    parser.option("--duration", &args->duration_s, "S", "stop after S seconds of sim time",
+                  cli::AtLeast(0.0));
+  }
+  return parser;
+}
+
+}  // namespace
 
 ProcessArgs parseProcessArgs(int argc, const char* const* argv, const ProcessArgsSpec& spec) {
   ProcessArgs args;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    const bool has_value = i + 1 < argc;
-    if (arg == "--config" && has_value) {
-      args.config_path = argv[++i];
-    } else if (spec.modes && (arg == "--lockstep" || arg == "--realtime" || arg == "--fast")) {
-      args.mode = arg.substr(2);
-    } else if (spec.duration && arg == "--duration" && has_value) {
-      const std::string value = argv[++i];
-      char* end = nullptr;
-      args.duration_s = std::strtod(value.c_str(), &end);
-      if (value.empty() || *end != '\0' || !(args.duration_s >= 0)) {
-        throw std::invalid_argument("--duration: expected seconds >= 0, got '" + value + "'");
-      }
-    } else if (arg == "--help" || arg == "-h") {
-      args.help = true;
-      return args;
-    } else {
-      throw std::invalid_argument("unknown or incomplete argument '" + arg + "'");
-    }
-  }
-  if (args.config_path.empty()) throw std::invalid_argument("--config is required");
+  cli::ArgParser parser = makeParser("", spec, &args);
+  parser.parse(argc, argv);
+  args.help = parser.helpRequested();
   return args;
 }
 
 std::string processUsage(const std::string& program, const ProcessArgsSpec& spec) {
-  std::string usage = "usage: " + program + " --config FILE";
-  if (spec.modes) usage += " [--lockstep|--realtime|--fast]";
-  if (spec.duration) usage += " [--duration S]";
-  return usage + "\n";
+  ProcessArgs args;
+  return makeParser(program, spec, &args).usage();
 }
 
 int parseProcessArgsOrExitCode(int argc, const char* const* argv, const std::string& program,
                                const ProcessArgsSpec& spec, ProcessArgs* args) {
-  try {
-    *args = parseProcessArgs(argc, argv, spec);
-  } catch (const std::invalid_argument& error) {
-    std::fprintf(stderr, "%s: %s\n%s", program.c_str(), error.what(),
-                 processUsage(program, spec).c_str());
-    return kExitConfigError;
-  }
-  if (args->help) {
-    std::fprintf(stderr, "%s", processUsage(program, spec).c_str());
-    return 0;
-  }
-  return -1;
+  *args = ProcessArgs{};
+  cli::ArgParser parser = makeParser(program, spec, args);
+  const int exit_code = parser.parseOrExitCode(argc, argv);
+  args->help = parser.helpRequested();
+  return exit_code;
 }
 
 }  // namespace jolt::lcmio

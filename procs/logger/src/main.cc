@@ -2,7 +2,9 @@
 // event log files that lcm-logplayer replays, rotating by size, with a heartbeat.
 //   jolt-logger [--config FILE] [--output BASE] [--max-file-mb N] [--channels REGEX]
 //               [--name NAME] [--lcm-url URL]
+#include <jolt/cli/arg_parser.h>
 #include <jolt/config/config.h>
+#include <jolt/config/yaml_archive.h>
 #include <jolt/lcmio/bus.h>
 #include <jolt/lcmio/channels.h>
 #include <jolt/lcmio/heartbeat.h>
@@ -24,20 +26,35 @@
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: jolt-logger [--config FILE] [--output BASE] [--max-file-mb N] [--channels REGEX]\n"
-    "                   [--name NAME] [--lcm-url URL]\n"
-    "  Writes BASE.00, BASE.01, ... (default BASE: lcmlog-<timestamp>); when BASE.NN files\n"
-    "  exist (a restart), continues after the highest. The config's `logger:` section may\n"
-    "  set output, max_file_mb, channels; flags override it. Exit 78 on a config or usage\n"
-    "  error.\n";
+// Rotation size when neither the config nor the command line gives one [MiB]; the largest
+// accepted (a file past 1 TB is a typo, not a log).
+constexpr double kDefaultMaxFileMb = 256;
+constexpr double kLargestMaxFileMb = 1e6;
+// Receive buffer of the logger's socket: it hears every channel, so it needs room for bursts
+// while it is descheduled.
+constexpr int kReceiveBufferBytes = 4 << 20;
+
+// The `logger:` section of a scenario (defaults written once, here).
+struct LoggerConfig {
+  std::string output;  // log file base; "": lcmlog-<local timestamp>
+  double max_file_mb = kDefaultMaxFileMb;
+  std::string channels = ".*";  // LCM channel regex
+
+  void Serialize(jolt::config::Archive* a) {
+    a->Visit("output", &output);
+    a->Visit("max_file_mb", &max_file_mb, jolt::config::Range(0.0, kLargestMaxFileMb));
+    a->Visit("channels", &channels, jolt::config::NonEmpty());
+  }
+};
 
 std::atomic<bool> g_stop{false};
 void onStop(int) { g_stop = true; }
 
-[[noreturn]] void usageError(const std::string& message) {
-  std::cerr << "jolt-logger: " << message << "\n" << kUsage;
-  std::exit(jolt::lcmio::kExitConfigError);
+std::string timestampedBase() {
+  char stamp[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(stamp, sizeof(stamp), "%Y-%m-%d-%H%M%S", std::localtime(&now));
+  return std::string("lcmlog-") + stamp;
 }
 
 }  // namespace
@@ -49,61 +66,35 @@ int main(int argc, char** argv) {
   std::string channels;
   std::string url;
   std::string name;
-  double max_file_mb = -1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usageError(arg + " needs a value");
-      return argv[++i];
-    };
-    if (arg == "--config") {
-      config_file = value();
-    } else if (arg == "--output") {
-      output = value();
-    } else if (arg == "--channels") {
-      channels = value();
-    } else if (arg == "--lcm-url") {
-      url = value();
-    } else if (arg == "--name") {
-      name = value();
-    } else if (arg == "--max-file-mb") {
-      const std::string text = value();
-      char* end = nullptr;
-      max_file_mb = std::strtod(text.c_str(), &end);
-      if (end == text.c_str() || *end || max_file_mb < 0) {
-        usageError("--max-file-mb: expected a number >= 0, got '" + text + "'");
-      }
-    } else if (arg == "-h" || arg == "--help") {
-      std::cout << kUsage;
-      return 0;
-    } else {
-      usageError("unknown option '" + arg + "'");
-    }
-  }
+  double max_file_mb = kDefaultMaxFileMb;
+  jolt::cli::ArgParser parser("jolt-logger",
+                              "records LCM channels into standard LCM event log files");
+  parser.option("--config", &config_file, "FILE", "scenario whose `logger:` section to read");
+  parser.option("--output", &output, "BASE", "log file base (BASE.00, BASE.01, ...)");
+  parser.option("--max-file-mb", &max_file_mb, "N", "start the next file after N MiB",
+                jolt::cli::Between(0, kLargestMaxFileMb));
+  parser.option("--channels", &channels, "REGEX", "channels to record");
+  parser.option("--name", &name, "NAME", "heartbeat name (default: $JOLT_PROCESS_NAME or logger)");
+  parser.option("--lcm-url", &url, "URL", "LCM URL (default: the config's, else LCM's)");
+  parser.epilog(
+      "  When BASE.NN files exist (a restart), continues after the highest. Flags override the\n"
+      "  config's `logger:` section. Exit 78 on a config or usage error.");
+  if (const int exit_code = parser.parseOrExitCode(argc, argv); exit_code >= 0) return exit_code;
   try {
     bool allow_remote = false;
     std::string heartbeat_channel = "HEARTBEAT";
+    LoggerConfig config;
     if (!config_file.empty()) {
       const jolt::config::Node root = jolt::config::loadFile(config_file);
-      const jolt::config::Node section = root["logger"];
-      if (section.isDefined()) {
-        section.checkKeys({"output", "max_file_mb", "channels"});
-        if (output.empty()) output = section.get<std::string>("output", "");
-        if (max_file_mb < 0) max_file_mb = section.getInRange("max_file_mb", 0, 1e6, 256);
-        if (channels.empty()) channels = section.get<std::string>("channels", "");
-      }
-      if (url.empty()) url = root["lcm"].isDefined() ? root["lcm"].get<std::string>("url", "") : "";
+      config = jolt::config::load<LoggerConfig>(root["logger"]);
+      if (url.empty() && root["lcm"].isDefined()) url = root["lcm"].get<std::string>("url", "");
       allow_remote = jolt::lcmio::allowRemoteFromConfig(root);
       heartbeat_channel = jolt::lcmio::channel(root, "HEARTBEAT");
     }
-    if (output.empty()) {
-      char stamp[32];
-      const std::time_t now = std::time(nullptr);
-      std::strftime(stamp, sizeof(stamp), "%Y-%m-%d-%H%M%S", std::localtime(&now));
-      output = std::string("lcmlog-") + stamp;
-    }
-    if (max_file_mb < 0) max_file_mb = 256;
-    if (channels.empty()) channels = ".*";
+    if (!parser.given("--output")) output = config.output;
+    if (!parser.given("--max-file-mb")) max_file_mb = config.max_file_mb;
+    if (!parser.given("--channels")) channels = config.channels;
+    if (output.empty()) output = timestampedBase();
     if (name.empty()) {
       const char* env = std::getenv("JOLT_PROCESS_NAME");
       name = env ? env : "logger";
@@ -121,8 +112,10 @@ int main(int argc, char** argv) {
     } catch (const std::invalid_argument& error) {
       throw jolt::config::ConfigError(error.what());
     }
-    const std::string buffered_url = jolt::lcmio::withReceiveBuffer(resolved_url, 4 << 20);
-    if (const std::string warning = jolt::lcmio::receiveBufferWarning(buffered_url, 4 << 20);
+    const std::string buffered_url =
+        jolt::lcmio::withReceiveBuffer(resolved_url, kReceiveBufferBytes);
+    if (const std::string warning =
+            jolt::lcmio::receiveBufferWarning(buffered_url, kReceiveBufferBytes);
         !warning.empty()) {
       std::fprintf(stderr, "jolt-logger: warning: %s\n", warning.c_str());
     }

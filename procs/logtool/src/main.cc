@@ -1,4 +1,5 @@
 // jolt-log: list, export, plot, report and replay LCM logs of jolt runs. See docs/procman.md.
+#include <jolt/cli/arg_parser.h>
 #include <jolt/config/config.h>
 #include <jolt/lcmio/bus.h>
 #include <jolt/lcmio/process_args.h>
@@ -17,7 +18,7 @@
 
 namespace {
 
-constexpr const char* kUsage = R"(usage: jolt-log COMMAND LOG [options]
+constexpr const char* kUsage = R"(commands:
   LOG is a log file, a rotation base (BASE for BASE.00, BASE.01, ...) or a run folder.
   list   LOG                              channels, types, counts, rates
   export LOG CHANNEL OUT.csv              flattened numeric fields, one row per message
@@ -36,9 +37,16 @@ constexpr const char* kUsage = R"(usage: jolt-log COMMAND LOG [options]
 )";
 
 [[noreturn]] void usageError(const std::string& message) {
-  std::cerr << "jolt-log: " << message << "\n" << kUsage;
+  std::cerr << "jolt-log: " << message << "\n(see jolt-log --help)\n";
   std::exit(jolt::lcmio::kExitConfigError);
 }
+
+// The replay's wait for each answer of a controller on LCM [ms] (the largest accepted: an hour),
+// and the largest |difference| of a replayed command from the logged one that still matches
+// (lock-step runs are bit-identical; this absorbs printing/parsing of configs only).
+constexpr int kDefaultReplayTimeoutMs = 1000;
+constexpr int kLargestReplayTimeoutMs = 3'600'000;
+constexpr double kDefaultReplayTolerance = 1e-9;
 
 struct Args {
   std::string command;
@@ -52,60 +60,38 @@ struct Args {
   std::string controller;
   bool lcm = false;
   std::string lcm_url;
-  double tolerance = 1e-9;
-  int timeout_ms = 1000;
+  double tolerance = kDefaultReplayTolerance;
+  int timeout_ms = kDefaultReplayTimeoutMs;
   std::string state_channel = "ROBOT_STATE";
   std::string command_channel = "ROBOT_COMMAND";
 };
 
+// Exits with the usage on --help (0) or a usage error (78).
 Args parseArgs(int argc, char** argv) {
   Args args;
-  std::vector<std::string> words(argv + 1, argv + argc);
-  for (size_t i = 0; i < words.size(); ++i) {
-    const std::string& word = words[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= words.size()) usageError(word + " needs a value");
-      return words[++i];
-    };
-    if (word == "-h" || word == "--help") {
-      std::cout << kUsage;
-      std::exit(0);
-    } else if (word == "--config") {
-      args.config = value();
-    } else if (word == "--out") {
-      args.out_dir = value();
-    } else if (word == "--qd-max") {
-      args.qd_max = value();
-    } else if (word == "--tau-max") {
-      args.tau_max = value();
-    } else if (word == "--section") {
-      args.sections.push_back(value());
-    } else if (word == "--controller") {
-      args.controller = value();
-    } else if (word == "--lcm") {
-      args.lcm = true;
-    } else if (word == "--lcm-url") {
-      args.lcm_url = value();
-    } else if (word == "--tolerance") {
-      args.tolerance = std::atof(value().c_str());
-    } else if (word == "--timeout-ms") {
-      args.timeout_ms = std::atoi(value().c_str());
-    } else if (word == "--state-channel") {
-      args.state_channel = value();
-    } else if (word == "--command-channel") {
-      args.command_channel = value();
-    } else if (word.rfind("--", 0) == 0) {
-      usageError("unknown option '" + word + "'");
-    } else if (args.command.empty()) {
-      args.command = word;
-    } else if (args.log.empty()) {
-      args.log = word;
-    } else {
-      args.positional.push_back(word);
-    }
+  jolt::cli::ArgParser parser("jolt-log", "list, export, plot, report and replay jolt run logs");
+  parser.positional("COMMAND", &args.command, "list, export, plot, report, replay");
+  parser.positional("LOG", &args.log, "a log file, a rotation base or a run folder");
+  parser.rest("ARG", &args.positional, "the command's own arguments (export: CHANNEL OUT.csv)");
+  parser.option("--config", &args.config, "FILE", "the scenario (bounds, limits)");
+  parser.option("--out", &args.out_dir, "DIR", "plot: output folder");
+  parser.option("--qd-max", &args.qd_max, "A,B,...", "joint velocity bounds [rad/s]");
+  parser.option("--tau-max", &args.tau_max, "A,B,...", "joint torque bounds [Nm]");
+  parser.repeated("--section", &args.sections, "NAME", "report: an extra section");
+  parser.option("--controller", &args.controller, "NAME", "replay: an in-process controller");
+  parser.flag("--lcm", &args.lcm, "replay: through a controller on LCM");
+  parser.option("--lcm-url", &args.lcm_url, "URL", "LCM URL");
+  parser.option("--tolerance", &args.tolerance, "T", "replay: largest |difference|",
+                jolt::cli::AtLeast(0.0));
+  parser.option("--timeout-ms", &args.timeout_ms, "MS", "replay: wait per answer",
+                jolt::cli::Between(1, kLargestReplayTimeoutMs));
+  parser.option("--state-channel", &args.state_channel, "C", "replay: states channel");
+  parser.option("--command-channel", &args.command_channel, "C", "replay: commands channel");
+  parser.exclusive({"--lcm", "--controller"});
+  parser.epilog(kUsage);
+  if (const int exit_code = parser.parseOrExitCode(argc, argv); exit_code >= 0) {
+    std::exit(exit_code);
   }
-  if (args.command.empty()) usageError("missing COMMAND");
-  if (args.log.empty()) usageError(args.command + ": missing LOG");
   return args;
 }
 

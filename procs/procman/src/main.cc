@@ -1,5 +1,6 @@
 // jolt-procman: runs a scenario's process group (sheriff + deputy of this host), or, with a
 // subcommand, talks to running managers over LCM. See docs/procman.md.
+#include <jolt/cli/arg_parser.h>
 #include <jolt/config/config.h>
 #include <jolt/lcmio/auth.h>
 #include <jolt/lcmio/bus.h>
@@ -26,7 +27,7 @@
 
 namespace {
 
-constexpr const char* kUsage = R"(usage:
+constexpr const char* kCommands = R"(commands:
   jolt-procman [run] --config FILE [--host NAME] [--run-dir DIR] [--echo]
                [--duration S] [--until-run-end] [--lcm-url URL] [--allow-remote]
       Runs the processes of FILE whose host is NAME (default: localhost). Output files go to
@@ -70,7 +71,7 @@ struct Options {
 };
 
 [[noreturn]] void usageError(const std::string& message) {
-  std::cerr << "jolt-procman: " << message << "\n" << kUsage;
+  std::cerr << "jolt-procman: " << message << "\n(see jolt-procman --help)\n";
   std::exit(jolt::lcmio::kExitConfigError);
 }
 
@@ -79,63 +80,42 @@ struct Options {
 // frames filled the default ~200 KiB buffer must not count as silence.
 constexpr int kReceiveBufferBytes = 4 << 20;
 
-double parsePositive(const std::string& flag, const std::string& text) {
-  char* end = nullptr;
-  const double value = std::strtod(text.c_str(), &end);
-  if (end == text.c_str() || *end != '\0' || !(value > 0)) {
-    usageError(flag + ": expected a number > 0, got '" + text + "'");
-  }
-  return value;
-}
-
+// Exits with the usage on --help (0) or a usage error (78).
 Options parseArgs(int argc, char** argv) {
   Options options;
-  std::vector<std::string> args(argv + 1, argv + argc);
-  size_t i = 0;
-  if (i < args.size() && args[i].rfind("--", 0) != 0) {
-    options.command = args[i++];
-    if (options.command == "start" || options.command == "stop" || options.command == "restart") {
-      if (i >= args.size()) usageError(options.command + ": missing process name");
-      options.target = args[i++];
-    } else if (options.command != "run" && options.command != "status" &&
-               options.command != "stop-all") {
-      usageError("unknown command '" + options.command + "'");
-    }
+  std::string command;
+  jolt::cli::ArgParser parser("jolt-procman",
+                              "runs a scenario's process group, or orders running managers");
+  parser.positional("COMMAND", &command, "run (default), status, start, stop, restart, stop-all",
+                    false);
+  parser.positional("PROCESS", &options.target, "the process of start, stop, restart", false);
+  parser.option("--config", &options.config, "FILE", "the scenario (its `procman:` group)");
+  parser.option("--host", &options.host, "NAME", "this host's name in the group");
+  parser.option("--run-dir", &options.run_dir, "DIR", "the run folder");
+  parser.option("--key-file", &options.key_file, "FILE", "key that signs orders");
+  parser.option("--lcm-url", &options.lcm_url, "URL", "LCM URL");
+  parser.flag("--allow-remote", &options.allow_remote, "allow a URL with ttl > 0");
+  parser.flag("--echo", &options.echo, "echo the processes' output");
+  parser.flag("--until-run-end", &options.until_run_end, "exit when the run ends");
+  parser.option("--duration", &options.duration_s, "S", "stop after S seconds",
+                jolt::cli::Positive());
+  parser.option("--wait", &options.wait_s, "S", "status: listen this long", jolt::cli::Positive());
+  parser.option("--timeout", &options.timeout_s, "S", "orders: wait this long for the answer",
+                jolt::cli::Positive());
+  parser.exclusive({"--run-dir", "--key-file"});
+  parser.epilog(kCommands);
+  if (const int exit_code = parser.parseOrExitCode(argc, argv); exit_code >= 0) {
+    std::exit(exit_code);
   }
-  for (; i < args.size(); ++i) {
-    const std::string& arg = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) usageError(arg + " needs a value");
-      return args[++i];
-    };
-    if (arg == "--config") {
-      options.config = value();
-    } else if (arg == "--host") {
-      options.host = value();
-    } else if (arg == "--run-dir") {
-      options.run_dir = value();
-    } else if (arg == "--key-file") {
-      options.key_file = value();
-    } else if (arg == "--lcm-url") {
-      options.lcm_url = value();
-    } else if (arg == "--allow-remote") {
-      options.allow_remote = true;
-    } else if (arg == "--echo") {
-      options.echo = true;
-    } else if (arg == "--until-run-end") {
-      options.until_run_end = true;
-    } else if (arg == "--duration") {
-      options.duration_s = parsePositive(arg, value());
-    } else if (arg == "--wait") {
-      options.wait_s = parsePositive(arg, value());
-    } else if (arg == "--timeout") {
-      options.timeout_s = parsePositive(arg, value());
-    } else if (arg == "-h" || arg == "--help") {
-      std::cout << kUsage;
-      std::exit(0);
-    } else {
-      usageError("unknown option '" + arg + "'");
-    }
+  if (!command.empty()) options.command = command;
+  const std::string& name = options.command;
+  const bool names_process = name == "start" || name == "stop" || name == "restart";
+  if (names_process && options.target.empty()) usageError(name + ": missing process name");
+  if (!names_process && name != "run" && name != "status" && name != "stop-all") {
+    usageError("unknown command '" + name + "'");
+  }
+  if (!names_process && !options.target.empty()) {
+    usageError(name + ": unexpected argument '" + options.target + "'");
   }
   return options;
 }

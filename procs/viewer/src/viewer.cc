@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "jolt/cli/arg_parser.h"
 #include "jolt/lcmio/channels.h"
 #include "jolt/logtool/log_files.h"
 #include "jolt/viewer/offscreen.h"
@@ -20,87 +21,50 @@ constexpr double kSkipSeconds = 0.1;
 // Messages queued per live channel between two frames (~1 s of a 1 kHz stream).
 constexpr int kLiveQueueCapacity = 1000;
 
-double number(const std::string& option, const std::string& text) {
-  try {
-    size_t used = 0;
-    const double value = std::stod(text, &used);
-    if (used == text.size() && std::isfinite(value)) return value;
-  } catch (const std::exception&) {
-  }
-  throw std::invalid_argument(option + ": expected a number, got '" + text + "'");
-}
+// The one declaration of the viewer's command line (parsing and usage come from it).
+struct ViewerCommandLine {
+  ViewerArgs args;
+  bool free_camera = false;
+  int frames = -1;
+  cli::ArgParser parser{"jolt-viewer",
+                        "a live group on LCM (--config) or a logged run (--log), in 3D"};
 
-int integer(const std::string& option, const std::string& text, int lo, int hi) {
-  const double value = number(option, text);
-  if (value != std::floor(value) || value < lo || value > hi) {
-    throw std::invalid_argument(option + ": expected an integer in [" + std::to_string(lo) + ", " +
-                                std::to_string(hi) + "], got '" + text + "'");
+  ViewerCommandLine() {
+    parser.option("--config", &args.config, "SCENARIO.yaml", "live group, or replay override");
+    parser.option("--log", &args.log, "RUN", "replay a run folder or log file");
+    parser.option("--video", &args.video, "OUT.mp4", "render the run offscreen into an MP4");
+    parser.option("--camera", &args.camera, "NAME", "view through a scene camera");
+    parser.flag("--free", &free_camera, "free camera (default)");
+    parser.exclusive({"--camera", "--free"});
+    parser.option("--width", &args.width, "W", "image width [px]", cli::Between(16, kMaxSide));
+    parser.option("--height", &args.height, "H", "image height [px]", cli::Between(16, kMaxSide));
+    parser.option("--fps", &args.fps, "F", "frames per second", cli::Between(1, kMaxFps));
+    parser.option("--speed", &args.speed, "S", "replay speed in sim time",
+                  cli::Between(Playback::kMinSpeed, Playback::kMaxSpeed));
+    parser.option("--start", &args.start_s, "S", "replay: first sim time shown [s]",
+                  cli::AtLeast(0.0));
+    parser.flag("--paused", &args.paused, "start paused");
+    parser.flag("--no-overlays", &overlays_off, "draw the scene only");
+    parser.option("--lcm-url", &args.lcm_url, "URL", "LCM URL");
+    parser.option("--screenshot", &args.screenshot, "FILE.ppm", "save a frame, then exit");
+    parser.option("--frames", &frames, "N", "stop after N frames", cli::AtLeast(1));
   }
-  return static_cast<int>(value);
-}
+  bool overlays_off = false;
+};
 
 }  // namespace
 
-std::string viewerUsage() {
-  return "usage: jolt-viewer --config SCENARIO.yaml                 (live group on LCM)\n"
-         "       jolt-viewer --log RUN [--video OUT.mp4]            (replay / render a run)\n"
-         "  [--camera NAME | --free] [--width W] [--height H] [--fps F] [--speed S]\n"
-         "  [--start S] [--paused] [--no-overlays] [--lcm-url URL] [--screenshot FILE.ppm]\n"
-         "  [--frames N]\n";
-}
+std::string viewerUsage() { return ViewerCommandLine().parser.usage(); }
 
 ViewerArgs parseViewerArgs(int argc, const char* const* argv) {
-  ViewerArgs args;
-  bool sized = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string word = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(word + " needs a value");
-      return argv[++i];
-    };
-    if (word == "-h" || word == "--help") {
-      args.help = true;
-    } else if (word == "--config") {
-      args.config = value();
-    } else if (word == "--log") {
-      args.log = value();
-    } else if (word == "--video") {
-      args.video = value();
-    } else if (word == "--camera") {
-      args.camera = value();
-    } else if (word == "--free") {
-      args.camera.clear();
-    } else if (word == "--width") {
-      args.width = integer(word, value(), 16, kMaxSide);
-      sized = true;
-    } else if (word == "--height") {
-      args.height = integer(word, value(), 16, kMaxSide);
-      sized = true;
-    } else if (word == "--fps") {
-      args.fps = integer(word, value(), 1, kMaxFps);
-    } else if (word == "--speed") {
-      args.speed = number(word, value());
-      if (!(args.speed >= Playback::kMinSpeed && args.speed <= Playback::kMaxSpeed)) {
-        throw std::invalid_argument("--speed: expected a value in [1/64, 64], got " +
-                                    std::to_string(args.speed));
-      }
-    } else if (word == "--start") {
-      args.start_s = number(word, value());
-      if (args.start_s < 0) throw std::invalid_argument("--start: expected seconds >= 0");
-    } else if (word == "--paused") {
-      args.paused = true;
-    } else if (word == "--no-overlays") {
-      args.overlays = false;
-    } else if (word == "--lcm-url") {
-      args.lcm_url = value();
-    } else if (word == "--screenshot") {
-      args.screenshot = value();
-    } else if (word == "--frames") {
-      args.frames = integer(word, value(), 1, 1 << 30);
-    } else {
-      throw std::invalid_argument("unknown argument '" + word + "'");
-    }
-  }
+  ViewerCommandLine line;
+  line.parser.parse(argc, argv);
+  ViewerArgs args = line.args;
+  args.help = line.parser.helpRequested();
+  if (line.free_camera) args.camera.clear();
+  args.overlays = !line.overlays_off;
+  args.frames = line.frames;
+  const bool sized = line.parser.given("--width") || line.parser.given("--height");
   if (args.help) return args;
   if (args.config.empty() && args.log.empty()) {
     throw std::invalid_argument("give --config SCENARIO.yaml (live) or --log RUN (replay)");
