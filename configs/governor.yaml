@@ -12,6 +12,8 @@ scenario:
   name: governor
   description: MPC reference governor vs reactive QP, target behind a sphere, CoM behind a plane
 
+robot: panda       # configs/robots/panda.yaml: URDF, limits, capsules, self-collision pairs
+
 processes:
   - name: logger
     command: ${JOLT_BUILD_DIR}/bin/jolt-logger
@@ -61,7 +63,6 @@ sim:
   heartbeat_period_ms: 1000
 
 controller:
-  robot_urdf: panda.urdf
   law: qp
   joint_hold:
     stiffness: [0, 0, 0, 0, 0, 0, 0]
@@ -88,29 +89,17 @@ controller:
         weight: 0.001
         damping: 1.0
     constraints:
-      joint_acceleration: {limits: [15, 7.5, 10, 12.5, 15, 20, 20]}
+      joint_acceleration: {}     # the robot profile's limits (configs/robots/panda.yaml)
       joint_position: {margin: 0.05, gain: 3}
       joint_velocity: {scale: 0.9}
       torque: {scale: 0.95}
-      torque_rate: {rate: 1000, relaxable: true}
+      torque_rate: {relaxable: true}  # the robot profile's rate
       collision:
         influence: 0.15
         safety: 0.02
         gain_distance: 100
         gain_velocity: 20
-        # franka_description capsules (panda.urdf collision geometry), frame coordinates.
-        capsules:
-          - {name: panda_link1, frame: panda_link1, a: [0, 0, -0.333], b: [0, 0, -0.05], radius: 0.06}
-          - {name: panda_link2, frame: panda_link2, a: [0, -0.06, 0], b: [0, 0.06, 0], radius: 0.06}
-          - {name: panda_link3, frame: panda_link3, a: [0, 0, -0.22], b: [0, 0, -0.07], radius: 0.06}
-          - {name: panda_link4, frame: panda_link4, a: [0, -0.06, 0], b: [0, 0.06, 0], radius: 0.06}
-          - {name: panda_link5, frame: panda_link5, a: [0, 0, -0.31], b: [0, 0, -0.21], radius: 0.06}
-          - {name: panda_link5_1, frame: panda_link5, a: [0, 0.08, -0.2], b: [0, 0.08, -0.06], radius: 0.025}
-          - {name: panda_link6, frame: panda_link6, a: [0, 0, -0.07], b: [0, 0, 0.01], radius: 0.05}
-          - {name: panda_link7, frame: panda_link7, a: [0, 0, -0.06], b: [0, 0, 0.08], radius: 0.04}
-          - {name: panda_hand, frame: panda_hand, a: [0, -0.05, 0.04], b: [0, 0.05, 0.04], radius: 0.04}
-          # The 8 x 8 x 2 cm impact pad box, covered by a capsule.
-          - {name: panda_pad, frame: panda_hand, a: [-0.03, 0, 0.0934], b: [0.03, 0, 0.0934], radius: 0.045}
+        # The robot profile's capsules.
         # The scene (sim/models/scene/panda_scene.xml).
         obstacles:
           - {name: obstacle, type: sphere, center: [0.45, -0.1, 0.45], radius: 0.08}
@@ -137,7 +126,8 @@ planner:
   weights: {target_position: 2000, target_posture: 200, state_position: 500, state_posture: 0,
             velocity_jump: 30, terminal_position: 200, terminal_velocity: 20,
             slack_quadratic: 2.0e7, slack_linear: 1.0e5}
-  joints: {acceleration_limits: [15, 7.5, 10, 12.5, 15, 20, 20], acceleration_scale: 0.9,
-           velocity_scale: 0.8, torque_scale: 0.9, position_margin: 0.05, position_gain: 5}
+  # Acceleration limits: the robot profile's.
+  joints: {acceleration_scale: 0.9, velocity_scale: 0.8, torque_scale: 0.9, position_margin: 0.05,
+           position_gain: 5}
   distance: {gain: 5, safety: 0.02, influence: 0.35, obstacles: [obstacle]}
   com: {normal: [1, 0, 0], offset: 0.22, safety: 0.001, gain: 5}

@@ -9,6 +9,8 @@ scenario:
   name: impact_wall
   description: Panda hits the wall at 0.8 m/s reference with the impact-aware QP, then retreats
 
+robot: panda       # configs/robots/panda.yaml: URDF, limits, capsules, self-collision pairs
+
 processes:
   - name: logger
     command: ${JOLT_BUILD_DIR}/bin/jolt-logger
@@ -54,7 +56,6 @@ sim:
   impact: {min_normal_velocity: 0.01, velocity_tolerance: 0.001, max_duration: 0.1}
 
 controller:
-  robot_urdf: panda.urdf
   law: qp
   joint_hold:
     stiffness: [0, 0, 0, 0, 0, 0, 0]
@@ -98,21 +99,19 @@ controller:
         weight: 0.001
         damping: 1.0
     constraints:
-      joint_acceleration: {limits: [15, 7.5, 10, 12.5, 15, 20, 20]}
+      joint_acceleration: {}     # the robot profile's limits (configs/robots/panda.yaml)
       joint_position: {margin: 0.05, gain: 3}
       joint_velocity: {scale: 0.9}
       torque: {scale: 0.95}
-      torque_rate: {rate: 1000, relaxable: true}
+      torque_rate: {relaxable: true}  # the robot profile's rate
       collision:
         influence: 0.15
         safety: 0.02
         gain_distance: 100
         gain_velocity: 20
-        capsules:
-          - {name: panda_link5, frame: panda_link5, a: [0, 0, -0.31], b: [0, 0, -0.21], radius: 0.06}
-          - {name: panda_link6, frame: panda_link6, a: [0, 0, -0.07], b: [0, 0, 0.01], radius: 0.05}
-          - {name: panda_link7, frame: panda_link7, a: [0, 0, -0.06], b: [0, 0, 0.08], radius: 0.04}
-          - {name: panda_hand, frame: panda_hand, a: [0, -0.05, 0.04], b: [0, 0.05, 0.04], radius: 0.04}
+        # The links that keep off the obstacles (of the robot profile's capsules; the pad is the
+        # impact tool).
+        capsule_names: [panda_link5, panda_link6, panda_link7, panda_hand]
         # The wall is the impact target: not an obstacle.
         obstacles:
           - {name: obstacle, type: sphere, center: [0.45, -0.1, 0.45], radius: 0.08}

@@ -10,6 +10,8 @@ scenario:
   name: panda_reach
   description: Panda task-space QP pose sequence with joint, torque and collision constraints
 
+robot: panda       # configs/robots/panda.yaml: URDF, limits, capsules, self-collision pairs
+
 processes:
   - name: logger
     command: ${JOLT_BUILD_DIR}/bin/jolt-logger
@@ -54,7 +56,6 @@ sim:
   heartbeat_period_ms: 1000
 
 controller:
-  robot_urdf: panda.urdf
   law: qp
   # Damped hold with gravity compensation: the joint_hold law and the QP fallback.
   joint_hold:
@@ -87,29 +88,17 @@ controller:
         weight: 0.001
         damping: 1.0
     constraints:
-      joint_acceleration: {limits: [15, 7.5, 10, 12.5, 15, 20, 20]}
+      joint_acceleration: {}     # the robot profile's limits (configs/robots/panda.yaml)
       joint_position: {margin: 0.05, gain: 3}
       joint_velocity: {scale: 0.9}
       torque: {scale: 0.95}
-      torque_rate: {rate: 1000, relaxable: true}
+      torque_rate: {relaxable: true}  # the robot profile's rate
       collision:
         influence: 0.15
         safety: 0.02
         gain_distance: 100
         gain_velocity: 20
-        # franka_description capsules (panda.urdf collision geometry), frame coordinates.
-        capsules:
-          - {name: panda_link1, frame: panda_link1, a: [0, 0, -0.333], b: [0, 0, -0.05], radius: 0.06}
-          - {name: panda_link2, frame: panda_link2, a: [0, -0.06, 0], b: [0, 0.06, 0], radius: 0.06}
-          - {name: panda_link3, frame: panda_link3, a: [0, 0, -0.22], b: [0, 0, -0.07], radius: 0.06}
-          - {name: panda_link4, frame: panda_link4, a: [0, -0.06, 0], b: [0, 0.06, 0], radius: 0.06}
-          - {name: panda_link5, frame: panda_link5, a: [0, 0, -0.31], b: [0, 0, -0.21], radius: 0.06}
-          - {name: panda_link5_1, frame: panda_link5, a: [0, 0.08, -0.2], b: [0, 0.08, -0.06], radius: 0.025}
-          - {name: panda_link6, frame: panda_link6, a: [0, 0, -0.07], b: [0, 0, 0.01], radius: 0.05}
-          - {name: panda_link7, frame: panda_link7, a: [0, 0, -0.06], b: [0, 0, 0.08], radius: 0.04}
-          - {name: panda_hand, frame: panda_hand, a: [0, -0.05, 0.04], b: [0, 0.05, 0.04], radius: 0.04}
-          # The 8 x 8 x 2 cm impact pad box, covered by a capsule.
-          - {name: panda_pad, frame: panda_hand, a: [-0.03, 0, 0.0934], b: [0.03, 0, 0.0934], radius: 0.045}
+        # The robot profile's capsules.
         # The scene (sim/models/scene/panda_scene.xml).
         obstacles:
           - {name: obstacle, type: sphere, center: [0.45, -0.1, 0.45], radius: 0.08}
@@ -117,14 +106,8 @@ controller:
           - {name: table, type: half_space, normal: [0, 0, 1], offset: 0.0}
         # The base link sits on the table.
         ignore: [[panda_link1, table]]
-      # Robot capsule pairs (the capsules above, plus the fixed base), same CBF with both capsules
-      # moving (docs/controller.md). Pairs: every non-adjacent pair whose capsules come closer
-      # than the safety distance somewhere in the joint range (2e6 uniform samples); adjacent
-      # links always overlap at their joint and are not listed.
-      # Not listed: panda_link1-panda_link3. Their capsules intersect for |q2| > 1.287 rad (16 mm
-      # apart at the ready pose) but the real links cannot touch (link2 sits between them;
-      # MoveIt's Panda SRDF marks the pair "Never"); the scene excludes the pair too. Listing it
-      # would cost a third of joint 2's range.
+      # Robot capsule pairs (the robot profile's capsules and pairs), same CBF with both capsules
+      # moving (docs/controller.md).
       self_collision:
         influence: 0.1
         safety: 0.005
@@ -134,29 +117,6 @@ controller:
         # fallbacks in 20000 cycles), 25/10 for none.
         gain_distance: 25
         gain_velocity: 10
-        capsules:
-          - {name: panda_link0, frame: panda_link0, a: [-0.09, 0, 0.06], b: [-0.06, 0, 0.06], radius: 0.06}
-        pairs:
-          - [panda_link0, panda_link5]
-          - [panda_link0, panda_link5_1]
-          - [panda_link0, panda_link6]
-          - [panda_link0, panda_link7]
-          - [panda_link0, panda_hand]
-          - [panda_link0, panda_pad]
-          - [panda_link1, panda_link5]
-          - [panda_link1, panda_link5_1]
-          - [panda_link1, panda_link6]
-          - [panda_link1, panda_link7]
-          - [panda_link1, panda_hand]
-          - [panda_link1, panda_pad]
-          - [panda_link2, panda_link7]
-          - [panda_link2, panda_hand]
-          - [panda_link2, panda_pad]
-          - [panda_link3, panda_hand]
-          - [panda_link3, panda_pad]
-          - [panda_link5, panda_hand]
-          - [panda_link5, panda_pad]
-          - [panda_link5_1, panda_hand]
 
   # The scenario: reach, press through the obstacle sphere (the CBF stops the arm at its
   # surface), dash to a target beyond the joint limits and far too fast (the limits clip it),

@@ -10,6 +10,8 @@ scenario:
   name: vision_strike
   description: Panda strikes and pushes a box at a random pose found by AprilTag vision
 
+robot: panda       # configs/robots/panda.yaml: URDF, limits, capsules, self-collision pairs
+
 processes:
   - name: logger
     command: ${JOLT_BUILD_DIR}/bin/jolt-logger
@@ -72,7 +74,6 @@ sim:
       random: {seed: random, position_range: [0.03, 0.06, 0.0], yaw_range_deg: 15}
 
 controller:
-  robot_urdf: panda.urdf
   law: qp
   joint_hold:
     stiffness: [0, 0, 0, 0, 0, 0, 0]
@@ -120,21 +121,19 @@ controller:
         weight: 0.001
         damping: 1.0
     constraints:
-      joint_acceleration: {limits: [15, 7.5, 10, 12.5, 15, 20, 20]}
+      joint_acceleration: {}     # the robot profile's limits (configs/robots/panda.yaml)
       joint_position: {margin: 0.05, gain: 3}
       joint_velocity: {scale: 0.9}
       torque: {scale: 0.95}
-      torque_rate: {rate: 1000, relaxable: true}
+      torque_rate: {relaxable: true}  # the robot profile's rate
       collision:
         influence: 0.15
         safety: 0.01            # the hand flies low over the table
         gain_distance: 100
         gain_velocity: 20
-        capsules:
-          - {name: panda_link5, frame: panda_link5, a: [0, 0, -0.31], b: [0, 0, -0.21], radius: 0.06}
-          - {name: panda_link6, frame: panda_link6, a: [0, 0, -0.07], b: [0, 0, 0.01], radius: 0.05}
-          - {name: panda_link7, frame: panda_link7, a: [0, 0, -0.06], b: [0, 0, 0.08], radius: 0.04}
-          - {name: panda_hand, frame: panda_hand, a: [0, -0.05, 0.04], b: [0, 0.05, 0.04], radius: 0.04}
+        # The links that keep off the obstacles (of the robot profile's capsules; the pad is the
+        # impact tool).
+        capsule_names: [panda_link5, panda_link6, panda_link7, panda_hand]
         # The box is an obstacle for the arm links (its pose follows OBJECT_POSE; the nominal
         # pose until vision sees it) but not for the hand, which carries the pad: the impact
         # target.

@@ -177,9 +177,14 @@ void collisionShapesFrom(const config::Node& collision, const config::Node& dist
   auto wanted = [](const std::vector<std::string>& list, const std::string& name) {
     return list.empty() || std::find(list.begin(), list.end(), name) != list.end();
   };
-  const std::vector<model::CapsuleSpec>& specs =
-      constraint.capsules ? *constraint.capsules : robot.capsules;
-  for (const control::RobotCapsule& capsule : control::robotCapsules(model, specs, "capsules")) {
+  std::vector<control::RobotCapsule> capsules;
+  try {
+    capsules =
+        control::robotCapsules(model, constraint.capsuleSpecs(robot), constraint.capsuleField());
+  } catch (const control::FieldError& error) {
+    control::nodeAtField(collision, error.field()).fail(error.what());
+  }
+  for (const control::RobotCapsule& capsule : capsules) {
     if (!wanted(distance.capsules, capsule.name)) continue;
     config->capsules.push_back({capsule.name, capsule.frame, capsule.a, capsule.b, capsule.radius});
   }

@@ -17,11 +17,13 @@
 #include "jolt/control/sequencer.h"
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/test_assets/panda.h"
+#include "jolt/test_assets/panda_profile.h"
 
 namespace jolt::control {
 namespace {
 
 using test_assets::panda;
+using test_assets::pandaProfile;
 using test_assets::readyPosture;
 
 config::Node controllerSection() {
@@ -35,7 +37,7 @@ JointHoldGains holdGains() {
 }
 
 std::unique_ptr<QpController> makeController() {
-  return buildQpController(panda(), controllerSection()["qp"], holdGains());
+  return buildQpController(panda(), controllerSection()["qp"], holdGains(), pandaProfile());
 }
 
 using Plant = test_assets::PandaPlant;
@@ -63,7 +65,7 @@ TEST(QpController, JointFrictionIsCompensatedFeedForward) {
   YAML::Emitter out;
   out << qp;
   const config::Node section = config::loadString(out.c_str(), "friction.yaml");
-  auto controller = buildQpController(panda(), section, holdGains());
+  auto controller = buildQpController(panda(), section, holdGains(), pandaProfile());
   Plant plant;
   plant.qd << 0.3, -0.2, 0.0, 0.1, 0.5, -0.005, 0.05;
   const ControlResult& result = controller->compute(0.0, plant.q, plant.qd, Eigen::VectorXd());
@@ -325,7 +327,7 @@ qp:
 )",
                                                "bad.yaml");
   try {
-    buildQpController(panda(), root["qp"], holdGains());
+    buildQpController(panda(), root["qp"], holdGains(), pandaProfile());
     FAIL();
   } catch (const config::ConfigError& error) {
     EXPECT_NE(std::string(error.what()).find("qp.tasks.ee_pose.frame"), std::string::npos)

@@ -3,17 +3,14 @@
 // config errors, and a closed loop on the model's own dynamics that presses two capsules together.
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <sstream>
-
 #include <cmath>
 #include <limits>
 #include <random>
 
 #include "jolt/config/config.h"
-#include "jolt/control/kinds/collision_avoidance.h"
 #include "jolt/control/kinds/ee_pose_task.h"
 #include "jolt/control/kinds/posture_task.h"
+#include "jolt/control/kinds/self_collision_avoidance.h"
 #include "jolt/control/qp_controller.h"
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/test_assets/panda.h"
@@ -168,25 +165,16 @@ TEST(SelfCollision, RowsInactiveBeyondTheInfluenceDistance) {
 // q2 = -1.6 rad drives the link3 capsule into the link1 capsule (they touch at |q2| = 1.287);
 // the CBF stops it at the safety distance. Without the constraint the capsules do intersect.
 double closestLink1Link3(bool self_collision_enabled, double* final_q2) {
-  // The scenario leaves link1-link3 out (the scene excludes the pair: the real links cannot
+  // The Panda profile leaves link1-link3 out (the scene excludes the pair: the real links cannot
   // touch), but its capsules are the best test of two moving capsules closing on each other, so
   // the pair is added here.
-  static const config::Node root = [] {
-    std::ifstream file(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml");
-    std::stringstream text;
-    text << file.rdbuf();
-    std::string yaml = text.str();
-    const std::string pairs = "        pairs:\n";
-    const size_t at = yaml.find(pairs);
-    EXPECT_NE(at, std::string::npos) << "panda_reach.yaml has no self_collision pairs";
-    if (at != std::string::npos) {
-      yaml.insert(at + pairs.size(), "          - [panda_link1, panda_link3]\n");
-    }
-    return config::loadString(yaml, "panda_reach.yaml + link1-link3");
-  }();
-  auto controller =
-      buildQpController(panda(), root["controller"]["qp"],
-                        {Eigen::VectorXd::Zero(7), Eigen::VectorXd::Constant(7, 10.0)});
+  static const config::Node root =
+      config::loadFile(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml");
+  control::ScenarioRobot robot = control::scenarioRobotFromConfig(root);
+  robot.profile.self_collision_pairs.emplace_back("panda_link1", "panda_link3");
+  auto controller = buildQpController(
+      panda(), root["controller"]["qp"],
+      {Eigen::VectorXd::Zero(7), Eigen::VectorXd::Constant(7, 10.0)}, robot.profile);
   auto* self = controller->constraintAs<SelfCollisionAvoidance>("self_collision");
   EXPECT_NE(self, nullptr);
   if (!self) return 0.0;

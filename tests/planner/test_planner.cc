@@ -91,7 +91,7 @@ TEST(PlannerNode, BadStateBeforeAnyPlanSendsNothing) {
 }
 
 TEST(PlannerNode, PassthroughSendsTheGoal) {
-  YAML::Node yaml = YAML::LoadFile(kConfig);
+  YAML::Node yaml = config::resolvedFile(kConfig);
   yaml["planner"]["mode"] = "passthrough";
   lcmio::Bus bus("memq://");
   PlannerNode node(config::Node(yaml, kConfig, ""), bus);
@@ -102,7 +102,7 @@ TEST(PlannerNode, PassthroughSendsTheGoal) {
 }
 
 TEST(PlannerNode, ConfigErrorsNameTheKey) {
-  YAML::Node yaml = YAML::LoadFile(kConfig);
+  YAML::Node yaml = config::resolvedFile(kConfig);
   yaml["planner"]["horizn"] = 10;
   lcmio::Bus bus("memq://");
   try {
@@ -111,7 +111,7 @@ TEST(PlannerNode, ConfigErrorsNameTheKey) {
   } catch (const config::ConfigError& error) {
     EXPECT_NE(std::string(error.what()).find("horizn"), std::string::npos) << error.what();
   }
-  yaml = YAML::LoadFile(kConfig);
+  yaml = config::resolvedFile(kConfig);
   yaml["planner"]["pose_task"] = "nope";
   EXPECT_THROW(PlannerNode(config::Node(yaml, kConfig, ""), bus), config::ConfigError);
 }

@@ -59,7 +59,7 @@ struct RunMetrics {
 
 RunMetrics run(const std::string& mode, double duration = kDuration,
                const std::function<void(YAML::Node&)>& tweak = nullptr) {
-  YAML::Node yaml = YAML::LoadFile(kConfig);
+  YAML::Node yaml = config::resolvedFile(kConfig);  // with the robot profile merged in
   yaml["planner"]["mode"] = mode;
   if (tweak) tweak(yaml);
   const config::Node root(yaml, kConfig, "");

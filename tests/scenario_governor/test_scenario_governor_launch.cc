@@ -23,6 +23,7 @@
 #include <string>
 
 #include "jolt/config/config.h"
+#include "jolt/control/yaml/controller_config.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
 #include "jolt/test_assets/clearance.h"
@@ -61,9 +62,10 @@ struct LogMetrics {
 LogMetrics readLog(const fs::path& folder) {
   const config::Node root = config::loadFile(kConfig);
   // Robot model, goal and end-effector frame as the planner parses them.
-  const model::Model model = model::Model::fromUrdfFile(
-      config::resolveAssetPath(root["controller"].get<std::string>("robot_urdf")));
-  const planner::PlannerConfig planner = planner::PlannerConfig::fromConfig(root, model);
+  const control::ScenarioRobot robot = control::scenarioRobotFromConfig(root);
+  const model::Model& model = *robot.model;
+  const planner::PlannerConfig planner =
+      planner::PlannerConfig::fromConfig(root, model, robot.profile);
   model::Data data(model);
   const config::Node com = root["controller"]["qp"]["constraints"]["com_half_plane"];
   const std::vector<double> normal = com.getVector("normal", 3);

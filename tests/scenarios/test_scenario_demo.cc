@@ -3,6 +3,7 @@
 // every state, violate no bound, and two runs must log identical ROBOT_STATE streams (the design's
 // lock-step determinism).
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 #include <jolt_msgs/robot_state_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 
@@ -87,6 +88,9 @@ int replayInto(const LaunchResult& run, const fs::path& config, const std::strin
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+// A 5 % gain change: small, but the replayed commands must differ beyond the replay's tolerance.
+constexpr double kChangedGainFactor = 1.05;
+
 TEST(ScenarioDemo, ReplayRegressionPassesUnchangedAndFailsOnAChangedGain) {
   const LaunchResult run = launchDemo("demo_replay", 1.0);
   ASSERT_EQ(run.exit_status, 0) << "see " << run.folder.string() << ".out";
@@ -95,14 +99,11 @@ TEST(ScenarioDemo, ReplayRegressionPassesUnchangedAndFailsOnAChangedGain) {
       << "see " << run.folder.string() << ".unchanged.replay.out";
 
   // The same scenario with the posture task's stiffness changed by 5 % must be caught.
-  std::ifstream in(config);
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string changed = text.str();
-  const std::string gains = "type: posture\n        stiffness: 10\n";
-  const size_t at = changed.find(gains);
-  ASSERT_NE(at, std::string::npos) << "panda_reach.yaml changed its posture gain; update this test";
-  changed.replace(at, gains.size(), "type: posture\n        stiffness: 10.5\n");
+  YAML::Node changed = YAML::LoadFile(config.string());
+  YAML::Node stiffness = changed["controller"]["qp"]["tasks"]["posture"]["stiffness"];
+  ASSERT_TRUE(stiffness.IsScalar())
+      << "panda_reach.yaml has no posture stiffness; update this test";
+  stiffness = stiffness.as<double>() * kChangedGainFactor;
   const fs::path changed_config = run.folder / "changed_gain.yaml";
   std::ofstream(changed_config) << changed;
   EXPECT_EQ(replayInto(run, changed_config, "changed"), 1)

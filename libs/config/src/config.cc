@@ -374,7 +374,15 @@ Node loadFile(const std::string& file) {
 
 Node loadString(const std::string& text, const std::string& source) {
   try {
-    return Node(YAML::Load(text), source, "");
+    // The same resolution as a file's (`include:`, `robot: <name>`), relative to the source's
+    // folder (the working directory for a bare name), then the configs folder.
+    FragmentResolver resolver;
+    YAML::Node document = resolver.resolve(YAML::Load(text), source, "", 0);
+    std::shared_ptr<const Provenance> provenance;
+    if (!resolver.provenance.empty()) {
+      provenance = std::make_shared<const Provenance>(std::move(resolver.provenance));
+    }
+    return Node(document, source, "", provenance);
   } catch (const YAML::ParserException& error) {
     throw ConfigError(source + ": YAML syntax error at line " +
                       std::to_string(error.mark.line + 1) + ", column " +

@@ -27,9 +27,8 @@ std::unique_ptr<ClearanceMonitor> ClearanceMonitor::fromConfig(const config::Nod
   const control::CollisionGains gains = config.gains.gains();
   monitor->avoidance_ = std::make_unique<control::CollisionAvoidance>(
       *monitor->model_,
-      control::robotCapsules(*monitor->model_,
-                             config.capsules ? *config.capsules : robot.profile.capsules,
-                             "capsules"),
+      control::robotCapsules(*monitor->model_, config.capsuleSpecs(robot.profile),
+                             config.capsuleField()),
       std::move(obstacles), gains, config.ignore);
   monitor->capsules_ = monitor->avoidance_->capsules();
   monitor->safety_ = gains.safety;

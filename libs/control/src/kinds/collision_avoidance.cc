@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "distance_rows.h"
 #include "jolt/control/kind.h"
 #include "jolt/model/algorithms.h"
 
@@ -24,6 +25,24 @@ std::vector<RobotCapsule> robotCapsules(const model::Model& model,
     capsules.push_back(capsule);
   }
   return capsules;
+}
+
+std::vector<model::CapsuleSpec> CollisionAvoidanceConfig::capsuleSpecs(
+    const model::RobotProfile& robot) const {
+  if (capsules) return *capsules;
+  if (!capsule_names) return robot.capsules;
+  std::vector<model::CapsuleSpec> selected;
+  for (size_t i = 0; i < capsule_names->size(); ++i) {
+    const std::string& name = (*capsule_names)[i];
+    const auto it = std::find_if(robot.capsules.begin(), robot.capsules.end(),
+                                 [&](const model::CapsuleSpec& c) { return c.name == name; });
+    if (it == robot.capsules.end()) {
+      throw FieldError("capsule_names[" + std::to_string(i) + "]",
+                       "the robot profile '" + robot.name + "' has no capsule '" + name + "'");
+    }
+    selected.push_back(*it);
+  }
+  return selected;
 }
 
 void ObstacleConfig::Serialize(config::Archive* ar) {
@@ -93,40 +112,6 @@ collision::DistanceResult obstacleDistance(const collision::Capsule& capsule,
   return {};
 }
 
-namespace {
-void validateCollisionSettings(const model::Model& model, const std::vector<RobotCapsule>& capsules,
-                               const CollisionGains& gains, const std::string& what) {
-  if (!(gains.influence > gains.safety) || gains.safety < 0.0 || !std::isfinite(gains.influence)) {
-    throw std::invalid_argument(what + ": need 0 <= safety < influence (finite), got safety " +
-                                std::to_string(gains.safety) + ", influence " +
-                                std::to_string(gains.influence));
-  }
-  if (!(gains.gain_distance > 0.0) || !(gains.gain_velocity > 0.0)) {
-    throw std::invalid_argument(what + ": gains must be > 0");
-  }
-  for (const RobotCapsule& capsule : capsules) {
-    if (capsule.frame < 0 || capsule.frame >= static_cast<int>(model.frames().size())) {
-      throw std::invalid_argument(what + " capsule '" + capsule.name + "': bad frame index");
-    }
-    collision::validate(collision::Capsule{capsule.a, capsule.b, capsule.radius},
-                        what + " capsule '" + capsule.name + "'");
-  }
-}
-
-// n^T v_p of a point p fixed to a frame (origin o, spatial velocity [v; w]) as a row over qd:
-// v_p = v_o + w x r, r = p - o, so n^T v_p = n^T v_o + (r x n)^T w. `normal_bias` gets the
-// matching n^T Jdot_p qd = n^T (a_o + alpha x r + w x (w x r)) at qdd = 0.
-template <typename Row>
-void pointNormalRow(const model::Matrix6Xd& jacobian, const model::Vector6d& velocity,
-                    const model::Vector6d& bias, const Eigen::Vector3d& r, const Eigen::Vector3d& n,
-                    Row&& row, double* normal_bias) {
-  const Eigen::Vector3d r_cross_n = r.cross(n);
-  row = n.transpose() * jacobian.topRows<3>() + r_cross_n.transpose() * jacobian.bottomRows<3>();
-  const Eigen::Vector3d w = velocity.tail<3>();
-  *normal_bias = n.dot(bias.head<3>()) + r_cross_n.dot(bias.tail<3>()) + n.dot(w.cross(w.cross(r)));
-}
-}  // namespace
-
 CollisionAvoidance::CollisionAvoidance(
     const model::Model& model, std::vector<RobotCapsule> capsules, std::vector<Obstacle> obstacles,
     CollisionGains gains, const std::vector<std::pair<std::string, std::string>>& ignored_pairs)
@@ -135,7 +120,7 @@ CollisionAvoidance::CollisionAvoidance(
       obstacles_(std::move(obstacles)),
       gains_(gains),
       frame_jacobian_(6, model.nv()) {
-  validateCollisionSettings(model, capsules_, gains_, "collision");
+  distance_rows::validateCollisionSettings(model, capsules_, gains_, "collision");
   for (const Obstacle& obstacle : obstacles_) {
     const std::string what = "obstacle '" + obstacle.name + "'";
     switch (obstacle.kind) {
@@ -249,126 +234,6 @@ void CollisionAvoidance::update(const ControlContext& context, Eigen::Ref<Eigen:
   }
 }
 
-// --- self-collision --------------------------------------------------------------------------
-SelfCollisionAvoidance::SelfCollisionAvoidance(
-    const model::Model& model, std::vector<RobotCapsule> capsules, CollisionGains gains,
-    const std::vector<std::pair<std::string, std::string>>& pairs)
-    : Constraint(kType), capsules_(std::move(capsules)), gains_(gains) {
-  validateCollisionSettings(model, capsules_, gains_, "self_collision");
-  const int num_capsules = static_cast<int>(capsules_.size());
-  auto index = [&](const std::string& name, const std::string& what) {
-    int found = -1;
-    for (int c = 0; c < num_capsules; ++c) {
-      if (capsules_[c].name != name) continue;
-      if (found >= 0)
-        throw std::invalid_argument(what + ": capsule name '" + name + "' is ambiguous");
-      found = c;
-    }
-    if (found < 0) throw std::invalid_argument(what + ": unknown capsule '" + name + "'");
-    return found;
-  };
-  for (const auto& [first, second] : pairs) {
-    const std::string what = "self_collision pair [" + first + ", " + second + "]";
-    const Pair pair{index(first, what), index(second, what)};
-    if (capsules_[pair.a].frame == capsules_[pair.b].frame) {
-      throw std::invalid_argument(what + ": both capsules are on the same frame");
-    }
-    for (const Pair& other : pairs_) {
-      if ((other.a == pair.a && other.b == pair.b) || (other.a == pair.b && other.b == pair.a)) {
-        throw std::invalid_argument(what + ": listed twice");
-      }
-    }
-    pairs_.push_back(pair);
-    row_names_.push_back("self_collision[" + first + "-" + second + "]");
-  }
-  frame_slot_.assign(num_capsules, -1);
-  for (int c = 0; c < num_capsules; ++c) {
-    for (int s = 0; s < static_cast<int>(frames_.size()); ++s) {
-      if (frames_[s].frame == capsules_[c].frame) frame_slot_[c] = s;
-    }
-    if (frame_slot_[c] < 0) {
-      frame_slot_[c] = static_cast<int>(frames_.size());
-      FrameState state;
-      state.frame = capsules_[c].frame;
-      state.jacobian.setZero(6, model.nv());
-      frames_.push_back(std::move(state));
-    }
-  }
-  world_.resize(num_capsules);
-  placed_.assign(num_capsules, 0);
-  row_b_.setZero(model.nv());
-  pair_distance_.assign(pairs_.size(), kInfinity);
-}
-
-collision::Capsule SelfCollisionAvoidance::worldCapsule(const model::Model& model,
-                                                        const model::Data& data, int index) const {
-  const RobotCapsule& capsule = capsules_[index];
-  const Eigen::Isometry3d pose = model::framePose(model, data, capsule.frame);
-  return {pose * capsule.a, pose * capsule.b, capsule.radius};
-}
-
-SelfCollisionAvoidance::FrameState& SelfCollisionAvoidance::posed(const model::Model& model,
-                                                                  const model::Data& data,
-                                                                  int capsule) {
-  FrameState& state = frames_[frame_slot_[capsule]];
-  if (!state.posed) {
-    state.pose = model::framePose(model, data, state.frame);
-    state.posed = true;
-  }
-  return state;
-}
-
-void SelfCollisionAvoidance::differentiate(const model::Model& model, const model::Data& data,
-                                           FrameState& state) {
-  if (state.differentiated) return;
-  model::frameJacobian(model, data, state.frame, state.jacobian);
-  state.velocity = state.jacobian * data.qd;
-  state.bias = model::frameJdotQd(model, data, state.frame);
-  state.differentiated = true;
-}
-
-void SelfCollisionAvoidance::update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
-                                    Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd>,
-                                    BoundSet&) {
-  const model::Model& model = *context.model;
-  const model::Data& data = *context.data;
-  const int nv = context.nv();
-  minimum_distance_ = kInfinity;
-  for (FrameState& state : frames_) state.posed = state.differentiated = false;
-  std::fill(placed_.begin(), placed_.end(), 0);
-  for (int row = 0; row < static_cast<int>(pairs_.size()); ++row) {
-    const Pair& pair = pairs_[row];
-    for (const int c : {pair.a, pair.b}) {
-      if (placed_[c]) continue;
-      const Eigen::Isometry3d& pose = posed(model, data, c).pose;
-      world_[c] = {pose * capsules_[c].a, pose * capsules_[c].b, capsules_[c].radius};
-      placed_[c] = 1;
-    }
-    // a plays the robot, b the obstacle: n points from b to a, d_dot = n^T (v_pa - v_pb).
-    const collision::DistanceResult result =
-        collision::distance(world_[pair.a], world_[pair.b], gains_.influence);
-    pair_distance_[row] = result.within_influence ? result.distance : kInfinity;
-    if (!result.within_influence) continue;
-    minimum_distance_ = std::min(minimum_distance_, result.distance);
-    FrameState& frame_a = frames_[frame_slot_[pair.a]];
-    FrameState& frame_b = frames_[frame_slot_[pair.b]];
-    differentiate(model, data, frame_a);
-    differentiate(model, data, frame_b);
-    const Eigen::Vector3d& n = result.normal;
-    double bias_a = 0.0, bias_b = 0.0;
-    pointNormalRow(frame_a.jacobian, frame_a.velocity, frame_a.bias,
-                   result.robot_point - frame_a.pose.translation(), n, A.row(row).head(nv),
-                   &bias_a);
-    // The row of b is subtracted: J_rel = n^T (J_pa - J_pb) (seed 000 §2 eq. (25)).
-    pointNormalRow(frame_b.jacobian, frame_b.velocity, frame_b.bias,
-                   result.obstacle_point - frame_b.pose.translation(), n, row_b_, &bias_b);
-    A.row(row).head(nv) -= row_b_;
-    const double distance_rate = A.row(row).head(nv).dot(data.qd);
-    lower[row] = -(bias_a - bias_b) - gains_.gain_velocity * distance_rate -
-                 gains_.gain_distance * (result.distance - gains_.safety);
-  }
-}
-
 namespace {
 
 std::vector<std::unique_ptr<Constraint>> buildCollisionAvoidance(
@@ -377,36 +242,13 @@ std::vector<std::unique_ptr<Constraint>> buildCollisionAvoidance(
   std::vector<Obstacle> obstacles;
   for (const ObstacleConfig& obstacle : config.obstacles) obstacles.push_back(obstacle.obstacle());
   return single(std::make_unique<CollisionAvoidance>(
-      model,
-      config.capsules ? robotCapsules(model, *config.capsules, "capsules")
-                      : robotCapsules(model, context.robot->capsules, "robot.capsules"),
+      model, robotCapsules(model, config.capsuleSpecs(*context.robot), config.capsuleField()),
       std::move(obstacles), config.gains.gains(), config.ignore));
-}
-
-std::vector<std::unique_ptr<Constraint>> buildSelfCollisionAvoidance(
-    const SelfCollisionAvoidanceConfig& config, const KindBuildContext& context) {
-  const model::Model& model = *context.model;
-  // The robot's link capsules, then this entry's own (e.g. the fixed base).
-  std::vector<RobotCapsule> capsules =
-      robotCapsules(model, context.robot->capsules, "robot.capsules");
-  for (RobotCapsule& capsule : config.capsules ? robotCapsules(model, *config.capsules, "capsules")
-                                               : robotCapsules(model, context.robot->fixed_capsules,
-                                                               "robot.fixed_capsules")) {
-    capsules.push_back(std::move(capsule));
-  }
-  if (!config.pairs && context.robot->self_collision_pairs.empty()) {
-    throw std::invalid_argument("missing required key 'pairs' (the robot profile lists none)");
-  }
-  return single(std::make_unique<SelfCollisionAvoidance>(
-      model, std::move(capsules), config.gains.gains(),
-      config.pairs ? *config.pairs : context.robot->self_collision_pairs));
 }
 
 }  // namespace
 
 JOLT_REGISTER_CONSTRAINT_KIND(CollisionAvoidance::kType, CollisionAvoidanceConfig,
                               buildCollisionAvoidance);
-JOLT_REGISTER_CONSTRAINT_KIND(SelfCollisionAvoidance::kType, SelfCollisionAvoidanceConfig,
-                              buildSelfCollisionAvoidance);
 
 }  // namespace jolt::control

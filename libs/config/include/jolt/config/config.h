@@ -120,6 +120,7 @@ class Node {
 Node loadFile(const std::string& file);
 // The document of `loadFile(file)` with every fragment merged in (a self-contained snapshot).
 YAML::Node resolvedFile(const std::string& file);
+// Parses YAML text with the same fragment resolution (relative to `source`'s folder).
 Node loadString(const std::string& text, const std::string& source = "<string>");
 
 // Resolves an asset path from a config (URDF, scene): absolute paths stay; relative ones are

@@ -1,8 +1,6 @@
-// Kinds `collision` and `self_collision`: distance CBFs between robot capsules and obstacles,
-// and between pairs of robot capsules.
-//
-// collision: for every (capsule, obstacle) pair not ignored, second order because the decision
-// variable is qdd (seed 000 eq. (25) applied to h = d - d_safe, differentiated once more):
+// Kind `collision`: distance CBFs between robot capsules and obstacles: for every (capsule,
+// obstacle) pair not ignored, second order because the decision variable is qdd (seed 000 eq. (25)
+// applied to h = d - d_safe, differentiated once more):
 //   d_ddot + k1 d_dot + k2 (d - d_safe) >= 0,
 // with d_dot = n^T J_p qd, d_ddot = n^T (J_p qdd + Jdot_p qd) (n: unit normal from the obstacle,
 // p: the closest point on the capsule, fixed to its link for the step; the obstacle is static
@@ -14,23 +12,7 @@
 // gain_distance k2 [1/s^2] (100), gain_velocity k1 [1/s] (2 sqrt(k2)), capsules: [...]
 // (default: the robot profile's), obstacles: [{name, type: sphere|capsule|box|half_space, ...}],
 // ignore: [[capsule, obstacle], ...]}.
-//
-// self_collision: the same CBF for pairs of robot capsules, where BOTH capsules move (seed 000 §2
-// eq. (25) applied to h = d - d_safe and differentiated once more, since the variable is qdd):
-//   d_ddot + k1 d_dot + k2 (d - d_safe) >= 0,
-//   d_dot  = n^T (J_pa - J_pb) qd,
-//   d_ddot = n^T ((J_pa - J_pb) qdd + Jdot_pa qd - Jdot_pb qd),
-// with n the unit normal from capsule b to capsule a and pa, pb the two closest points, each
-// fixed to its link for the step (closed-form segment-segment distance). As for the obstacles the
-// rotation of n is neglected; for convex shapes that term (|relative tangential velocity|^2 over
-// the centre distance) is >= 0, so neglecting it is conservative. A capsule on a fixed frame
-// (e.g. the base) has J = 0. Pairs are listed explicitly (adjacent links always overlap and are
-// not listed; see configs/robots/panda.yaml). Rows self_collision[<a>-<b>], inactive beyond the
-// influence distance.
-//
-// YAML: self_collision: {influence, safety, gain_distance, gain_velocity (as collision),
-// capsules: extra capsules (default: the robot profile's fixed_capsules), pairs: [[a, b], ...]
-// (default: the robot profile's self_collision_pairs)}; the robot's link capsules take part too.
+
 #pragma once
 
 #include <Eigen/Core>
@@ -118,15 +100,27 @@ struct CollisionGainsConfig {
 struct CollisionAvoidanceConfig {
   CollisionGainsConfig gains;
   std::optional<std::vector<model::CapsuleSpec>> capsules;  // default: the robot's
+  // Or a subset of the robot profile's capsules by name, in this order (e.g. the links that
+  // must keep off obstacles while the hand strikes).
+  std::optional<std::vector<std::string>> capsule_names;
   std::vector<ObstacleConfig> obstacles;
   std::vector<std::pair<std::string, std::string>> ignore;  // [capsule, obstacle]
 
   void Serialize(config::Archive* a) {
     gains.Serialize(a);
     a->Visit("capsules", &capsules);
+    a->Visit("capsule_names", &capsule_names);
+    if (capsules && capsule_names) {
+      a->fail("capsule_names", "give capsules or capsule_names (of the robot's), not both");
+    }
     a->Visit("obstacles", &obstacles);
     a->Visit("ignore", &ignore);
   }
+  // The capsules in use: `capsules`, the robot's named by `capsule_names`, or all the robot's.
+  // FieldError("capsule_names[i]") on a name the robot profile does not have.
+  std::vector<model::CapsuleSpec> capsuleSpecs(const model::RobotProfile& robot) const;
+  // The key the capsules came from, for errors ("capsules" or "robot.capsules").
+  const char* capsuleField() const { return capsules ? "capsules" : "robot.capsules"; }
 };
 
 class CollisionAvoidance : public Constraint {
@@ -165,67 +159,6 @@ class CollisionAvoidance : public Constraint {
   CollisionGains gains_;
   std::vector<Pair> pairs_;
   model::Matrix6Xd frame_jacobian_;
-  double minimum_distance_ = kInfinity;
-};
-
-struct SelfCollisionAvoidanceConfig {
-  CollisionGainsConfig gains;
-  std::optional<std::vector<model::CapsuleSpec>> capsules;  // extra; default: robot fixed_capsules
-  std::optional<std::vector<std::pair<std::string, std::string>>> pairs;  // default: the robot's
-
-  void Serialize(config::Archive* a) {
-    gains.Serialize(a);
-    a->Visit("capsules", &capsules);
-    a->Visit("pairs", &pairs);
-  }
-};
-
-class SelfCollisionAvoidance : public Constraint {
- public:
-  static constexpr const char* kType = "self_collision";
-
-  SelfCollisionAvoidance(const model::Model& model, std::vector<RobotCapsule> capsules,
-                         CollisionGains gains,
-                         const std::vector<std::pair<std::string, std::string>>& pairs);
-  void update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
-              Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper,
-              BoundSet& bounds) override;
-
-  const std::vector<RobotCapsule>& capsules() const { return capsules_; }
-  const CollisionGains& gains() const { return gains_; }
-  // The capsule indices (a, b) of pair i, in the order of the rows.
-  std::pair<int, int> pair(int i) const { return {pairs_[i].a, pairs_[i].b}; }
-  // Smallest signed distance over all pairs at the last update (+inf if none within influence),
-  // and the distance of pair i (+inf beyond the influence distance).
-  double minimumDistance() const { return minimum_distance_; }
-  double pairDistance(int i) const { return pair_distance_[i]; }
-  collision::Capsule worldCapsule(const model::Model& model, const model::Data& data,
-                                  int capsule) const;
-
- private:
-  struct Pair {
-    int a, b;
-  };
-  // Per model frame carrying a capsule, evaluated lazily once per update.
-  struct FrameState {
-    int frame = -1;
-    bool posed = false, differentiated = false;
-    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-    model::Matrix6Xd jacobian;
-    model::Vector6d velocity = model::Vector6d::Zero(), bias = model::Vector6d::Zero();
-  };
-  FrameState& posed(const model::Model& model, const model::Data& data, int capsule);
-  void differentiate(const model::Model& model, const model::Data& data, FrameState& state);
-
-  std::vector<RobotCapsule> capsules_;
-  CollisionGains gains_;
-  std::vector<Pair> pairs_;
-  std::vector<int> frame_slot_;  // capsule -> frames_ index
-  std::vector<FrameState> frames_;
-  std::vector<collision::Capsule> world_;  // world capsules of the current update
-  std::vector<char> placed_;               // world_[c] is current (no allocation per cycle)
-  Eigen::RowVectorXd row_b_;
-  std::vector<double> pair_distance_;
   double minimum_distance_ = kInfinity;
 };
 

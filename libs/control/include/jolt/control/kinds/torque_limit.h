@@ -9,8 +9,6 @@
 // nv; default: the robot profile's torque_rate_limits, else kDefaultRate), relaxable: true}.
 #pragma once
 
-#include <optional>
-
 #include "jolt/config/archive.h"
 #include "jolt/control/constraint.h"
 
@@ -33,27 +31,6 @@ class TorqueLimit : public Constraint {
 
  private:
   Eigen::VectorXd torque_limits_;
-};
-
-struct TorqueRateLimitConfig {
-  static constexpr double kDefaultRate = 1000.0;  // [Nm/s] (the Panda's datasheet value)
-  std::optional<Eigen::VectorXd> rate;            // [Nm/s]
-  void Serialize(config::Archive* a) {
-    a->Visit("rate", &rate, config::PerJoint(config::NonNegative()));
-  }
-};
-
-class TorqueRateLimit : public Constraint {
- public:
-  static constexpr const char* kType = "torque_rate";
-
-  TorqueRateLimit(const model::Model& model, const Eigen::VectorXd& rate_limits);
-  void update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
-              Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper,
-              BoundSet& bounds) override;
-
- private:
-  Eigen::VectorXd rate_limits_;
 };
 
 // Rows of tau = [M, -Jc^T G] x + h (shared by the torque rows of several kinds).
