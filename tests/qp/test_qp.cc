@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <new>
@@ -1127,6 +1128,116 @@ TEST(QpSoftConstraints, ReuseDoesNotAllocateAndBoundSizesAreChecked) {
   bad = hard;
   bad.x_upper.resize(0);  // no upper bounds is fine
   EXPECT_TRUE(softenConstraints(bad, soft_rows, &soft, &error)) << error;
+}
+
+// Issue 22 defect 6 (a): with |H^-1 g| >~ 1.3e154 the rounding term of the feasibility test,
+// kRoundingTolerance * |x|, overflowed (|x|^2 = inf), so no row counted as violated and the
+// unconstrained minimum, outside every bound, came back "optimal" after 0 steps. The box
+// problems below have the optimum at a vertex, x* = -sign(g), whatever the size of g.
+TEST(QpIssue22Defect6, HugeUnconstrainedMinimumOutsideEveryBoundIsNotOptimal) {
+  const Eigen::Vector3d direction(1.0, -2.0, 3.0);
+  const Eigen::Vector3d vertex(-1.0, 1.0, -1.0);
+  for (const double scale : {1e150, 1e155, 1e200, 1e300}) {
+    for (const bool as_rows : {false, true}) {
+      Problem p(3, 0, as_rows ? 3 : 0, !as_rows);
+      p.g = scale * direction;
+      if (as_rows) {
+        p.C.setIdentity();
+        p.l.setConstant(-1.0);
+        p.u.setConstant(1.0);
+      } else {
+        p.x_lower.setConstant(-1.0);
+        p.x_upper.setConstant(1.0);
+      }
+      Solver solver(3, 0, as_rows ? 3 : 0);
+      const Result& r = solver.solve(p);
+      ASSERT_EQ(r.status, Status::kOptimal) << "g = " << scale << " x (1, -2, 3), "
+                                            << (as_rows ? "rows" : "bounds") << ": " << r.message;
+      EXPECT_GT(r.iterations, 0);
+      EXPECT_LT((r.x - vertex).cwiseAbs().maxCoeff(), 1e-12)
+          << "g = " << scale << ": x = " << r.x.transpose();
+      EXPECT_EQ(r.active_set.size(), 3u);
+    }
+  }
+}
+
+// Defect 6 (a), beyond the range of doubles: the unconstrained minimiser -H^-1 g itself
+// overflows. That is no optimum and no infeasibility: a numerical failure naming the cause.
+TEST(QpIssue22Defect6, OverflowingUnconstrainedMinimiserIsANumericalFailure) {
+  Problem p(2, 0, 0);
+  p.H *= 1e-10;
+  p.g.setConstant(1e300);
+  p.x_lower.setConstant(-1.0);
+  p.x_upper.setConstant(1.0);
+  Solver solver(2, 0, 0);
+  const Result& r = solver.solve(p);
+  EXPECT_EQ(r.status, Status::kIterationLimit) << r.message;
+  EXPECT_NE(r.message.find("numerical failure"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("overflows"), std::string::npos) << r.message;
+}
+
+// Largest violation of the documented feasibility rule (Options::feasibility_tolerance) over
+// every row side of `p` at r.x, active rows included: violation / |n| divided by the allowed
+// max(tolerance * max(1, |b| / |n|), 32 eps |x|). <= 1 means the rule holds.
+double feasibilityRuleRatio(const Problem& p, const Result& r, double tolerance = 1e-9) {
+  const double rounding = 32 * std::numeric_limits<double>::epsilon() * r.x.norm();
+  double worst = 0.0;
+  auto side = [&](double violation, double bound, double norm) {
+    if (!std::isfinite(bound) || !(violation > 0.0)) return;
+    const double allowed = std::max(tolerance * std::max(1.0, std::abs(bound) / norm), rounding);
+    worst = std::max(worst, violation / norm / allowed);
+  };
+  for (int i = 0; i < p.numEqualities(); ++i) {
+    const double norm = std::max(p.A_eq.row(i).norm(), 1e-300);
+    const double value = p.A_eq.row(i).dot(r.x);
+    side(std::abs(value - p.b_eq[i]), p.b_eq[i], norm);
+  }
+  for (int i = 0; i < p.numInequalities(); ++i) {
+    const double norm = std::max(p.C.row(i).norm(), 1e-300);
+    const double value = p.C.row(i).dot(r.x);
+    side(p.l[i] - value, p.l[i], norm);
+    side(value - p.u[i], p.u[i], norm);
+  }
+  for (int k = 0; k < p.numVariables(); ++k) {
+    side(sideValue(p.x_lower, k, -kInf) - r.x[k], sideValue(p.x_lower, k, -kInf), 1.0);
+    side(r.x[k] - sideValue(p.x_upper, k, kInf), sideValue(p.x_upper, k, kInf), 1.0);
+  }
+  return worst;
+}
+
+// Defect 6 (b): docs/qp.md promises that the returned x satisfies every row to the feasibility
+// tolerance. When |H^-1 g| >> |x*| the iterate walks from the far unconstrained minimum to x*
+// and keeps the rounding of that walk (~eps |H^-1 g|) on the active rows, which the main loop
+// never re-checks: active-row violations of 7.4e-6 at g x 1e10, 1e-3 at g x 1e12.
+TEST(QpIssue22Defect6, ReturnedPointSatisfiesEveryRowWhenTheGradientIsHuge) {
+  Solver solver;
+  for (const double factor : {1e6, 1e10, 1e12}) {
+    int optimal = 0;
+    double worst = 0.0;
+    for (int seed = 0; seed < 300; ++seed) {
+      std::mt19937 rng(seed);
+      RandomSpec spec;
+      spec.n = 3 + seed % 8;
+      spec.n_eq = seed % 3 == 0 ? 1 : 0;
+      spec.n_ineq = 2 * spec.n;
+      spec.bounds = seed % 2 == 0;
+      Problem p = randomProblem(spec, rng);
+      p.g *= factor;
+      solver.resize(p.numVariables(), p.numEqualities(), p.numInequalities());
+      const Result& r = solver.solve(p);
+      // Huge gradients make the problem's data ill-posed only in the free directions; the
+      // solver must still find these feasible problems' optima.
+      ASSERT_EQ(r.status, Status::kOptimal)
+          << "g x " << factor << ", seed " << seed << ": " << r.message;
+      ++optimal;
+      const double ratio = feasibilityRuleRatio(p, r);
+      worst = std::max(worst, ratio);
+      EXPECT_LE(ratio, 1.0) << "g x " << factor << ", seed " << seed
+                            << ": a row is violated beyond the feasibility tolerance";
+    }
+    EXPECT_EQ(optimal, 300);
+    std::printf("g x %g: worst row violation / allowed = %.3g\n", factor, worst);
+  }
 }
 
 }  // namespace

@@ -60,6 +60,21 @@ int findFailingPivot(const Eigen::MatrixXd& H, double relative_tolerance, Eigen:
   return -1;
 }
 
+template <typename Derived>
+bool allFinite(const Eigen::MatrixBase<Derived>& v) {
+  return (v.array() * 0.0).sum() == 0.0;  // x * 0 is NaN for NaN or inf
+}
+
+// Euclidean norm that does not overflow: |v|^2 overflows once an entry exceeds ~1.3e154 (the
+// unconstrained minimiser of a problem with a huge gradient), and kRoundingTolerance * inf
+// would excuse every violation. The scaled norm is taken only when the fast one overflowed.
+template <typename Derived>
+double safeNorm(const Eigen::MatrixBase<Derived>& v) {
+  const double squared = v.squaredNorm();
+  if (squared <= std::numeric_limits<double>::max()) return std::sqrt(squared);
+  return v.stableNorm();
+}
+
 // Pivots below this fraction of their diagonal entry count as singular.
 constexpr double kPivotTolerance = 1e-14;
 // Warm-start rows are skipped when dependent to this tolerance (in either metric): a skipped
@@ -82,6 +97,9 @@ constexpr double kMultiplierWeight = 1e-5;
 constexpr double kRefreshTolerance = 1e-9;
 constexpr double kStationarityTolerance = 1e-5;
 constexpr int kRefreshPasses = 2;
+// An infeasibility verdict reached while the iterate is off its active rows is checked again
+// from the closed-form point of the active set at most this often per attempt.
+constexpr int kMaxVerdictRestarts = 3;
 // Above this many entries of C, stationarityError uses one dense product C^T y.
 constexpr long kStridedRowLimit = 8192;
 constexpr double kRetryDependencyTolerance = 1e-8;
@@ -528,7 +546,7 @@ bool Solver::chooseViolated(const Problem& p, double tolerance, int* id, int* si
   // with more active rows than variables is of order eps cond |b|. A term proportional to |x| at
   // the size of the tolerance would excuse real violations once the iterate runs far away along
   // nearly parallel rows of an infeasible problem.
-  const double base = std::max(tolerance, kRoundingTolerance * x_.norm());
+  const double base = std::max(tolerance, kRoundingTolerance * safeNorm(x_));
   double worst = base;
   *id = -1;
   if (n_ineq_ > 0) {
@@ -577,6 +595,30 @@ bool Solver::chooseViolated(const Problem& p, double tolerance, int* id, int* si
     }
   }
   return *id >= 0;
+}
+
+double Solver::activeRowResidual(const Problem& p, double tolerance, bool cx_ready) const {
+  // Active rows hold with equality: |n^T x - b| / |n| against the feasibility rule of
+  // chooseViolated, max(tolerance * max(1, |b| / |n|), kRoundingTolerance * |x|).
+  const double rounding = kRoundingTolerance * safeNorm(x_);
+  double worst = 0.0;
+  for (int k = 0; k < num_active_; ++k) {
+    const int id = active_id_[k];
+    const int sign = active_sign_[k];
+    double value;
+    if (id < n_eq_) {
+      value = p.A_eq.row(id).dot(x_);
+    } else if (id < bound_offset_) {
+      value = cx_ready ? cx_[id - n_eq_] : p.C.row(id - n_eq_).dot(x_);
+    } else {
+      value = x_[id - bound_offset_];
+    }
+    const double b = rightHandSide(p, id, sign);
+    const double norm = normalNorm(id);
+    const double allowed = std::max(tolerance * std::max(1.0, std::abs(b) / norm), rounding);
+    worst = std::max(worst, std::abs(sign * value - b) / norm / allowed);
+  }
+  return worst;
 }
 
 double Solver::stationarityError(const Problem& p) {
@@ -723,11 +765,11 @@ const Result& Solver::solveImpl(const Problem& p, const Options& options, bool w
                                  ? options.max_iterations
                                  : 10 * (n_ + n_eq_ + n_ineq_ + (p.hasBounds() ? n_ : 0)) + 10;
   for (int i = 0; i < n_ineq_; ++i) {
-    const double norm = p.C.row(i).norm();
+    const double norm = safeNorm(p.C.row(i));
     row_norm_inverse_[i] = norm > 0.0 ? 1.0 / norm : 1.0;
   }
   for (int i = 0; i < n_eq_; ++i) {
-    const double norm = p.A_eq.row(i).norm();
+    const double norm = safeNorm(p.A_eq.row(i));
     normal_norm_eq_[i] = norm > 0.0 ? norm : 1.0;
   }
 
@@ -759,9 +801,10 @@ const Result& Solver::solveImpl(const Problem& p, const Options& options, bool w
   result_.iterations = iterations;
   if (outcome == Attempt::kInaccurate) {
     fail(Status::kIterationLimit,
-         format("qp: numerical failure: relative stationarity residual %.3g > %.3g with %d "
-                "active rows (nearly dependent rows; also tried dependency_tolerance %g, %g)",
-                stationarityError(p), kStationarityTolerance, num_active_,
+         format("qp: numerical failure: relative stationarity residual %.3g (limit %.3g), "
+                "active-row residual %.3g x the feasibility tolerance (limit 1) with %d active "
+                "rows (nearly dependent rows; also tried dependency_tolerance %g, %g)",
+                stationarityError(p), kStationarityTolerance, last_active_residual_, num_active_,
                 kRetryDependencyTolerance, kLastDependencyTolerance));
   }
   return result_;
@@ -857,11 +900,24 @@ Solver::Attempt Solver::attempt(const Problem& p, const Options& options, bool w
   } else {
     computeEqualityConstrainedPoint(p);
   }
+  // Finite data can still overflow: |H^-1 g| beyond the largest double (H tiny against g).
+  if (!allFinite(x_)) {
+    fillResult(p, Status::kIterationLimit);
+    report(Status::kIterationLimit, [&] {
+      return format(
+          "qp: numerical failure: the minimiser of the objective on the equality rows "
+          "overflows (|H^-1 g| > %g with max |g| = %g): scale the problem",
+          std::numeric_limits<double>::max(), p.g.cwiseAbs().maxCoeff());
+    });
+    return Attempt::kIterationLimit;
+  }
 
   int iterations = 0;
   int id = -1;
   int sign = 1;
   double error = 0.0;
+  double active_residual = 0.0;
+  int verdict_restarts = 0;
   for (int pass = 0;; ++pass) {
     while (chooseViolated(p, tolerance, &id, &sign)) {
       double new_multiplier = 0.0;
@@ -904,9 +960,22 @@ Solver::Attempt Solver::attempt(const Problem& p, const Options& options, bool w
           // metric: take the primal step if it is moderate (a step far beyond |x| means that the
           // row can only be met at infinity, i.e. the problem is numerically infeasible).
           const double step_length = std::abs(slack(p, id, sign)) / outside * z_.norm();
-          dependent = !(step_length <= kMaxRescueStep * std::max(1.0, x_.norm()));
+          dependent = !(step_length <= kMaxRescueStep * std::max(1.0, safeNorm(x_)));
         }
         if (dependent) {
+          if (blocking < 0 && verdict_restarts < kMaxVerdictRestarts &&
+              activeRowResidual(p, tolerance, false) > 1.0) {
+            // The iterate has drifted off its active rows (a walk from far away, |H^-1 g| >>
+            // |x*|), so this row may only look violated: judge it again from the closed-form
+            // point of the active set (a valid primal-dual pair; the pending row is re-chosen).
+            // When the closed form is no closer (ill-conditioned active rows), the verdict
+            // stands next time.
+            restart_from_active_set();
+            ++verdict_restarts;
+            if (activeRowResidual(p, tolerance, false) > 1.0)
+              verdict_restarts = kMaxVerdictRestarts;
+            break;
+          }
           if (blocking < 0) {
             // n = N r with r <= 0 on inequalities: the row cannot be satisfied with the others.
             fillResult(p, Status::kInfeasible);
@@ -948,16 +1017,21 @@ Solver::Attempt Solver::attempt(const Problem& p, const Options& options, bool w
       }
     }
     result_.iterations = iterations;
-    // x and u accumulated over many steps with nearly dependent active rows can lose accuracy:
-    // recompute them in closed form on the final active set and resume if that moved anything.
+    // x and u accumulated over many steps can lose accuracy: with nearly dependent active rows
+    // (stationarity), and when the walk started far from x* (|H^-1 g| >> |x*|) it keeps its
+    // rounding, ~eps |x_start|, on the active rows, which the loop above never re-checks.
+    // Recompute them in closed form on the final active set and resume if that moved anything.
+    // (activeRowResidual reads C x from the last chooseViolated; stationarityError may reuse
+    // that buffer, so it comes second.)
+    active_residual = activeRowResidual(p, tolerance, true);
     error = stationarityError(p);
-    if (error <= kRefreshTolerance || pass == kRefreshPasses) break;
+    if ((error <= kRefreshTolerance && active_residual <= 1.0) || pass == kRefreshPasses) break;
     restart_from_active_set();
   }
 
   // Skipped (dependent) equalities are checked at the solution, with the scaled tolerance.
   if (any_skipped_equality) {
-    const double x_norm = x_.norm();
+    const double x_norm = safeNorm(x_);
     for (int i = 0; i < n_eq_; ++i) {
       if (!skipped_equality_[i]) continue;
       const double norm = normalNorm(i);
@@ -994,7 +1068,8 @@ Solver::Attempt Solver::attempt(const Problem& p, const Options& options, bool w
     error = refined;
   }
   fillResult(p, Status::kOptimal, true);  // stationarityError left H x in normal_
-  if (error > kStationarityTolerance) {
+  last_active_residual_ = active_residual;
+  if (error > kStationarityTolerance || active_residual > 1.0 || !allFinite(x_)) {
     result_.status = Status::kIterationLimit;
     return Attempt::kInaccurate;
   }

@@ -30,8 +30,9 @@ enum class Status : std::uint8_t {
   kOptimal,     // x satisfies the KKT conditions within the tolerances.
   kInfeasible,  // No x satisfies the constraints; active_set lists the conflicting rows.
   // Options::max_iterations reached, or (message "qp: numerical failure: ...") the final
-  // stationarity check failed even after the retries (nearly dependent active rows); x is not
-  // optimal (and may be infeasible).
+  // stationarity or active-row check failed even after the retries (nearly dependent active
+  // rows), or the minimiser -H^-1 g overflows the doubles; x is not optimal (and may be
+  // infeasible).
   kIterationLimit,
   kInvalidInput,  // Wrong sizes, NaN/inf data, l > u, H not positive definite, ...
 };
@@ -92,7 +93,8 @@ struct Options {
   // A row n^T x >= b (a side of an equality, inequality or bound row) counts as violated when
   // its violation, divided by |n|, exceeds max(feasibility_tolerance * max(1, |b| / |n|),
   // 32 eps |x|) (Euclidean norms): the residual of a dependent row at a vertex grows with |b|,
-  // the rounding of n^T x with |x|. The returned x satisfies every row to this tolerance.
+  // the rounding of n^T x with |x|. The returned x satisfies every row to this tolerance, and
+  // its active rows with equality (|n^T x - b| within the same bound) whatever |H^-1 g| is.
   double feasibility_tolerance = 1e-9;
   // A row n is linearly dependent on the active rows N in the J metric when the part of J^T n
   // outside the active subspace is at most this times |J^T n| (J = L^-T Q, H = L L^T), and in

@@ -81,6 +81,10 @@ class Solver {
   // Relative stationarity residual |H x + g - N u|_inf / (max(|H x|_inf, |g|_inf) +
   // kMultiplierWeight max_k |u_k| |n_k|); leaves H x in normal_ and the residual in work_.
   double stationarityError(const Problem& problem);
+  // Largest |n^T x - b| of the active rows (sides) divided by what the feasibility rule allows
+  // (Options::feasibility_tolerance); <= 1 when every active row holds. `cx_ready`: C x is in
+  // cx_ (right after a chooseViolated at the current x), else the rows are multiplied out.
+  double activeRowResidual(const Problem& problem, double tolerance, bool cx_ready) const;
   // Equality rows the skipped equality `id` is a combination of (into result_.active_set).
   void listEqualityConflict(const Problem& problem, int id);
   void addActive(int id, int sign, double multiplier);
@@ -117,6 +121,7 @@ class Solver {
   std::vector<int> position_;  // id -> position in the active set, -1 when inactive
   std::vector<char> skipped_equality_;
   std::vector<ActiveConstraint> warm_buffer_;
+  double last_active_residual_ = 0.0;  // activeRowResidual of the last attempt's optimum
   Result result_;
 };
 
