@@ -44,6 +44,7 @@ sim:
   initial_q: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]
   qd_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]   # [rad/s] Panda datasheet
   tau_max: [87, 87, 87, 87, 12, 12, 12]                     # [Nm]
+  tau_rate_max: [1000, 1000, 1000, 1000, 1000, 1000, 1000]   # [Nm/s] Panda datasheet
   brake_damping: 1000
   command_timeout_ms: 5
   lockstep_timeout_ms: 1000

@@ -13,6 +13,7 @@ sim:
   # Hardware bounds flagged on SIM_TRUTH (Panda datasheet); torque and position bounds come from
   # the scene (actuator ctrlrange, joint range) unless given here as tau_max / q_min / q_max.
   qd_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]
+  tau_rate_max: [1000, 1000, 1000, 1000, 1000, 1000, 1000]  # [Nm/s] drive torque-rate limit
   brake_damping: 1000             # [Nm s/rad] joint damping while no valid command
   command_timeout_ms: 5           # real time / fast: a command older than this is late
   lockstep_timeout_ms: 1000       # lock-step: wall time to wait for the answer, then brake

@@ -50,6 +50,8 @@ sim:
   initial_q: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]
   qd_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]   # [rad/s] Panda datasheet
   tau_max: [87, 87, 87, 87, 12, 12, 12]                     # [Nm]
+  # No tau_rate_max (Panda: 1000 Nm/s): the impact-aware QP relaxes its torque-rate rows at
+  # the impact (17 Nm in one 1 ms step in impact_wall), which a Panda's drives would not follow.
   brake_damping: 1000
   command_timeout_ms: 5
   lockstep_timeout_ms: 1000

@@ -5,6 +5,8 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include <yaml-cpp/yaml.h>
+
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cmath>
@@ -120,7 +122,29 @@ std::vector<sim::ObjectPlacement> parseObjectPlacements(const config::Node& list
   return placements;
 }
 
+// FNV-1a 64 of a text (portable).
+uint64_t fnv1a64(const std::string& text) {
+  uint64_t hash = 0xcbf29ce484222325ull;
+  for (const unsigned char c : text) {
+    hash ^= c;
+    hash *= 0x100000001b3ull;
+  }
+  return hash;
+}
+
+// Session ids are positive 63-bit numbers; 0 means "no sessions" (robot_state_t).
+int64_t toSessionId(uint64_t bits) {
+  const int64_t id = static_cast<int64_t>(bits & 0x7fffffffffffffffull);
+  return id != 0 ? id : 1;
+}
+
 }  // namespace
+
+int64_t sessionId(const SimNodeConfig& config) {
+  if (config.mode == Mode::kLockstep) return toSessionId(config.config_digest);
+  std::random_device device;
+  return toSessionId((static_cast<uint64_t>(device()) << 32) ^ device());
+}
 
 Mode parseMode(const std::string& text) {
   if (text == "realtime") return Mode::kRealtime;
@@ -157,6 +181,8 @@ SimNodeConfig parseConfig(const config::Node& root) {
                   "tau_max",
                   "q_min",
                   "q_max",
+                  "tau_rate_max",
+                  "reflexes",
                   "command_timeout_ms",
                   "lockstep_timeout_ms",
                   "lockstep_republish_ms",
@@ -182,16 +208,32 @@ SimNodeConfig parseConfig(const config::Node& root) {
   c.sim.tau_max = optionalVector(node, "tau_max");
   c.sim.q_min = optionalVector(node, "q_min");
   c.sim.q_max = optionalVector(node, "q_max");
-  auto positive = [&node](const char* key, const std::vector<double>& values) {
+  c.sim.tau_rate_max = optionalVector(node, "tau_rate_max");
+  // Sane ranges (sim/engine types.h): a typo of 1e300 must not become a hardware bound.
+  auto in_range = [&node](const char* key, const std::vector<double>& values, double low,
+                          double high, bool open_low, const char* unit) {
     for (size_t i = 0; i < values.size(); ++i) {
-      if (!(values[i] > 0)) {
-        node.fail(std::string(key) + "[" + std::to_string(i) + "] = " + std::to_string(values[i]) +
-                  " must be > 0");
-      }
+      const double v = values[i];
+      if ((open_low ? v > low : v >= low) && v <= high) continue;
+      std::ostringstream why;
+      why << v << " must be in " << (open_low ? "(" : "[") << low << ", " << high << "] " << unit;
+      node[key][i].fail(why.str());
     }
   };
-  positive("qd_max", c.sim.qd_max);
-  positive("tau_max", c.sim.tau_max);
+  in_range("qd_max", c.sim.qd_max, 0.0, sim::kMaxVelocityLimit, true, "rad/s");
+  in_range("tau_max", c.sim.tau_max, 0.0, sim::kMaxEffortLimit, true, "Nm");
+  in_range("q_min", c.sim.q_min, -sim::kMaxPositionLimit, sim::kMaxPositionLimit, false, "rad");
+  in_range("q_max", c.sim.q_max, -sim::kMaxPositionLimit, sim::kMaxPositionLimit, false, "rad");
+  in_range("tau_rate_max", c.sim.tau_rate_max, 0.0, sim::kMaxTorqueRateLimit, true, "Nm/s");
+  for (size_t i = 0; i < std::min(c.sim.q_min.size(), c.sim.q_max.size()); ++i) {
+    if (!(c.sim.q_min[i] < c.sim.q_max[i])) {
+      node["q_min"][i].fail(std::to_string(c.sim.q_min[i]) + " must be below q_max[" +
+                            std::to_string(i) + "] = " + std::to_string(c.sim.q_max[i]));
+    }
+  }
+  c.reflexes = node.get<bool>("reflexes", true);
+  // Lock-step session id: the same scenario gives the same id (sessionId).
+  c.config_digest = fnv1a64(YAML::Dump(node.yaml()));
   c.command_timeout_ms = node.getInRange("command_timeout_ms", 0.0, 1e4, 5.0);
   c.lockstep_timeout_ms = node.getInRange("lockstep_timeout_ms", 0.1, 1e6, 1000.0);
   c.lockstep_republish_ms = node.getInRange("lockstep_republish_ms", 1.0, 1e5, 100.0);
@@ -233,7 +275,7 @@ SimNodeConfig parseConfig(const config::Node& root) {
 }
 
 jolt_msgs::robot_state_t toMessage(const sim::RobotState& state) {
-  jolt_msgs::robot_state_t msg;
+  jolt_msgs::robot_state_t msg{};  // session_id 0: SimNode::publishState sets it
   msg.utime = state.utime;
   msg.seq = state.seq;
   msg.num_joints = static_cast<int32_t>(state.q.size());
@@ -246,7 +288,7 @@ jolt_msgs::robot_state_t toMessage(const sim::RobotState& state) {
 }
 
 jolt_msgs::sim_truth_t toMessage(const sim::SimTruth& truth) {
-  jolt_msgs::sim_truth_t msg;
+  jolt_msgs::sim_truth_t msg{};
   msg.utime = truth.utime;
   msg.seq = truth.seq;
   for (const sim::ObjectState& o : truth.objects) {
@@ -300,6 +342,8 @@ jolt_msgs::sim_truth_t toMessage(const sim::SimTruth& truth) {
   msg.position_bound_exceeded.assign(truth.position_bound_exceeded.begin(),
                                      truth.position_bound_exceeded.end());
   msg.total_bound_violations = truth.total_bound_violations;
+  msg.reflex = static_cast<int8_t>(truth.reflex);
+  msg.reflex_joint = truth.reflex_joint;
   return msg;
 }
 
@@ -351,7 +395,10 @@ SimNode::SimNode(SimNodeConfig config, lcmio::Bus& bus)
                                    config_.command_timeout_ms * 1e-3 / sim_->timestep() + 1e-9));
   policy.max_stiffness = config_.max_stiffness;
   policy.max_damping = config_.max_damping;
+  policy.timestep = sim_->timestep();
+  policy.reflexes = config_.reflexes;
   gate_ = std::make_unique<sim::CommandGate>(sim_->limits(), policy);
+  session_id_ = sim_node::sessionId(config_);
 
   // Validate camera names now (clear error at start-up, not in the render thread).
   int max_width = 1, max_height = 1;
@@ -469,6 +516,14 @@ void SimNode::onControl(const jolt_msgs::sim_control_t& msg) {
       paused_ = true;
       steps_allowed_while_paused_ += msg.num_steps;
       break;
+    case sim_control_t::COMMAND_RECOVER:
+      if (const auto refused = gate_->recover(sim_->state().q, sim_->state().qd)) {
+        heartbeat_.count("sim_control_rejected");
+        last_status_ = *refused;
+      } else {
+        syncCounters();
+      }
+      break;
     case sim_control_t::COMMAND_RESET:
       sim_->reset();
       gate_->clear();
@@ -507,7 +562,9 @@ void SimNode::syncCounters() {
 }
 
 void SimNode::publishState() {
-  bus_.publish(config_.robot_state, toMessage(sim_->state()));
+  jolt_msgs::robot_state_t state = toMessage(sim_->state());
+  state.session_id = session_id_;
+  bus_.publish(config_.robot_state, state);
   if (config_.publish_truth) bus_.publish(config_.sim_truth, toMessage(sim_->truth()));
   heartbeat_.setSimUtime(sim_->utime());
 }
@@ -599,18 +656,23 @@ void SimNode::publishFrames() {
 
 void SimNode::updateHealth() {
   syncCounters();
-  const bool braking = sim_->state().drive_state == sim::DriveState::kBraking;
-  const int8_t state = braking ? heartbeat_t::STATE_DEGRADED : heartbeat_t::STATE_READY;
+  const sim::DriveState drive = sim_->state().drive_state;
+  const bool braking = drive == sim::DriveState::kBraking;
+  const bool reflex = gate_->reflex().kind != sim::Reflex::kNone;
+  const int8_t state = braking || reflex ? heartbeat_t::STATE_DEGRADED : heartbeat_t::STATE_READY;
   std::string status = std::string(modeName(config_.mode)) + (paused_ ? " (paused)" : "") +
-                       (braking ? ": braking, no valid command" : ": ok");
-  if (!gate_->lastReason().empty()) status += "; last: " + gate_->lastReason();
+                       (reflex    ? ": reflex: " + gate_->reflex().message
+                        : braking ? ": braking, no valid command"
+                                  : ": ok");
+  if (!gate_->lastReason().empty() && !reflex) status += "; last: " + gate_->lastReason();
   if (!last_status_.empty()) status += "; " + last_status_;
   // Publish at once on a state change; refresh the text at most once per heartbeat period so a
   // stream of rejections does not flood the channel.
   const int64_t now = lcmio::wallUtime();
   const bool state_changed =
       (state == heartbeat_t::STATE_DEGRADED) != (last_state_ == heartbeat_t::STATE_DEGRADED) ||
-      last_state_ < 0;
+      last_state_ < 0 || reflex != last_reflex_;
+  last_reflex_ = reflex;
   if (state_changed ||
       (status != last_published_status_ &&
        now - last_status_utime_ >= static_cast<int64_t>(config_.heartbeat_period_ms * 1000))) {

@@ -62,11 +62,19 @@ struct SimNodeConfig {
   bool allow_remote = false;
   // One line per randomly placed object (pose and seed), printed when the node starts.
   std::vector<std::string> placement_notes;
+  bool reflexes = true;        // drive reflexes at the velocity / position limits (command_gate.h)
+  uint64_t config_digest = 0;  // FNV-1a 64 of the `sim:` section's YAML (lock-step session id)
 };
 
 // Reads the `sim:` section (and `channels:`, `lcm:`) of a scenario config. Throws
 // config::ConfigError naming file, key and value.
 SimNodeConfig parseConfig(const config::Node& root);
+
+// The ROBOT_STATE session id of a simulator start (robot_state_t::session_id): random
+// (std::random_device, 63 bits) in real time and fast mode, so a restarted simulator is a new
+// session for every consumer; in lock-step the config digest, so lock-step runs of a scenario
+// stay bit-identical (a consumer still sees a lock-step restart: seq and utime start again).
+int64_t sessionId(const SimNodeConfig& config);
 
 // Message conversions (also used by tests).
 jolt_msgs::robot_state_t toMessage(const sim::RobotState& state);
@@ -92,6 +100,7 @@ class SimNode {
   const lcmio::Heartbeat& heartbeat() const { return heartbeat_; }
   int64_t counter(const std::string& name) const { return heartbeat_.counter(name); }
   const SimNodeConfig& config() const { return config_; }
+  int64_t sessionId() const { return session_id_; }
 
  private:
   struct CameraSlot {
@@ -132,6 +141,8 @@ class SimNode {
   std::string last_published_status_;
   int64_t last_status_utime_ = 0;
   int8_t last_state_ = -1;
+  bool last_reflex_ = false;
+  int64_t session_id_ = 0;
   std::chrono::steady_clock::time_point last_republish_;
 
   // Cameras.

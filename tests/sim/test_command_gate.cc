@@ -126,5 +126,95 @@ TEST(CommandGate, RejectsBadLimits) {
   EXPECT_THROW(CommandGate(limits, GatePolicy{}), std::invalid_argument);
 }
 
+// Issue 22 defect 2: impedance terms that sum to inf - inf gave a NaN torque; std::clamp(NaN)
+// is NaN, so the gate reported CLAMPED and applied it (the arm reached 3.2 x qd_max). Every
+// input is finite and within its range, so offer() accepts the command: the torque the drives
+// would apply must be checked.
+TEST(CommandGateIssue22Defect2, ImpedanceTermsSummingToInfMinusInfBrake) {
+  JointCommand command = torque(0, {0.0, 0.0});
+  command.mode = JointCommand::kModeJointImpedance;
+  command.q_desired = {1e308, 0.0};    // stiffness * (q_desired - q) = +inf
+  command.qd_desired = {-1e308, 0.0};  // damping * (qd_desired - qd) = -inf
+  command.stiffness = {1e4, 0.0};
+  command.damping = {1e3, 0.0};
+  for (const bool both_terms : {true, false}) {
+    CommandGate gate(twoJointLimits(), GatePolicy{});
+    JointCommand c = command;
+    if (!both_terms) c.qd_desired[0] = 0.0;  // a single term overflowing to +inf
+    ASSERT_EQ(gate.offer(c, 0), std::nullopt);
+    const DriveDecision decision = gate.decide(0, {0.25, 0.0}, {0.5, 0.0});
+    EXPECT_EQ(decision.state, DriveState::kBraking) << (both_terms ? "inf - inf" : "inf");
+    for (double tau : decision.tau_applied) EXPECT_EQ(tau, 0.0);
+    EXPECT_EQ(gate.counter(kReasonNonFiniteTorque), 1);
+    EXPECT_EQ(gate.counter(kReasonClamped), 0);
+    EXPECT_NE(gate.lastReason().find(both_terms ? "nan" : "tau[0] = inf"), std::string::npos)
+        << gate.lastReason();
+    // The command that produced it is dropped: the next step brakes for want of a command.
+    EXPECT_EQ(gate.decide(0, {0.25, 0.0}, {0.5, 0.0}).state, DriveState::kBraking);
+    EXPECT_EQ(gate.counter(kReasonBraking), 1);
+  }
+}
+
+// The applied torque changes by at most tau_rate_max * timestep per step (Panda: 1000 Nm/s);
+// the first step after braking starts from the command.
+TEST(CommandGate, LimitsTheTorqueRateBetweenDrivenSteps) {
+  JointLimits limits = twoJointLimits();
+  limits.tau_rate_max = {1000.0, 1000.0};  // 1 Nm per 1 ms step
+  CommandGate gate(limits, GatePolicy{});
+  ASSERT_EQ(gate.offer(torque(0, {4.0, -3.0}), 0), std::nullopt);
+  EXPECT_EQ(gate.decide(0, {0, 0}, {0, 0}).tau_applied, (std::vector<double>{4.0, -3.0}));
+  ASSERT_EQ(gate.offer(torque(1, {9.0, -3.5}), 1), std::nullopt);
+  const DriveDecision limited = gate.decide(1, {0, 0}, {0, 0});
+  EXPECT_EQ(limited.state, DriveState::kClamped);
+  EXPECT_EQ(limited.tau_requested, (std::vector<double>{9.0, -3.5}));
+  EXPECT_NEAR(limited.tau_applied[0], 5.0, 1e-8);  // 4 + 1000 Nm/s x 1 ms (+ 1e-9 rounding)
+  EXPECT_EQ(limited.tau_applied[1], -3.5);
+  EXPECT_EQ(gate.counter(kReasonRateLimited), 1);
+  ASSERT_EQ(gate.offer(torque(2, {9.0, -3.5}), 2), std::nullopt);
+  EXPECT_NEAR(gate.decide(2, {0, 0}, {0, 0}).tau_applied[0], 6.0, 1e-8);
+  EXPECT_EQ(gate.decide(3, {0, 0}, {0, 0}).state, DriveState::kBraking);  // no command for 3
+  ASSERT_EQ(gate.offer(torque(4, {-9.0, 5.0}), 4), std::nullopt);
+  const DriveDecision fresh = gate.decide(4, {0, 0}, {0, 0});
+  EXPECT_EQ(fresh.state, DriveState::kOk);  // after braking: no rate reference
+  EXPECT_EQ(fresh.tau_applied, (std::vector<double>{-9.0, 5.0}));
+}
+
+// A reflex latches: the drives brake whatever is commanded until recover(), which is refused
+// while the joint is still too fast; clear() (reset) forgets it.
+TEST(CommandGate, ReflexLatchesUntilRecovery) {
+  CommandGate gate(twoJointLimits(), GatePolicy{});
+  ASSERT_EQ(gate.offer(torque(0, {1.0, 1.0}), 0), std::nullopt);
+  DriveDecision decision = gate.decide(0, {0.0, 0.0}, {0.0, -2.5});  // qd_max 2
+  EXPECT_EQ(decision.state, DriveState::kReflex);
+  EXPECT_EQ(decision.reflex, Reflex::kJointVelocity);
+  EXPECT_EQ(decision.reflex_joint, 1);
+  EXPECT_EQ(decision.tau_applied, (std::vector<double>{0.0, 0.0}));
+  EXPECT_NE(gate.reflex().message.find("joint 1 qd = -2.5"), std::string::npos)
+      << gate.reflex().message;
+  for (int64_t seq = 1; seq < 4; ++seq) {
+    ASSERT_EQ(gate.offer(torque(seq, {1.0, 1.0}), seq), std::nullopt);
+    EXPECT_EQ(gate.decide(seq, {0.0, 0.0}, {0.0, 0.0}).state, DriveState::kReflex);
+  }
+  EXPECT_EQ(gate.counter(kReasonReflexVelocity), 1);
+  EXPECT_EQ(gate.counter(kReasonReflexBraking), 4);
+  const auto refused = gate.recover({0.0, 0.0}, {3.0, 0.0});
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_NE(refused->find("joint 0 still moves"), std::string::npos) << *refused;
+  EXPECT_EQ(gate.recover({0.0, 0.0}, {0.1, 0.0}), std::nullopt);
+  EXPECT_EQ(gate.reflex().kind, Reflex::kNone);
+  ASSERT_EQ(gate.offer(torque(5, {1.0, 1.0}), 5), std::nullopt);
+  EXPECT_EQ(gate.decide(5, {0.0, 0.0}, {0.0, 0.0}).state, DriveState::kOk);
+  // Position: q beyond q_max = 1 trips it; clear() forgets it.
+  EXPECT_EQ(gate.decide(5, {1.01, 0.0}, {0.0, 0.0}).reflex, Reflex::kJointPosition);
+  gate.clear();
+  EXPECT_EQ(gate.reflex().kind, Reflex::kNone);
+  // Reflexes off: flags only, the command drives.
+  GatePolicy off;
+  off.reflexes = false;
+  CommandGate flags_only(twoJointLimits(), off);
+  ASSERT_EQ(flags_only.offer(torque(0, {1.0, 1.0}), 0), std::nullopt);
+  EXPECT_EQ(flags_only.decide(0, {5.0, 0.0}, {9.0, 0.0}).state, DriveState::kOk);
+}
+
 }  // namespace
 }  // namespace jolt::sim

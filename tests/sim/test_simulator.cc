@@ -8,6 +8,7 @@
 #include <fstream>
 #include <functional>
 
+#include "jolt/sim/command_gate.h"
 #include "jolt/sim/simulator.h"
 #include "sim_test_util.h"
 
@@ -279,6 +280,88 @@ TEST(Simulator, ResetKeepsCountingSeqAndTime) {
   EXPECT_NEAR(sim.truth().objects[0].position[2], 0.06, 1e-9);
   EXPECT_THROW(sim.setObjectPose("table", {0, 0, 0}, {1, 0, 0, 0}), std::invalid_argument);
   EXPECT_THROW(sim.setObjectPose("box", {0, 0, 0}, {0, 0, 0, 0}), std::invalid_argument);
+}
+
+// Issue 22 defect 2: a finite but huge torque request (saturated at the 12 Nm wrist limit and
+// held) drove the wrist to 19 x qd_max in 3 s (35 x in the issue's longer run): the simulated
+// drives had no velocity reflex. With the reflex the brake engages at the first sample beyond
+// qd_max and stays engaged, whatever is commanded, until recovery.
+TEST(SimulatorIssue22Defect2, HugeTorqueRequestIsStoppedByTheVelocityReflex) {
+  Simulator sim(pandaOptions());
+  CommandGate gate(sim.limits(), GatePolicy{});
+  test::GravityCompensation gravity(sim);
+  auto step = [&](double wrist_torque) {
+    JointCommand command;
+    command.state_seq = sim.seq();
+    command.tau_feedforward = gravity.torque();
+    command.tau_feedforward[6] += wrist_torque;
+    EXPECT_EQ(gate.offer(command, sim.seq()), std::nullopt);
+    sim.step(gate.decide(sim.seq(), sim.state().q, sim.state().qd));
+  };
+  double peak_ratio = 0.0;
+  int64_t trip_seq = -1;
+  for (int k = 0; k < 3000; ++k) {
+    step(1e6);  // finite and valid: saturated at tau_max by the drive
+    for (int i = 0; i < 7; ++i) {
+      peak_ratio = std::max(peak_ratio, std::abs(sim.state().qd[i]) / sim.limits().qd_max[i]);
+    }
+    if (trip_seq < 0 && sim.state().drive_state == DriveState::kReflex) trip_seq = sim.seq();
+    if (trip_seq >= 0) {
+      ASSERT_EQ(sim.state().drive_state, DriveState::kReflex) << "the reflex is latched";
+      ASSERT_EQ(sim.truth().reflex, Reflex::kJointVelocity);
+      ASSERT_EQ(sim.truth().reflex_joint, 6);
+    }
+  }
+  // The sample that tripped it is at most one step of full wrist acceleration (12 Nm on the
+  // light wrist: ~1 rad/s per ms) beyond the limit.
+  EXPECT_LT(peak_ratio, 1.5) << "peak |qd| / qd_max";
+  EXPECT_GE(trip_seq, 0);
+  EXPECT_EQ(gate.counter(kReasonReflexVelocity), 1);
+  EXPECT_EQ(gate.reflex().joint, 6);
+  EXPECT_GT(gate.reflex().value, sim.limits().qd_max[6]);
+  EXPECT_NEAR(sim.state().qd[6], 0.0, 0.05) << "braked to rest";
+  // Explicit recovery (SIM_CONTROL RECOVER), then the drives obey again.
+  EXPECT_EQ(gate.recover(sim.state().q, sim.state().qd), std::nullopt);
+  EXPECT_EQ(gate.counter(kReasonReflexRecovered), 1);
+  const std::vector<double> held = sim.state().q;
+  for (int k = 0; k < 500; ++k) step(0.0);
+  EXPECT_EQ(sim.state().drive_state, DriveState::kOk);
+  for (int i = 0; i < 7; ++i) EXPECT_NEAR(sim.state().q[i], held[i], 0.02) << i;
+}
+
+// The position reflex trips when a joint leaves its range at moderate speed; a joint recovered
+// beyond its limit may be driven back in, but not further out.
+TEST(Simulator, PositionReflexTripsAtTheJointLimitAndAllowsDrivingBack) {
+  Simulator sim(pandaOptions());
+  CommandGate gate(sim.limits(), GatePolicy{});
+  test::GravityCompensation gravity(sim);
+  const double q_max = sim.limits().q_max[0];
+  auto step = [&](double joint1_speed) {
+    JointCommand command;
+    command.state_seq = sim.seq();
+    command.tau_feedforward = gravity.torque();
+    // A speed controller on joint 1 (vertical axis), within its velocity limit.
+    command.tau_feedforward[0] += 40.0 * (joint1_speed - sim.state().qd[0]);
+    EXPECT_EQ(gate.offer(command, sim.seq()), std::nullopt);
+    sim.step(gate.decide(sim.seq(), sim.state().q, sim.state().qd));
+  };
+  for (int k = 0; k < 6000 && sim.state().drive_state != DriveState::kReflex; ++k) step(1.0);
+  ASSERT_EQ(sim.state().drive_state, DriveState::kReflex);
+  EXPECT_EQ(sim.truth().reflex, Reflex::kJointPosition);
+  EXPECT_EQ(sim.truth().reflex_joint, 0);
+  EXPECT_EQ(gate.counter(kReasonReflexPosition), 1);
+  EXPECT_EQ(gate.counter(kReasonReflexVelocity), 0);
+  for (int k = 0; k < 300; ++k) step(1.0);  // braked: commands are ignored
+  EXPECT_EQ(sim.state().drive_state, DriveState::kReflex);
+  ASSERT_GT(sim.state().q[0], q_max) << "the brake stops the joint beyond its limit";
+  EXPECT_LT(sim.state().q[0], q_max + 0.05);
+  ASSERT_EQ(gate.recover(sim.state().q, sim.state().qd), std::nullopt);
+  for (int k = 0; k < 500; ++k) step(-0.5);  // back into the range: no trip
+  EXPECT_EQ(sim.state().drive_state, DriveState::kOk);
+  EXPECT_LT(sim.state().q[0], q_max - 0.1);
+  for (int k = 0; k < 6000 && sim.state().drive_state != DriveState::kReflex; ++k) step(1.0);
+  EXPECT_EQ(sim.state().drive_state, DriveState::kReflex) << "armed at the limit again";
+  EXPECT_EQ(gate.counter(kReasonReflexPosition), 2);
 }
 
 }  // namespace

@@ -283,6 +283,119 @@ TEST(SimNode, SynchronousCamerasRenderAtTheirSimRate) {
   EXPECT_NEAR(frames[0].camera_position[2], 1.3, 1e-9);
 }
 
+// The velocity reflex in the process: ROBOT_STATE says COMMAND_REFLEX, SIM_TRUTH names the
+// reflex and the joint, HEARTBEAT is DEGRADED with the reflex in its status and counters; the
+// drives ignore commands until SIM_CONTROL RECOVER (refused while a joint is too fast: the gate
+// test ReflexLatchesUntilRecovery; here the brake has stopped the wrist within a step).
+TEST(SimNode, ReflexIsReportedAndClearedBySimControlRecover) {
+  lcmio::Bus bus("memq://");
+  SimNode node(pandaConfig(Mode::kLockstep, 1.5), bus);
+  GravityModel gravity(node.simulator().model());
+  jolt_msgs::heartbeat_t reflex_heartbeat;
+  jolt_msgs::sim_truth_t reflex_truth;
+  int64_t trip_seq = -1, recover_sent_seq = -1, first_ok_after = -1;
+  int reflex_states = 0;
+  bus.subscribe<jolt_msgs::heartbeat_t>(
+      "HEARTBEAT", [&](const jolt_msgs::heartbeat_t& hb, const lcmio::ReceiveInfo&) {
+        if (hb.status.find("reflex") != std::string::npos && reflex_heartbeat.status.empty()) {
+          reflex_heartbeat = hb;
+        }
+      });
+  bus.subscribe<jolt_msgs::sim_truth_t>(
+      "SIM_TRUTH", [&](const jolt_msgs::sim_truth_t& t, const lcmio::ReceiveInfo&) {
+        if (t.reflex != jolt_msgs::sim_truth_t::REFLEX_NONE && reflex_truth.seq == 0) {
+          reflex_truth = t;
+        }
+      });
+  auto control = [&](int8_t command) {
+    jolt_msgs::sim_control_t msg{};
+    msg.command = command;
+    msg.orientation[0] = 1;
+    bus.publish("SIM_CONTROL", msg);
+  };
+  bus.subscribe<robot_state_t>(
+      "ROBOT_STATE", [&](const robot_state_t& s, const lcmio::ReceiveInfo&) {
+        const bool reflex = s.command_state == robot_state_t::COMMAND_REFLEX;
+        reflex_states += reflex;
+        if (reflex && trip_seq < 0) trip_seq = s.seq;
+        std::vector<double> tau = gravity.torque(s.q);
+        if (trip_seq < 0) tau[6] += 1e3;  // saturated at 12 Nm: spins the wrist up
+        if (reflex && recover_sent_seq < 0 && s.seq > trip_seq + 300) {
+          recover_sent_seq = s.seq;
+          control(jolt_msgs::sim_control_t::COMMAND_RECOVER);
+        }
+        if (recover_sent_seq >= 0 && first_ok_after < 0 &&
+            s.command_state == robot_state_t::COMMAND_OK) {
+          first_ok_after = s.seq;
+        }
+        bus.publish("ROBOT_COMMAND", torqueCommand(s, tau));
+      });
+  node.run();
+  bus.handlePending();
+  ASSERT_GT(trip_seq, 0);
+  EXPECT_EQ(int{reflex_truth.reflex}, int{jolt_msgs::sim_truth_t::REFLEX_JOINT_VELOCITY});
+  EXPECT_EQ(reflex_truth.reflex_joint, 6);
+  EXPECT_EQ(int{reflex_heartbeat.state}, int{jolt_msgs::heartbeat_t::STATE_DEGRADED});
+  EXPECT_NE(reflex_heartbeat.status.find("reflex_joint_velocity: joint 6"), std::string::npos)
+      << reflex_heartbeat.status;
+  EXPECT_EQ(node.counter(sim::kReasonReflexVelocity), 1);
+  EXPECT_EQ(node.counter("sim_control_rejected"), 0);
+  EXPECT_EQ(node.counter(sim::kReasonReflexRecovered), 1);
+  // Braked from the trip until the RECOVER (received while the sim waits for state
+  // recover_sent_seq's command), then driven again.
+  EXPECT_EQ(first_ok_after, recover_sent_seq + 1);
+  EXPECT_EQ(reflex_states, recover_sent_seq - trip_seq + 1);
+  EXPECT_EQ(node.counter(sim::kReasonReflexBraking), reflex_states);
+}
+
+// Issue 22 defect 5: `tau_max: 1e300` was accepted as an effort limit. The bounds have sane
+// ranges and a bad value is a config error naming the key, index, value and range.
+TEST(SimNodeIssue22Defect5, OutOfRangeBoundsAreConfigErrors) {
+  auto error = [](const std::string& sim_section) -> std::string {
+    try {
+      parseConfig(config::loadString("sim:\n  scene: x.xml\n" + sim_section, "bad.yaml"));
+    } catch (const config::ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string tau = error("  tau_max: [1e300, 87, 87, 87, 12, 12, 12]\n");
+  EXPECT_NE(tau.find("bad.yaml: sim.tau_max[0]: 1e+300 must be in (0, 10000] Nm"),
+            std::string::npos)
+      << tau;
+  EXPECT_NE(error("  qd_max: [2, 1e300]\n").find("sim.qd_max[1]: 1e+300 must be in (0, 100]"),
+            std::string::npos);
+  EXPECT_NE(error("  q_min: [-1e9]\n").find("sim.q_min[0]"), std::string::npos);
+  EXPECT_NE(error("  q_min: [1]\n  q_max: [0.5]\n").find("must be below q_max[0]"),
+            std::string::npos);
+  EXPECT_NE(error("  tau_rate_max: [0]\n").find("sim.tau_rate_max[0]"), std::string::npos);
+  EXPECT_EQ(error("  tau_max: [87, 87, 87, 87, 12, 12, 12]\n  tau_rate_max: [1000]\n"), "");
+}
+
+// The session id of ROBOT_STATE: new on each start (random) in real time and fast mode, the
+// scenario's digest in lock-step (lock-step runs stay bit-identical).
+TEST(SimNode, SessionIdIsNewPerStartAndDeterministicInLockstep) {
+  lcmio::Bus bus("memq://");
+  int64_t published = 0;
+  bus.subscribe<robot_state_t>(
+      "ROBOT_STATE",
+      [&](const robot_state_t& s, const lcmio::ReceiveInfo&) { published = s.session_id; });
+  auto start = [&](Mode mode) {
+    SimNode node(pandaConfig(mode, 0.002), bus);
+    node.run();
+    bus.handlePending();
+    EXPECT_EQ(published, node.sessionId());
+    EXPECT_GT(node.sessionId(), 0);
+    return node.sessionId();
+  };
+  const int64_t fast_a = start(Mode::kFast), fast_b = start(Mode::kFast);
+  EXPECT_NE(fast_a, fast_b);
+  EXPECT_EQ(start(Mode::kLockstep), start(Mode::kLockstep));
+  SimNodeConfig other = pandaConfig(Mode::kLockstep, 0.0);
+  other.config_digest ^= 1;
+  EXPECT_NE(sessionId(other), sessionId(pandaConfig(Mode::kLockstep, 0.0)));
+}
+
 TEST(SimNode, BadConfigsNameTheKey) {
   auto error = [](const std::string& sim_section) -> std::string {
     try {

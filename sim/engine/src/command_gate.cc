@@ -8,6 +8,11 @@
 namespace jolt::sim {
 namespace {
 
+// Relative slack of the torque-rate limit: a command whose rate is at the limit to 1e-9 (the QP
+// feasibility tolerance of jolt's controller; its rate rows end at the limit to ~1e-13 Nm) is
+// applied as sent.
+constexpr double kTorqueRateRoundingAllowance = 1e-9;
+
 std::string describeIndex(const char* what, size_t index, double value) {
   std::ostringstream out;
   out << what << "[" << index << "] = " << value;
@@ -24,20 +29,160 @@ int firstNonFinite(const std::vector<double>& values) {
 
 }  // namespace
 
+const char* reflexName(Reflex reflex) {
+  switch (reflex) {
+    case Reflex::kNone:
+      return "none";
+    case Reflex::kJointVelocity:
+      return "joint_velocity";
+    case Reflex::kJointPosition:
+      return "joint_position";
+  }
+  return "?";
+}
+
 CommandGate::CommandGate(JointLimits limits, GatePolicy policy)
     : limits_(std::move(limits)), policy_(policy) {
   if (limits_.tau_max.empty())
     throw std::invalid_argument("CommandGate: no joints (tau_max empty)");
-  for (size_t i = 0; i < limits_.tau_max.size(); ++i) {
+  const size_t n = limits_.tau_max.size();
+  for (size_t i = 0; i < n; ++i) {
     if (!(limits_.tau_max[i] > 0)) {
       throw std::invalid_argument(
           "CommandGate: " + describeIndex("tau_max", i, limits_.tau_max[i]) + " must be > 0");
+    }
+  }
+  // Absent bounds are unbounded.
+  auto fill = [n](const char* name, std::vector<double>* values, double absent) {
+    if (values->empty()) values->assign(n, absent);
+    if (values->size() != n) {
+      throw std::invalid_argument("CommandGate: " + std::string(name) + " has " +
+                                  std::to_string(values->size()) + " entries, tau_max " +
+                                  std::to_string(n));
+    }
+  };
+  fill("q_min", &limits_.q_min, -kInfinity);
+  fill("q_max", &limits_.q_max, kInfinity);
+  fill("qd_max", &limits_.qd_max, kInfinity);
+  fill("tau_rate_max", &limits_.tau_rate_max, kInfinity);
+  for (size_t i = 0; i < n; ++i) {
+    if (!(limits_.qd_max[i] > 0) || !(limits_.tau_rate_max[i] > 0) ||
+        !(limits_.q_min[i] <= limits_.q_max[i])) {
+      throw std::invalid_argument("CommandGate: joint " + std::to_string(i) +
+                                  " needs qd_max > 0, tau_rate_max > 0 and q_min <= q_max");
     }
   }
   if (policy_.max_age_steps < 0) {
     throw std::invalid_argument(
         "CommandGate: max_age_steps = " + std::to_string(policy_.max_age_steps) + " must be >= 0");
   }
+  if (!(policy_.timestep > 0) || !std::isfinite(policy_.timestep)) {
+    throw std::invalid_argument("CommandGate: timestep = " + std::to_string(policy_.timestep) +
+                                " s must be > 0");
+  }
+  position_guard_low_ = limits_.q_min;
+  position_guard_high_ = limits_.q_max;
+  tau_previous_.assign(n, 0.0);
+}
+
+void CommandGate::clear() {
+  held_.reset();
+  has_previous_ = false;
+  reflex_ = ReflexState{};
+  position_guard_low_ = limits_.q_min;
+  position_guard_high_ = limits_.q_max;
+}
+
+void CommandGate::trip(Reflex kind, const char* counter, int joint, double value, double limit,
+                       int64_t current_seq) {
+  ++counters_[counter];
+  reflex_.kind = kind;
+  reflex_.joint = joint;
+  reflex_.value = value;
+  reflex_.limit = limit;
+  reflex_.seq = current_seq;
+  std::ostringstream out;
+  out << counter << ": joint " << joint << (kind == Reflex::kJointVelocity ? " qd = " : " q = ")
+      << value << (kind == Reflex::kJointVelocity ? " beyond qd_max " : " beyond its limit ")
+      << limit << " at state " << current_seq << "; braked until SIM_CONTROL RECOVER";
+  reflex_.message = out.str();
+  last_reason_ = reflex_.message;
+  held_.reset();
+}
+
+bool CommandGate::checkReflexes(int64_t current_seq, const std::vector<double>& q,
+                                const std::vector<double>& qd) {
+  if (reflex_.kind != Reflex::kNone) return true;
+  if (!policy_.reflexes) return false;
+  const size_t n = limits_.tau_max.size();
+  for (size_t i = 0; i < n; ++i) {
+    const double speed = std::abs(qd.at(i));
+    // !(<=): a NaN velocity trips it too.
+    if (!(speed <= limits_.qd_max[i])) {
+      trip(Reflex::kJointVelocity, kReasonReflexVelocity, static_cast<int>(i), qd[i],
+           limits_.qd_max[i], current_seq);
+      return true;
+    }
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const double position = q.at(i);
+    // A joint recovered beyond its limit: the guard follows it inward, and is the limit again
+    // once the joint is back in range.
+    if (position >= limits_.q_min[i]) {
+      position_guard_low_[i] = limits_.q_min[i];
+    } else {
+      position_guard_low_[i] =
+          std::max(position_guard_low_[i], position - kPositionReflexRecoverySlack);
+    }
+    if (position <= limits_.q_max[i]) {
+      position_guard_high_[i] = limits_.q_max[i];
+    } else {
+      position_guard_high_[i] =
+          std::min(position_guard_high_[i], position + kPositionReflexRecoverySlack);
+    }
+    if (!(position >= position_guard_low_[i] && position <= position_guard_high_[i])) {
+      const bool low = !(position >= position_guard_low_[i]);
+      trip(Reflex::kJointPosition, kReasonReflexPosition, static_cast<int>(i), position,
+           low ? limits_.q_min[i] : limits_.q_max[i], current_seq);
+      return true;
+    }
+  }
+  return false;
+}
+
+std::optional<std::string> CommandGate::recover(const std::vector<double>& q,
+                                                const std::vector<double>& qd) {
+  if (reflex_.kind == Reflex::kNone) return std::nullopt;
+  const size_t n = limits_.tau_max.size();
+  for (size_t i = 0; i < n; ++i) {
+    if (!(std::abs(qd.at(i)) <= limits_.qd_max[i])) {
+      std::ostringstream out;
+      out << "reflex recovery refused: joint " << i << " still moves at qd = " << qd[i]
+          << " beyond qd_max " << limits_.qd_max[i];
+      return out.str();
+    }
+  }
+  for (size_t i = 0; i < n; ++i) {
+    // Out of range: may be driven back in, not further out (checkReflexes).
+    position_guard_low_[i] = std::min(limits_.q_min[i], q.at(i) - kPositionReflexRecoverySlack);
+    position_guard_high_[i] = std::max(limits_.q_max[i], q[i] + kPositionReflexRecoverySlack);
+    if (q[i] >= limits_.q_min[i]) position_guard_low_[i] = limits_.q_min[i];
+    if (q[i] <= limits_.q_max[i]) position_guard_high_[i] = limits_.q_max[i];
+  }
+  ++counters_[kReasonReflexRecovered];
+  reflex_ = ReflexState{};
+  held_.reset();
+  has_previous_ = false;
+  return std::nullopt;
+}
+
+DriveDecision CommandGate::brake(DriveDecision decision, DriveState state, const char* counter) {
+  std::fill(decision.tau_requested.begin(), decision.tau_requested.end(), 0.0);
+  std::fill(decision.tau_applied.begin(), decision.tau_applied.end(), 0.0);
+  decision.state = state;
+  ++counters_[counter];
+  has_previous_ = false;
+  return decision;
 }
 
 int64_t CommandGate::counter(const std::string& name) const {
@@ -112,14 +257,18 @@ DriveDecision CommandGate::decide(int64_t current_seq, const std::vector<double>
   DriveDecision decision;
   decision.tau_requested.assign(n, 0.0);
   decision.tau_applied.assign(n, 0.0);
+  if (checkReflexes(current_seq, q, qd)) {
+    decision.reflex = reflex_.kind;
+    decision.reflex_joint = reflex_.joint;
+    return brake(std::move(decision), DriveState::kReflex, kReasonReflexBraking);
+  }
   if (!held_ || held_->state_seq < current_seq - policy_.max_age_steps) {
     held_.reset();
-    decision.state = DriveState::kBraking;
-    ++counters_[kReasonBraking];
-    return decision;
+    return brake(std::move(decision), DriveState::kBraking, kReasonBraking);
   }
   const bool impedance = held_->mode == JointCommand::kModeJointImpedance;
-  bool clamped = false;
+  bool clamped = false, rate_limited = false;
+  int first_clamped = -1;
   for (size_t i = 0; i < n; ++i) {
     double tau = held_->tau_feedforward[i];
     if (impedance) {
@@ -128,21 +277,46 @@ DriveDecision CommandGate::decide(int64_t current_seq, const std::vector<double>
     }
     decision.tau_requested[i] = tau;
     const double limit = limits_.tau_max[i];
-    decision.tau_applied[i] = std::clamp(tau, -limit, limit);
-    clamped |= decision.tau_applied[i] != tau;
+    double applied = std::clamp(tau, -limit, limit);
+    if (applied != tau && first_clamped < 0) first_clamped = static_cast<int>(i);
+    clamped |= applied != tau;
+    if (has_previous_) {
+      // inf: no limit. A controller that bounds its own torque rate at the same limit meets it
+      // only to its solver's tolerance: that rounding is not clipped.
+      const double step =
+          limits_.tau_rate_max[i] * policy_.timestep * (1.0 + kTorqueRateRoundingAllowance);
+      const double limited = std::clamp(applied, tau_previous_[i] - step, tau_previous_[i] + step);
+      rate_limited |= limited != applied;
+      applied = limited;
+    }
+    // The torque the motor would get (after impedance terms, saturation and rate limit) must be
+    // finite: std::clamp(NaN) is NaN, and finite inputs can overflow (inf - inf).
+    if (!std::isfinite(tau) || !std::isfinite(applied)) {
+      last_reason_ = std::string(kReasonNonFiniteTorque) + ": " + describeIndex("tau", i, tau) +
+                     (impedance ? " (tau_feedforward + stiffness (q_desired - q) + damping "
+                                  "(qd_desired - qd))"
+                                : " (tau_feedforward)");
+      held_.reset();
+      return brake(std::move(decision), DriveState::kBraking, kReasonNonFiniteTorque);
+    }
+    decision.tau_applied[i] = applied;
   }
-  decision.state = clamped ? DriveState::kClamped : DriveState::kOk;
+  decision.state = clamped || rate_limited ? DriveState::kClamped : DriveState::kOk;
   if (clamped) {
     ++counters_[kReasonClamped];
-    for (size_t i = 0; i < n; ++i) {
-      if (decision.tau_applied[i] != decision.tau_requested[i]) {
-        last_reason_ = std::string(kReasonClamped) + ": " +
-                       describeIndex("tau", i, decision.tau_requested[i]) + " exceeds tau_max " +
-                       std::to_string(limits_.tau_max[i]);
-        break;
-      }
+    last_reason_ = std::string(kReasonClamped) + ": " +
+                   describeIndex("tau", first_clamped, decision.tau_requested[first_clamped]) +
+                   " exceeds tau_max " + std::to_string(limits_.tau_max[first_clamped]);
+  }
+  if (rate_limited) {
+    ++counters_[kReasonRateLimited];
+    if (!clamped) {
+      last_reason_ = std::string(kReasonRateLimited) +
+                     ": the torque changed faster than tau_rate_max in one step";
     }
   }
+  tau_previous_ = decision.tau_applied;
+  has_previous_ = true;
   return decision;
 }
 

@@ -25,6 +25,18 @@ void checkSize(const char* option, const std::vector<double>& values, int expect
 
 int64_t toUtime(double seconds) { return static_cast<int64_t>(std::llround(seconds * 1e6)); }
 
+// Throws naming the option, joint and value when `value` is outside [low, high] (or not a
+// number); `open_low`: low itself is excluded.
+void checkRange(const char* option, int joint, double value, double low, double high, bool open_low,
+                const char* unit) {
+  const bool ok = (open_low ? value > low : value >= low) && value <= high;
+  if (ok) return;
+  std::ostringstream out;
+  out << "sim option " << option << "[" << joint << "] = " << value << " must be in "
+      << (open_low ? "(" : "[") << low << ", " << high << "] " << unit;
+  throw std::invalid_argument(out.str());
+}
+
 }  // namespace
 
 Simulator::Simulator(const SimOptions& options) : options_(options), impacts_(options.impact) {
@@ -116,10 +128,33 @@ void Simulator::resolveRobot(const SimOptions& options) {
   checkSize("q_max", options.q_max, n);
   checkSize("qd_max", options.qd_max, n);
   checkSize("tau_max", options.tau_max, n);
+  checkSize("tau_rate_max", options.tau_rate_max, n);
+  for (size_t i = 0; i < options.tau_max.size(); ++i) {
+    checkRange("tau_max", static_cast<int>(i), options.tau_max[i], 0.0, kMaxEffortLimit, true,
+               "Nm");
+  }
+  for (size_t i = 0; i < options.qd_max.size(); ++i) {
+    checkRange("qd_max", static_cast<int>(i), options.qd_max[i], 0.0, kMaxVelocityLimit, true,
+               "rad/s");
+  }
+  for (size_t i = 0; i < options.q_min.size(); ++i) {
+    checkRange("q_min", static_cast<int>(i), options.q_min[i], -kMaxPositionLimit,
+               kMaxPositionLimit, false, "rad");
+  }
+  for (size_t i = 0; i < options.q_max.size(); ++i) {
+    checkRange("q_max", static_cast<int>(i), options.q_max[i], -kMaxPositionLimit,
+               kMaxPositionLimit, false, "rad");
+  }
+  for (size_t i = 0; i < options.tau_rate_max.size(); ++i) {
+    checkRange("tau_rate_max", static_cast<int>(i), options.tau_rate_max[i], 0.0,
+               kMaxTorqueRateLimit, true, "Nm/s");
+  }
   limits_.q_min.resize(n);
   limits_.q_max.resize(n);
   limits_.qd_max.assign(n, kInfinity);
   limits_.tau_max.resize(n);
+  limits_.tau_rate_max = options.tau_rate_max;
+  if (limits_.tau_rate_max.empty()) limits_.tau_rate_max.assign(n, kInfinity);
   for (int i = 0; i < n; ++i) {
     const int joint = joint_ids_[i];
     const bool limited = m->jnt_limited[joint];
@@ -149,6 +184,12 @@ void Simulator::resolveRobot(const SimOptions& options) {
       throw std::invalid_argument("effort limit tau_max[" + std::to_string(i) + "] of joint '" +
                                   joint_names_[i] + "' = " + std::to_string(limits_.tau_max[i]) +
                                   " must be > 0");
+    }
+    if (!(limits_.q_min[i] < limits_.q_max[i])) {
+      std::ostringstream out;
+      out << "joint '" << joint_names_[i] << "': q_min[" << i << "] = " << limits_.q_min[i]
+          << " must be below q_max[" << i << "] = " << limits_.q_max[i];
+      throw std::invalid_argument(out.str());
     }
   }
 }
@@ -216,6 +257,8 @@ void Simulator::applyInitialState() {
   idle.tau_applied.assign(n, 0.0);
   qvel_before_.assign(data_->qvel, data_->qvel + m->nv);
   extract(state_.qd, idle);
+  truth_.reflex = Reflex::kNone;
+  truth_.reflex_joint = -1;
   truth_.impacts.clear();
   impacts_.resetWith(pairs_);
 }
@@ -265,7 +308,8 @@ void Simulator::step(const DriveDecision& decision) {
                                 std::to_string(decision.tau_applied.size()) +
                                 " torques, the robot has " + std::to_string(n) + " joints");
   }
-  const bool braking = decision.state == DriveState::kBraking;
+  const bool braking =
+      decision.state == DriveState::kBraking || decision.state == DriveState::kReflex;
   for (int i = 0; i < n; ++i) {
     const int u = actuator_ids_[i];
     data_->ctrl[u] = braking ? 0.0 : decision.tau_applied[i] / model_->actuator_gear[6 * u];
@@ -288,6 +332,8 @@ void Simulator::step(const DriveDecision& decision) {
     state_.qd[i] = data_->qvel[dof_adr_[i]];
   }
   extract(qd_before, decision);
+  truth_.reflex = decision.reflex;
+  truth_.reflex_joint = decision.reflex_joint;
   truth_.impacts = impacts_.update(state_.utime, timestep(), pairs_, qd_before, body_names_);
 }
 

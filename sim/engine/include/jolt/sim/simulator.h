@@ -45,8 +45,11 @@ struct SimOptions {
   std::vector<ObjectPlacement> object_placements;  // overriding the keyframe (optional)
   double brake_damping = 1000.0;                   // joint damping added while braking [Nm s/rad]
   // Hardware bounds; empty vectors take the scene's (joint range, actuator ctrlrange x gear);
-  // qd_max defaults to +inf (no flag) when neither the config nor the scene gives it.
-  std::vector<double> qd_max, tau_max, q_min, q_max;
+  // qd_max defaults to +inf (no flag, no velocity reflex) when neither the config nor the scene
+  // gives it, tau_rate_max to +inf (no torque-rate limit). Ranges (types.h): tau_max in
+  // (0, kMaxEffortLimit], qd_max in (0, kMaxVelocityLimit], |q_min|, |q_max| <=
+  // kMaxPositionLimit with q_min < q_max, tau_rate_max in (0, kMaxTorqueRateLimit].
+  std::vector<double> qd_max, tau_max, q_min, q_max, tau_rate_max;
   ImpactOptions impact;
 };
 

@@ -13,14 +13,30 @@ namespace jolt::sim {
 inline constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 // What the drives did during the last step (same values as robot_state_t::COMMAND_*).
-enum class DriveState : int8_t { kOk = 0, kBraking = 1, kClamped = 2 };
+// kReflex: braked by a latched drive reflex (commands are ignored until it is recovered).
+enum class DriveState : int8_t { kOk = 0, kBraking = 1, kClamped = 2, kReflex = 3 };
+
+// A drive reflex: the joint left its velocity or position limits, the drives brake and stay
+// braked until an explicit recovery (like Franka's joint_velocity_violation and
+// joint_position_limits_violation; values as sim_truth_t::REFLEX_*). See command_gate.h.
+enum class Reflex : int8_t { kNone = 0, kJointVelocity = 1, kJointPosition = 2 };
+const char* reflexName(Reflex reflex);  // "none", "joint_velocity", "joint_position"
 
 // Hardware bounds of the robot joints, one entry per joint.
 struct JointLimits {
   std::vector<double> q_min, q_max;  // [rad]; -inf/+inf when the joint is unlimited
   std::vector<double> qd_max;        // [rad/s]; +inf when unknown
   std::vector<double> tau_max;       // [Nm] effort limit (actuator ctrlrange x gear)
+  // [Nm/s] largest change of the applied torque per second (Panda: 1000); empty or +inf: none.
+  std::vector<double> tau_rate_max;
 };
+
+// Sane ranges of the configurable bounds (a typo of 1e300 must not become a limit). Slide joints
+// use the same numbers in m, m/s, N.
+inline constexpr double kMaxEffortLimit = 1e4;      // [Nm] tau_max in (0, kMaxEffortLimit]
+inline constexpr double kMaxVelocityLimit = 100.0;  // [rad/s] qd_max in (0, kMaxVelocityLimit]
+inline constexpr double kMaxPositionLimit = 100.0;  // [rad] |q_min|, |q_max| <= this
+inline constexpr double kMaxTorqueRateLimit = 1e7;  // [Nm/s] tau_rate_max in (0, this]
 
 // A command as received from the controller (mirrors robot_command_t).
 struct JointCommand {
@@ -37,6 +53,8 @@ struct DriveDecision {
   DriveState state = DriveState::kBraking;
   std::vector<double> tau_requested;  // before saturation (for the torque-bound flag) [Nm]
   std::vector<double> tau_applied;    // after saturation; zero when braking [Nm]
+  Reflex reflex = Reflex::kNone;      // the latched reflex (state kReflex), if any
+  int reflex_joint = -1;              // the joint that tripped it
 };
 
 // What a torque-controlled arm reports (mirrors robot_state_t).
@@ -91,6 +109,8 @@ struct SimTruth {
   std::vector<double> tau_contact;    // J^T f of all contacts on the robot joints [Nm]
   std::vector<bool> velocity_bound_exceeded, torque_bound_exceeded, position_bound_exceeded;
   int64_t total_bound_violations = 0;
+  Reflex reflex = Reflex::kNone;  // the drive reflex that braked the step just taken
+  int reflex_joint = -1;
 };
 
 }  // namespace jolt::sim
