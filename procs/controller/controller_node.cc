@@ -192,7 +192,10 @@ int8_t statusCode(qp::Status status) {
 
 void ControllerNode::applyTargets(int64_t state_utime) {
   const int64_t timeout_us = static_cast<int64_t>(config_.target_timeout_ms * 1000.0);
-  auto fresh = [&](int64_t utime) { return state_utime - utime <= timeout_us; };
+  // Stamped ahead of the state time by more than the window (INT64_MAX): never fresh.
+  auto fresh = [&](int64_t utime) {
+    return state_utime - utime <= timeout_us && utime - state_utime <= kStampWindowUs;
+  };
   for (const auto& [name, target] : pose_overrides_) {
     if (fresh(target.utime))
       qp_->taskAs<control::EndEffectorPoseTask>(name)->setReference(target.reference);
@@ -309,6 +312,29 @@ bool ControllerNode::computeQp(const jolt_msgs::robot_state_t& state, Eigen::Vec
   return true;
 }
 
+void ControllerNode::resynchronise(const jolt_msgs::robot_state_t& state) {
+  const bool new_session = state.session_id != stream_.anchor().session_id;
+  heartbeat_.count(new_session ? "session_changes" : "state_resyncs");
+  // Nothing carries over from the other stream: no torque-rate reference, no observer history.
+  has_previous_command_ = false;
+  if (observer_) observer_->reset();
+  observer_utime_ = -1;
+  if (new_session && first_utime_ >= 0) {
+    // The new session's clock starts again: keep the sequencer's time continuous, and drop the
+    // planner targets stamped on the old clock (they would look fresh once it caught up).
+    first_utime_ = state.utime - (last_utime_ - first_utime_);
+    pose_overrides_.clear();
+    posture_overrides_.clear();
+    velocity_overrides_.clear();
+  }
+}
+
+bool ControllerNode::plausibleStamp(int64_t utime) const {
+  if (!stream_.hasAnchor()) return true;  // no state time yet: applyTargets checks at use
+  const int64_t state_utime = stream_.anchor().utime;
+  return utime >= state_utime - kStampWindowUs && utime <= state_utime + kStampWindowUs;
+}
+
 std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
     const jolt_msgs::robot_state_t& state) {
   const int nv = model_->nv();
@@ -318,19 +344,19 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
            "num_joints " + std::to_string(state.num_joints) + " != model nv " + std::to_string(nv));
     return std::nullopt;
   }
-  if (state.seq < last_seq_) {
-    reject("out_of_order",
-           "seq " + std::to_string(state.seq) + " after " + std::to_string(last_seq_));
-    return std::nullopt;
-  }
-  if (state.seq == last_seq_ && state.utime == last_utime_ && has_previous_command_) {
+  // Stream plausibility (session, seq, utime: jolt/lcmio/state_stream.h): one spoofed state
+  // must not lock the real stream out, and a restarted simulator is followed.
+  using Verdict = lcmio::StateStreamGuard::Verdict;
+  const lcmio::StreamStamp stamp{state.session_id, state.seq, state.utime};
+  const Verdict verdict = stream_.check(stamp);
+  if (verdict == Verdict::kRepeat && has_previous_command_) {
     return last_command_;  // re-sent (lock-step re-publish): same answer, no second cycle
   }
-  if (last_seq_ >= 0 && state.utime <= last_utime_) {
-    reject("stale_utime", "utime " + std::to_string(state.utime) + " does not advance past " +
-                              std::to_string(last_utime_));
+  if (lcmio::StateStreamGuard::isReject(verdict)) {
+    reject(lcmio::StateStreamGuard::reasonName(verdict), stream_.describe(verdict, stamp));
     return std::nullopt;
   }
+  if (verdict == Verdict::kResync && stream_.hasAnchor()) resynchronise(state);
   if (has_previous_command_) {
     // End-to-end real-time misses as the drives saw them: states we never answered, and steps
     // the drives braked because our command did not arrive in time.
@@ -338,6 +364,9 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
     if (state.command_state == jolt_msgs::robot_state_t::COMMAND_BRAKING) {
       heartbeat_.count("drives_braked");
     }
+  }
+  if (state.command_state == jolt_msgs::robot_state_t::COMMAND_REFLEX) {
+    heartbeat_.count("drives_reflex");  // a drive reflex holds the brake: we are not obeyed
   }
   for (int i = 0; i < nv; ++i) {
     q_[i] = state.q[i];
@@ -365,6 +394,7 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
   }
   last_seq_ = state.seq;
   last_utime_ = state.utime;
+  stream_.commit(stamp);
   tau_previous_ = tau;
   has_previous_command_ = true;
 
@@ -398,6 +428,12 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
 int ControllerNode::onTargets(const jolt_msgs::task_targets_t& targets) {
   if (!qp_) {
     rejectTarget("no_qp", "the joint_hold law has no tasks");
+    return 0;
+  }
+  if (!plausibleStamp(targets.utime)) {
+    rejectTarget("implausible_time", "TASK_TARGETS utime " + std::to_string(targets.utime) +
+                                         " is more than 1 s from the state time " +
+                                         std::to_string(stream_.anchor().utime));
     return 0;
   }
   int accepted = 0;
@@ -493,6 +529,13 @@ bool ControllerNode::onObjectPose(const jolt_msgs::object_pose_t& pose) {
                                     pose.orientation[3]);
   if (!position.allFinite() || !rotation.coeffs().allFinite() || !(rotation.norm() > 1e-6)) {
     rejectTarget("object_pose", "non-finite pose for object '" + pose.object_name + "'");
+    return false;
+  }
+  if (!plausibleStamp(pose.utime)) {
+    rejectTarget("object_pose_time", "OBJECT_POSE of '" + pose.object_name + "' utime " +
+                                         std::to_string(pose.utime) +
+                                         " is more than 1 s from the state time " +
+                                         std::to_string(stream_.anchor().utime));
     return false;
   }
   Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();

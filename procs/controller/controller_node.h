@@ -25,6 +25,7 @@
 #include "jolt/control/tasks.h"
 #include "jolt/lcmio/bus.h"
 #include "jolt/lcmio/heartbeat.h"
+#include "jolt/lcmio/state_stream.h"
 #include "jolt/model/model.h"
 
 namespace jolt::controller {
@@ -48,21 +49,32 @@ struct ControllerConfig {
   static ControllerConfig fromConfig(const config::Node& section, int nv_hint = -1);
 };
 
+// TASK_TARGETS and OBJECT_POSE stamped further than this from the latest state time are
+// implausible (a planner or camera on another clock, a forged INT64_MAX that would never
+// expire).
+inline constexpr int64_t kStampWindowUs = 1'000'000;
+
 class ControllerNode {
  public:
   // Reads `root["controller"]` (ConfigError naming the key on bad values) and loads the model.
   ControllerNode(const config::Node& root, lcmio::Bus& bus);
 
   // The command answering `state`, or nothing when the state is rejected (counted by reason on
-  // the heartbeat: joint_count, out_of_order, stale_utime, non_finite, stale_wall). A re-sent
-  // state (same seq and utime, e.g. the lock-step re-publish) gets the same command again.
+  // the heartbeat: joint_count, non_finite, stale_wall, and the stream plausibility of
+  // jolt/lcmio/state_stream.h: out_of_order, stale_utime, seq_jump, utime_jump, new_session).
+  // A re-sent state (same session, seq and utime, e.g. the lock-step re-publish) gets the same
+  // command again. A new session (simulator restart) or a confirmed jump resynchronises
+  // (session_changes, state_resyncs): no torque-rate reference or observer history carries over,
+  // and on a new session the sequencer time continues and planner targets are dropped.
   // Never returns a non-finite torque or one beyond the effort limits.
   std::optional<jolt_msgs::robot_command_t> onState(const jolt_msgs::robot_state_t& state);
   // Planner targets for the QP tasks; each bad target (unknown task, wrong size, NaN, pose out
-  // of the workspace) is rejected and counted (rejected_target_<reason>). Returns the number
-  // accepted.
+  // of the workspace) is rejected and counted (rejected_target_<reason>), the whole message when
+  // its utime is more than kStampWindowUs from the state time (implausible_time). Returns the
+  // number accepted.
   int onTargets(const jolt_msgs::task_targets_t& targets);
-  // Vision: moves the collision obstacle of the same name (status OK, finite pose only).
+  // Vision: moves the collision obstacle of the same name (status OK, finite pose, utime within
+  // kStampWindowUs of the state time: else rejected_target_object_pose_time).
   bool onObjectPose(const jolt_msgs::object_pose_t& pose);
 
   const jolt_msgs::control_status_t& lastStatus() const { return status_; }
@@ -91,6 +103,10 @@ class ControllerNode {
   // ConfigError when an impact contact is attached to an object no part of the scenario names.
   void checkAttachedObjects(const config::Node& root) const;
   void reject(const std::string& reason, const std::string& detail);
+  // A new session or a confirmed jump of the ROBOT_STATE stream (before acting on `state`).
+  void resynchronise(const jolt_msgs::robot_state_t& state);
+  // Whether a TASK_TARGETS / OBJECT_POSE stamp is within kStampWindowUs of the state time.
+  bool plausibleStamp(int64_t utime) const;
   void rejectTarget(const std::string& reason, const std::string& detail);
   bool computeHold(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau);
   bool computeQp(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau);
@@ -117,6 +133,7 @@ class ControllerNode {
   lcmio::Heartbeat heartbeat_;
   jolt_msgs::control_status_t status_{};
   jolt_msgs::robot_command_t last_command_{};
+  lcmio::StateStreamGuard stream_;
   int64_t last_seq_ = -1;
   int64_t last_utime_ = -1;
   int64_t first_utime_ = -1;

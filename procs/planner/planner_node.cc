@@ -355,13 +355,34 @@ std::optional<jolt_msgs::task_targets_t> PlannerNode::onState(
   for (int i = 0; valid && i < nv; ++i) {
     valid = std::isfinite(state.q[i]) && std::isfinite(state.qd[i]);
   }
-  if (!valid || state.utime < last_state_utime_) {
+  if (!valid) {
     begin_tick();
-    return resendSafe(
-        last_state_utime_ >= 0 ? last_state_utime_ : state.utime,
-        jolt_msgs::planner_status_t::STATUS_BAD_STATE,
-        !valid ? "bad state: wrong joint count or non-finite values" : "bad state: time went back");
+    return resendSafe(last_state_utime_ >= 0 ? last_state_utime_ : state.utime,
+                      jolt_msgs::planner_status_t::STATUS_BAD_STATE,
+                      "bad state: wrong joint count or non-finite values");
   }
+  // Stream plausibility (jolt/lcmio/state_stream.h): a state out of order, with time going back
+  // or jumping, or of an unconfirmed new session is not planned on (counted); a new session
+  // (simulator restart) or a confirmed jump restarts the tick schedule.
+  using Verdict = lcmio::StateStreamGuard::Verdict;
+  const lcmio::StreamStamp stamp{state.session_id, state.seq, state.utime};
+  const Verdict verdict = stream_.check(stamp);
+  if (lcmio::StateStreamGuard::isReject(verdict)) {
+    heartbeat_.count(std::string("rejected_state_") + lcmio::StateStreamGuard::reasonName(verdict));
+    heartbeat_.setState(jolt_msgs::heartbeat_t::STATE_DEGRADED,
+                        "rejected state: " + stream_.describe(verdict, stamp));
+    return std::nullopt;
+  }
+  if (verdict == Verdict::kResync && stream_.hasAnchor()) {
+    heartbeat_.count(state.session_id != stream_.anchor().session_id ? "session_changes"
+                                                                     : "state_resyncs");
+    last_tick_utime_ = last_state_utime_ = -1;
+    last_tick_seq_ = last_state_seq_ = -1;
+    period_states_ = 0;
+    start_seq_ = 0;
+    pacing_ = Pacing::kOff;  // lock-step: pause and pace the new simulator
+  }
+  if (verdict != Verdict::kRepeat) stream_.commit(stamp);
   if (!tickDue(state)) return std::nullopt;
   begin_tick();
   last_tick_utime_ = state.utime;

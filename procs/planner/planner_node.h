@@ -25,6 +25,7 @@
 #include "jolt/config/config.h"
 #include "jolt/lcmio/bus.h"
 #include "jolt/lcmio/heartbeat.h"
+#include "jolt/lcmio/state_stream.h"
 #include "jolt/model/model.h"
 #include "jolt/mpc/governor.h"
 
@@ -64,8 +65,11 @@ class PlannerNode {
   // every 1 / rate_hz of state time, the first state ticks. Lock-step: on the states whose seq
   // is a multiple of K = round(1 / (rate_hz dt_state)) and >= lockstep_start_s of state time
   // (dt_state from consecutive states), each seq once. After a tick, lastStatus() describes it.
-  // A bad state (joint count, non-finite, time going back) ticks at once with STATUS_BAD_STATE
-  // and the last safe targets (nothing if there are none yet).
+  // A bad state (joint count, non-finite) ticks at once with STATUS_BAD_STATE and the last safe
+  // targets (nothing if there are none yet). A state the stream guard finds implausible (out of
+  // order, time going back, a seq/utime jump, an unconfirmed new session:
+  // jolt/lcmio/state_stream.h) is not planned on and counted (rejected_state_<reason>); a new
+  // session or a confirmed jump restarts the tick schedule (session_changes, state_resyncs).
   std::optional<jolt_msgs::task_targets_t> onState(const jolt_msgs::robot_state_t& state);
   // Vision: moves the sphere obstacle of the same name (status OK, finite position).
   bool onObjectPose(const jolt_msgs::object_pose_t& pose);
@@ -105,6 +109,7 @@ class PlannerNode {
   void paceSimulator(const jolt_msgs::robot_state_t& state, bool repeated);
 
   lcmio::Bus& bus_;
+  lcmio::StateStreamGuard stream_;
   std::string state_channel_, targets_channel_, status_channel_, object_channel_,
       control_status_channel_, sim_control_channel_;
   std::unique_ptr<model::Model> model_;

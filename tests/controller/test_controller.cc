@@ -67,6 +67,80 @@ TEST(ControllerNode, RejectsAndCountsBadStates) {
   EXPECT_EQ(node.lastStatus().rejected_messages, 3);
 }
 
+// Issue 22 defect 3: one spoofed ROBOT_STATE with seq 1e12 made the controller reject every
+// real state from then on (out_of_order). It is rejected as implausible and the real stream,
+// which continues from the last answered state, is answered.
+TEST(ControllerIssue22Defect3, OneSpoofedStateDoesNotLockOutTheRealStream) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(config::loadString(kConfig, "test.yaml"), bus);
+  for (int64_t seq = 0; seq < 10; ++seq) ASSERT_TRUE(node.onState(state(seq)).has_value());
+  jolt_msgs::robot_state_t spoofed = state(10);
+  spoofed.seq = 1'000'000'000'000;
+  spoofed.utime = 1'000'000'000'000'000;
+  EXPECT_FALSE(node.onState(spoofed).has_value());
+  int answered = 0;
+  for (int64_t seq = 10; seq < 30; ++seq) answered += node.onState(state(seq)).has_value();
+  EXPECT_EQ(answered, 20) << "the real stream after one spoofed state";
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_seq_jump"), 1);
+  EXPECT_EQ(node.lastStatus().state_seq, 29);
+  // Forged in the other direction (utime far ahead, seq plausible; seq far back): the same.
+  spoofed = state(30);
+  spoofed.utime = std::numeric_limits<int64_t>::max();
+  EXPECT_FALSE(node.onState(spoofed).has_value());
+  spoofed = state(-5'000'000);
+  EXPECT_FALSE(node.onState(spoofed).has_value());
+  EXPECT_TRUE(node.onState(state(31)).has_value());
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_utime_jump"), 1);
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_out_of_order"), 1);
+}
+
+// Defect 3: after a simulator restart (seq and utime start again) the controller rejected states
+// until the new seq passed the old one. A new session id is followed after one state; a restart
+// without a new id (a lock-step restart has the same id) once the first state is re-sent or
+// the next one follows it.
+TEST(ControllerIssue22Defect3, FollowsARestartedSimulator) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(config::loadString(kConfig, "test.yaml"), bus);
+  auto session_state = [](int64_t session, int64_t seq) {
+    jolt_msgs::robot_state_t s = state(seq);
+    s.session_id = session;
+    return s;
+  };
+  for (int64_t seq = 0; seq < 5000; ++seq) {
+    ASSERT_TRUE(node.onState(session_state(11, seq)).has_value()) << seq;
+  }
+  EXPECT_FALSE(node.onState(session_state(22, 0)).has_value());  // new session: one state
+  int answered = 0;
+  for (int64_t seq = 1; seq < 100; ++seq)
+    answered += node.onState(session_state(22, seq)).has_value();
+  EXPECT_EQ(answered, 99);
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_new_session"), 1);
+  EXPECT_EQ(node.heartbeat().counter("session_changes"), 1);
+  // The old session's states are now the implausible ones (a late packet of it).
+  EXPECT_FALSE(node.onState(session_state(11, 5000)).has_value());
+  for (int64_t seq = 100; seq < 2000; ++seq) {
+    ASSERT_TRUE(node.onState(session_state(22, seq)).has_value()) << seq;
+  }
+  // Same id, seq back to 0 (lock-step restart): rejected once, the re-sent state 0 is answered.
+  EXPECT_FALSE(node.onState(session_state(22, 0)).has_value());
+  EXPECT_TRUE(node.onState(session_state(22, 0)).has_value());
+  EXPECT_TRUE(node.onState(session_state(22, 1)).has_value());
+  EXPECT_EQ(node.heartbeat().counter("state_resyncs"), 1);
+}
+
+// A genuine jump (the controller stalled for 5 s while the simulator ran on) costs one state.
+TEST(ControllerNode, ResynchronisesAfterAGenuineJump) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(config::loadString(kConfig, "test.yaml"), bus);
+  for (int64_t seq = 0; seq < 10; ++seq) ASSERT_TRUE(node.onState(state(seq)).has_value());
+  EXPECT_FALSE(node.onState(state(5010)).has_value());
+  EXPECT_TRUE(node.onState(state(5011)).has_value());
+  EXPECT_TRUE(node.onState(state(5012)).has_value());
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_seq_jump"), 1);
+  EXPECT_EQ(node.heartbeat().counter("state_resyncs"), 1);
+  EXPECT_EQ(node.heartbeat().counter("missed_states"), 0) << "a resync is no missed state";
+}
+
 TEST(ControllerNode, ConfigErrorsNameTheKey) {
   lcmio::Bus bus("memq://");
   const std::string bad_gain = std::string(kConfig).replace(

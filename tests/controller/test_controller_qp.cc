@@ -98,6 +98,45 @@ TEST(ControllerNodeQp, RejectsBadPlannerTargets) {
   EXPECT_EQ(node.lastStatus().rejected_messages, 4);
 }
 
+// Issue 22 defect 3: TASK_TARGETS stamped INT64_MAX never expired (target_timeout_ms compares
+// the age, which is negative), and OBJECT_POSE took any stamp. Both are rejected outside
+// kStampWindowUs of the state time, and a target stored before the first state (no state time
+// to judge it by) is not applied when it lies in the future.
+TEST(ControllerNodeQpIssue22Defect3, StampsFarFromTheStateTimeAreRejected) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(qpConfig(), bus);
+  jolt_msgs::task_targets_t early{};
+  early.utime = std::numeric_limits<int64_t>::max();
+  early.targets.push_back(poseTarget(0.45, -0.1, 0.45));
+  early.num_targets = 1;
+  node.onTargets(early);  // before any state: stored, judged at use
+  ASSERT_TRUE(node.onState(state(0, 0)).has_value());
+  const auto* pose = node.qp()->taskAs<control::EndEffectorPoseTask>("ee_pose");
+  EXPECT_FALSE(pose->reference().position.isApprox(Eigen::Vector3d(0.45, -0.1, 0.45)))
+      << "a target stamped INT64_MAX applied";
+  jolt_msgs::task_targets_t targets = early;
+  targets.targets[0] = poseTarget(0.4, 0.1, 0.4);
+  EXPECT_EQ(node.onTargets(targets), 0);
+  targets.utime = -5'000'000;  // 5 s before the state time
+  EXPECT_EQ(node.onTargets(targets), 0);
+  EXPECT_EQ(node.heartbeat().counter("rejected_target_implausible_time"), 2);
+  targets.utime = 0;
+  EXPECT_EQ(node.onTargets(targets), 1);
+  ASSERT_TRUE(node.onState(state(1, 1000)).has_value());
+  EXPECT_TRUE(pose->reference().position.isApprox(Eigen::Vector3d(0.4, 0.1, 0.4)));
+
+  jolt_msgs::object_pose_t object{};
+  object.object_name = "obstacle";
+  object.position[0] = 0.1;
+  object.orientation[0] = 1.0;
+  object.status = jolt_msgs::object_pose_t::STATUS_OK;
+  object.utime = std::numeric_limits<int64_t>::max();
+  EXPECT_FALSE(node.onObjectPose(object));
+  EXPECT_EQ(node.heartbeat().counter("rejected_target_object_pose_time"), 1);
+  object.utime = 900;
+  EXPECT_TRUE(node.onObjectPose(object));
+}
+
 TEST(ControllerNodeQp, ObjectPoseMovesTheObstacle) {
   lcmio::Bus bus("memq://");
   ControllerNode node(qpConfig(), bus);

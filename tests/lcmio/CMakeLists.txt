@@ -1,4 +1,5 @@
-jolt_add_test(NAME test_lcmio SOURCES test_lcmio.cc LIBS jolt::lcmio LABELS unit TIMEOUT 60)
+jolt_add_test(NAME test_lcmio SOURCES test_lcmio.cc test_state_stream.cc LIBS jolt::lcmio LABELS unit
+              TIMEOUT 60)
 # The same round trip over real UDP multicast, inside a private network namespace.
 jolt_add_test(NAME test_lcm_multicast SOURCES test_lcm_multicast.cc LIBS jolt::lcmio
               LABELS integration TIMEOUT 60 NETNS)

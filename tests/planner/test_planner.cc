@@ -81,6 +81,39 @@ TEST(PlannerNode, BadStateResendsTheLastSafeTargets) {
   EXPECT_EQ(node.heartbeat().counter("bad_state"), 1);
 }
 
+// Issue 22 defect 3 in the planner: one state with a spoofed utime (1e15) made every later real
+// state "bad state: time went back" (no plan). It is rejected and counted; the real stream
+// ticks on. A restarted simulator (new session, time from 0) restarts the tick schedule.
+TEST(PlannerNodeIssue22Defect3, SpoofedStateAndRestartDoNotStopThePlanner) {
+  lcmio::Bus bus("memq://");
+  PlannerNode node(config::loadFile(kConfig), bus);
+  ASSERT_TRUE(node.onState(readyState(0)).has_value());
+  jolt_msgs::robot_state_t spoofed = readyState(1000);
+  spoofed.utime = 1'000'000'000'000'000;
+  spoofed.seq = 1'000'000'000'000;
+  EXPECT_FALSE(node.onState(spoofed).has_value());
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_seq_jump"), 1);
+  int ticks = 0;
+  for (int k = 1; k <= 200; ++k) {
+    if (node.onState(readyState(1000 * k)).has_value()) {
+      ++ticks;
+      EXPECT_EQ(int{node.lastStatus().status}, int{jolt_msgs::planner_status_t::STATUS_OK})
+          << node.lastStatus().message;
+    }
+  }
+  EXPECT_EQ(ticks, 4) << "20 Hz over 0.2 s of state time";
+  // Restart: a new session from t = 0.
+  ticks = 0;
+  for (int k = 0; k <= 100; ++k) {
+    jolt_msgs::robot_state_t restarted = readyState(1000 * k);
+    restarted.session_id = 7;
+    ticks += node.onState(restarted).has_value();
+  }
+  EXPECT_EQ(ticks, 2) << "ticks at 1 and 51 ms of the new session (its first state confirms it)";
+  EXPECT_EQ(node.heartbeat().counter("session_changes"), 1);
+  EXPECT_EQ(node.heartbeat().counter("bad_state"), 0);
+}
+
 TEST(PlannerNode, BadStateBeforeAnyPlanSendsNothing) {
   lcmio::Bus bus("memq://");
   PlannerNode node(config::loadFile(kConfig), bus);
