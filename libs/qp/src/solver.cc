@@ -67,12 +67,29 @@ bool allFinite(const Eigen::MatrixBase<Derived>& v) {
 
 // Euclidean norm that does not overflow: |v|^2 overflows once an entry exceeds ~1.3e154 (the
 // unconstrained minimiser of a problem with a huge gradient), and kRoundingTolerance * inf
-// would excuse every violation. The scaled norm is taken only when the fast one overflowed.
+// would excuse every violation. The scaled norm is taken only when the fast one overflowed (out
+// of line, so the fast path stays as cheap as v.norm()).
 template <typename Derived>
-double safeNorm(const Eigen::MatrixBase<Derived>& v) {
-  const double squared = v.squaredNorm();
-  if (squared <= std::numeric_limits<double>::max()) return std::sqrt(squared);
+__attribute__((noinline)) double scaledNorm(const Eigen::MatrixBase<Derived>& v) {
   return v.stableNorm();
+}
+template <typename Derived>
+inline double safeNorm(const Eigen::MatrixBase<Derived>& v) {
+  const double norm = v.norm();
+  if (norm <= std::numeric_limits<double>::max()) [[likely]]
+    return norm;
+  return scaledNorm(v);
+}
+
+// safeNorm of row i of m, without building the row's block on the fast path.
+__attribute__((noinline)) double scaledRowNorm(const Eigen::MatrixXd& m, int i) {
+  return m.row(i).stableNorm();
+}
+inline double rowNorm(const Eigen::MatrixXd& m, int i) {
+  const double squared = m.row(i).squaredNorm();
+  if (squared <= std::numeric_limits<double>::max()) [[likely]]
+    return std::sqrt(squared);
+  return scaledRowNorm(m, i);
 }
 
 // Pivots below this fraction of their diagonal entry count as singular.
@@ -546,7 +563,8 @@ bool Solver::chooseViolated(const Problem& p, double tolerance, int* id, int* si
   // with more active rows than variables is of order eps cond |b|. A term proportional to |x| at
   // the size of the tolerance would excuse real violations once the iterate runs far away along
   // nearly parallel rows of an infeasible problem.
-  const double base = std::max(tolerance, kRoundingTolerance * safeNorm(x_));
+  x_norm_ = safeNorm(x_);
+  const double base = std::max(tolerance, kRoundingTolerance * x_norm_);
   double worst = base;
   *id = -1;
   if (n_ineq_ > 0) {
@@ -599,24 +617,33 @@ bool Solver::chooseViolated(const Problem& p, double tolerance, int* id, int* si
 
 double Solver::activeRowResidual(const Problem& p, double tolerance, bool cx_ready) const {
   // Active rows hold with equality: |n^T x - b| / |n| against the feasibility rule of
-  // chooseViolated, max(tolerance * max(1, |b| / |n|), kRoundingTolerance * |x|).
-  const double rounding = kRoundingTolerance * safeNorm(x_);
+  // chooseViolated, max(tolerance * max(1, |b| / |n|), kRoundingTolerance * |x|). Divisions only
+  // for a row that fails. A non-finite x fails (+inf). Runs once per solve: kept lean.
+  const double x_norm = cx_ready ? x_norm_ : safeNorm(x_);  // chooseViolated's, at this x
+  if (!(x_norm <= std::numeric_limits<double>::max())) return kInfinity;
+  const double rounding = kRoundingTolerance * x_norm;
   double worst = 0.0;
+  auto check = [&](double residual, double b, double inverse_norm) {
+    const double scaled = residual * inverse_norm;  // per unit row norm
+    const double allowed =
+        std::max(tolerance * std::max(1.0, std::abs(b) * inverse_norm), rounding);
+    if (scaled > allowed) worst = std::max(worst, scaled / allowed);
+  };
   for (int k = 0; k < num_active_; ++k) {
     const int id = active_id_[k];
-    const int sign = active_sign_[k];
-    double value;
-    if (id < n_eq_) {
-      value = p.A_eq.row(id).dot(x_);
-    } else if (id < bound_offset_) {
-      value = cx_ready ? cx_[id - n_eq_] : p.C.row(id - n_eq_).dot(x_);
+    const bool lower = active_sign_[k] > 0;
+    if (id >= bound_offset_) {
+      const int j = id - bound_offset_;
+      const double b = lower ? p.x_lower[j] : p.x_upper[j];
+      check(std::abs(x_[j] - b), b, 1.0);
+    } else if (id >= n_eq_) {
+      const int i = id - n_eq_;
+      const double b = lower ? p.l[i] : p.u[i];
+      const double value = cx_ready ? cx_[i] : p.C.row(i).dot(x_);
+      check(std::abs(value - b), b, row_norm_inverse_[i]);
     } else {
-      value = x_[id - bound_offset_];
+      check(std::abs(p.A_eq.row(id).dot(x_) - p.b_eq[id]), p.b_eq[id], 1.0 / normal_norm_eq_[id]);
     }
-    const double b = rightHandSide(p, id, sign);
-    const double norm = normalNorm(id);
-    const double allowed = std::max(tolerance * std::max(1.0, std::abs(b) / norm), rounding);
-    worst = std::max(worst, std::abs(sign * value - b) / norm / allowed);
   }
   return worst;
 }
@@ -765,11 +792,11 @@ const Result& Solver::solveImpl(const Problem& p, const Options& options, bool w
                                  ? options.max_iterations
                                  : 10 * (n_ + n_eq_ + n_ineq_ + (p.hasBounds() ? n_ : 0)) + 10;
   for (int i = 0; i < n_ineq_; ++i) {
-    const double norm = safeNorm(p.C.row(i));
+    const double norm = rowNorm(p.C, i);
     row_norm_inverse_[i] = norm > 0.0 ? 1.0 / norm : 1.0;
   }
   for (int i = 0; i < n_eq_; ++i) {
-    const double norm = safeNorm(p.A_eq.row(i));
+    const double norm = rowNorm(p.A_eq, i);
     normal_norm_eq_[i] = norm > 0.0 ? norm : 1.0;
   }
 
@@ -799,7 +826,15 @@ const Result& Solver::solveImpl(const Problem& p, const Options& options, bool w
     }
   }
   result_.iterations = iterations;
-  if (outcome == Attempt::kInaccurate) {
+  if (outcome == Attempt::kInaccurate && !allFinite(x_)) {
+    // Finite data can still overflow: |H^-1 g| beyond the largest double (H tiny against g).
+    // No row then counts as violated and no check passes (activeRowResidual is inf).
+    fail(Status::kIterationLimit,
+         format("qp: numerical failure: the iterate overflows (|H^-1 g| > %g with max |g| = %g, "
+                "min diag H = %g): scale the problem",
+                std::numeric_limits<double>::max(), p.g.cwiseAbs().maxCoeff(),
+                p.H.diagonal().minCoeff()));
+  } else if (outcome == Attempt::kInaccurate) {
     fail(Status::kIterationLimit,
          format("qp: numerical failure: relative stationarity residual %.3g (limit %.3g), "
                 "active-row residual %.3g x the feasibility tolerance (limit 1) with %d active "
@@ -899,17 +934,6 @@ Solver::Attempt Solver::attempt(const Problem& p, const Options& options, bool w
     restart_from_active_set();
   } else {
     computeEqualityConstrainedPoint(p);
-  }
-  // Finite data can still overflow: |H^-1 g| beyond the largest double (H tiny against g).
-  if (!allFinite(x_)) {
-    fillResult(p, Status::kIterationLimit);
-    report(Status::kIterationLimit, [&] {
-      return format(
-          "qp: numerical failure: the minimiser of the objective on the equality rows "
-          "overflows (|H^-1 g| > %g with max |g| = %g): scale the problem",
-          std::numeric_limits<double>::max(), p.g.cwiseAbs().maxCoeff());
-    });
-    return Attempt::kIterationLimit;
   }
 
   int iterations = 0;
@@ -1069,7 +1093,7 @@ Solver::Attempt Solver::attempt(const Problem& p, const Options& options, bool w
   }
   fillResult(p, Status::kOptimal, true);  // stationarityError left H x in normal_
   last_active_residual_ = active_residual;
-  if (error > kStationarityTolerance || active_residual > 1.0 || !allFinite(x_)) {
+  if (error > kStationarityTolerance || active_residual > 1.0) {  // also: x not finite
     result_.status = Status::kIterationLimit;
     return Attempt::kInaccurate;
   }

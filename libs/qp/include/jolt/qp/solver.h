@@ -82,8 +82,9 @@ class Solver {
   // kMultiplierWeight max_k |u_k| |n_k|); leaves H x in normal_ and the residual in work_.
   double stationarityError(const Problem& problem);
   // Largest |n^T x - b| of the active rows (sides) divided by what the feasibility rule allows
-  // (Options::feasibility_tolerance); <= 1 when every active row holds. `cx_ready`: C x is in
-  // cx_ (right after a chooseViolated at the current x), else the rows are multiplied out.
+  // (Options::feasibility_tolerance); <= 1 when every active row holds, inf when x is not
+  // finite. `cx_ready`: C x is in cx_ and |x| in x_norm_ (right after a chooseViolated at the
+  // current x), else they are computed.
   double activeRowResidual(const Problem& problem, double tolerance, bool cx_ready) const;
   // Equality rows the skipped equality `id` is a combination of (into result_.active_set).
   void listEqualityConflict(const Problem& problem, int id);
@@ -114,6 +115,7 @@ class Solver {
   Eigen::VectorXd normal_;
   Eigen::VectorXd work_;
   Eigen::VectorXd cx_;                // C x
+  double x_norm_ = 0.0;               // |x| at the last chooseViolated
   Eigen::VectorXd row_norm_inverse_;  // 1 / |C_i|
   Eigen::VectorXd normal_norm_eq_;    // |A_eq_i| (1 for a zero row)
   std::vector<int> active_id_;
