@@ -58,6 +58,16 @@ function(jolt_add_test)
     add_test(NAME ${T_NAME} COMMAND ${T_NAME})
   endif()
   set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+  if(JOLT_SANITIZE)
+    # The library's own leaks are suppressed (tools/sanitizers/lsan.supp, with the evidence);
+    # undefined behaviour stops the test with a stack (the default only prints and goes on).
+    # Child processes (jolt-sim, tools/launch groups) inherit the environment.
+    set_tests_properties(${T_NAME} PROPERTIES ENVIRONMENT
+      "LSAN_OPTIONS=suppressions=${JOLT_SOURCE_DIR}/tools/sanitizers/lsan.supp:print_suppressions=0;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+  endif()
+  if("unit" IN_LIST T_LABELS)
+    set_property(GLOBAL APPEND PROPERTY JOLT_UNIT_TESTS ${T_NAME})
+  endif()
 endfunction()
 
 # Components are discovered by folder so that adding one does not touch this file.
@@ -81,3 +91,8 @@ foreach(group libs sim vision procs tests)
     endforeach()
   endif()
 endforeach()
+
+# `cmake --build <dir> --target jolt_unit_tests`: only the unit-labelled test binaries (the
+# bounded sanitizer step of .ci/run builds and runs just these).
+get_property(jolt_unit_tests GLOBAL PROPERTY JOLT_UNIT_TESTS)
+add_custom_target(jolt_unit_tests DEPENDS ${jolt_unit_tests})

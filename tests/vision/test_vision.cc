@@ -28,9 +28,11 @@ VisionConfig boxConfig() {
 }
 
 // One renderer for the whole suite (creating an OSMesa context and loading the scene is slow).
+// Destroyed at exit, in this (the creating) thread: a renderer left alive keeps its OSMesa
+// context's state, which LeakSanitizer reports (141 KB in 285 objects, issue 22 defect 7).
 test::SceneRenderer& scene() {
-  static auto* renderer = new test::SceneRenderer(1280, 720);
-  return *renderer;
+  static test::SceneRenderer renderer(1280, 720);
+  return renderer;
 }
 
 const char* axisName(const Eigen::Vector3d& v) {

@@ -48,9 +48,11 @@ camera_image_t toMessage(const sim::CameraImage& image, int64_t seq) {
 
 class VisionNodeTest : public ::testing::Test {
  protected:
+  // One renderer for the suite, destroyed at exit (a renderer left alive keeps its OSMesa
+  // context's state, which LeakSanitizer reports: issue 22 defect 7).
   static vision::test::SceneRenderer& scene() {
-    static auto* renderer = new vision::test::SceneRenderer(640, 480);
-    return *renderer;
+    static vision::test::SceneRenderer renderer(640, 480);
+    return renderer;
   }
   void SetUp() override {
     bus_.subscribe<object_pose_t>(
