@@ -53,8 +53,7 @@ sim:
   timestep: 0.001
   duration: 0
   initial_q: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]
-  qd_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]
-  tau_max: [87, 87, 87, 87, 12, 12, 12]
+  # Drive bounds (qd_max, tau_max, tau_rate_max): the robot profile's (configs/robots/panda.yaml).
   brake_damping: 1000
   command_timeout_ms: 5
   lockstep_timeout_ms: 1000

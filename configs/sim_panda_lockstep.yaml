@@ -3,6 +3,7 @@
 lcm:
   url: ""            # empty: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0
 channels: {}         # logical -> actual channel names; missing entries keep the logical name
+robot: panda         # configs/robots/panda.yaml: the drive bounds
 
 sim:
   scene: panda_scene.xml          # relative: in $JOLT_ASSETS_DIR, else build/assets
@@ -10,9 +11,9 @@ sim:
   timestep: 0.001                 # [s]
   duration: 0                     # [s] of sim time; 0: until SHUTDOWN / SIGINT
   initial_q: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]   # Panda "ready" pose [rad]
-  # Hardware bounds flagged on SIM_TRUTH (Panda datasheet); torque and position bounds come from
-  # the scene (actuator ctrlrange, joint range) unless given here as tau_max / q_min / q_max.
-  qd_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]
+  # Hardware bounds flagged on SIM_TRUTH: qd_max, tau_max, tau_rate_max from the robot profile
+  # (robot: above) unless given here; position bounds from the scene's joint range unless given
+  # here as q_min / q_max.
   brake_damping: 1000             # [Nm s/rad] joint damping while no valid command
   command_timeout_ms: 5           # real time / fast: a command older than this is late
   lockstep_timeout_ms: 1000       # lock-step: wall time to wait for the answer, then brake

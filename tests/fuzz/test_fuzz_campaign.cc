@@ -79,8 +79,10 @@ std::string seededConfig() {
   return path.string();
 }
 
-std::vector<double> configVector(const std::string& key) {
-  return YAML::LoadFile(kConfig)["sim"][key].as<std::vector<double>>();
+// A drive bound of the scenario's robot profile (`robot: panda`: the sim's bounds).
+std::vector<double> profileVector(const std::string& key) {
+  const std::string profile = std::string(JOLT_SOURCE_DIR) + "/configs/robots/panda.yaml";
+  return YAML::LoadFile(profile)[key].as<std::vector<double>>();
 }
 
 template <class Msg>
@@ -221,7 +223,7 @@ bool allReady(const jolt_msgs::procman_status_t& status) {
 }
 
 TEST(FuzzCampaign, RealTimeGroupSurvivesCountsAndAppliesNothingBad) {
-  const std::vector<double> tau_max = configVector("tau_max");
+  const std::vector<double> tau_max = profileVector("effort_limits");
   ASSERT_EQ(tau_max.size(), static_cast<size_t>(kJoints));
   const test_assets::StartedScenario started =
       test_assets::startScenario(seededConfig(), "fuzz_campaign", kRunSeconds, "realtime");

@@ -260,8 +260,15 @@ class FragmentResolver {
         profile[kIncludeKey] = std::string(kRobotProfileDir) + value.Scalar() + ".yaml";
         value = profile;
       }
+      // The value's own fragments (a `robot: <name>`, a nested include) record their provenance
+      // apart: overlaying it must only forget what this level's fragments said.
+      Provenance outer = std::move(provenance);
+      provenance.clear();
       const YAML::Node resolved = resolve(value, file, child_path, depth);
+      Provenance inner = std::move(provenance);
+      provenance = std::move(outer);
       overlay(&merged, key, resolved, file, child_path, origin);
+      for (auto& [inner_path, inner_source] : inner) provenance[inner_path] = inner_source;
     }
     return merged;
   }
@@ -331,6 +338,15 @@ class FragmentResolver {
                         describe(value));
     }
     if (existing.IsDefined() && existing.IsMap() && value.IsMap()) {
+      // The map's keys keep the fragment they came from; the ones this file gives are its own.
+      const auto whole = provenance.find(path);
+      if (whole != provenance.end()) {
+        const std::string fragment = whole->second;
+        provenance.erase(whole);
+        for (const auto& entry : existing) {
+          provenance.emplace(childPathOf(path, entry.first.as<std::string>()), fragment);
+        }
+      }
       YAML::Node nested = existing;
       for (const auto& entry : value) {
         const std::string sub = entry.first.as<std::string>();
@@ -339,8 +355,8 @@ class FragmentResolver {
       (*merged)[key] = nested;
     } else {
       (*merged)[key] = value;
+      eraseProvenance(path);
     }
-    eraseProvenance(path);
   }
 
   // An overriding value is the including file's: forget what an include said for that path.

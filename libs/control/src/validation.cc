@@ -34,11 +34,15 @@ void requirePositiveVector(const Eigen::Ref<const Eigen::VectorXd>& vector, int 
   }
 }
 
+// |R^T R - I| and |det R - 1| a rotation may have: rotations from configs and messages are
+// normalised quaternions (errors ~1e-15), so 1e-6 only rejects what is not a rotation.
+constexpr double kRotationTolerance = 1e-6;
+
 void requireRotation(const Eigen::Matrix3d& rotation, const std::string& what) {
   const double orthogonality =
       (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (!rotation.allFinite() || !(orthogonality < 1e-6) ||
-      !(std::abs(rotation.determinant() - 1.0) < 1e-6)) {
+  if (!rotation.allFinite() || !(orthogonality < kRotationTolerance) ||
+      !(std::abs(rotation.determinant() - 1.0) < kRotationTolerance)) {
     std::ostringstream message;
     message << what << ": not a rotation (|R^T R - I| = " << orthogonality
             << ", det = " << rotation.determinant() << ")";

@@ -29,8 +29,9 @@ constexpr const char* kUsage = R"(commands:
              [--state-channel C] [--command-channel C] [--lcm-url URL]
                                           feeds the logged states to a controller and compares
                                           its commands with the logged ones (exit 1 if differ)
-  bounds for report/plot: --config SCENARIO.yaml (report.bounds or sim.qd_max/tau_max; a run
-  folder's config.yaml is used by default), or --qd-max a,b,... --tau-max a,b,...; the
+  bounds for report/plot: --config SCENARIO.yaml (report.bounds, sim.qd_max/tau_max or the robot
+  profile's velocity/effort limits; a run folder's config.yaml is used by default), or
+  --qd-max a,b,... --tau-max a,b,...; the
   report's real-time limits: report.realtime in the same file.
   Malformed events (corrupt records, undecodable messages) are skipped and counted.
   Exit status 78 on a usage or config error.

@@ -570,6 +570,16 @@ Bounds boundsFromConfig(const std::string& config_file) {
       bounds.tau_max = section.getVector("tau_max");
     }
   }
+  // Else the robot profile's drive bounds, which the simulator uses then too (`robot:`).
+  const config::Node robot = root["robot"];
+  if (robot.isMap()) {
+    if (bounds.qd_max.empty() && robot.has("velocity_limits")) {
+      bounds.qd_max = robot.getVector("velocity_limits");
+    }
+    if (bounds.tau_max.empty() && robot.has("effort_limits")) {
+      bounds.tau_max = robot.getVector("effort_limits");
+    }
+  }
   return bounds;
 }
 
