@@ -48,6 +48,64 @@ void validateExpectedContact(const model::Model& model, const ExpectedContact& c
     fail(contact,
          "max_impulsive_force must be > 0, got " + std::to_string(contact.max_impulsive_force));
   }
+  if (contact.uncertainty) validateUncertainty(contact, *contact.uncertainty);
+}
+
+void validateUncertainty(const ExpectedContact& contact, const ImpactUncertainty& uncertainty) {
+  const auto interval = [&](const Eigen::Vector2d& range, const char* what) {
+    std::ostringstream text;
+    text << what << " [" << range[0] << ", " << range[1] << "]";
+    return text.str();
+  };
+  const Eigen::Vector2d& e = uncertainty.restitution;
+  if (!e.allFinite() || !(e[0] >= 0.0) || !(e[1] <= 1.0) || !(e[0] <= e[1])) {
+    fail(contact, interval(e, "robust restitution") + " must satisfy 0 <= min <= max <= 1");
+  }
+  if (!(contact.restitution >= e[0] && contact.restitution <= e[1])) {
+    fail(contact, "restitution " + std::to_string(contact.restitution) + " outside " +
+                      interval(e, "robust restitution"));
+  }
+  const Eigen::Vector2d& dt = uncertainty.impact_duration;
+  if (!dt.allFinite() || !(dt[0] > 0.0) || !(dt[0] <= dt[1])) {
+    fail(contact, interval(dt, "robust impact_duration") + " must satisfy 0 < min <= max");
+  }
+  if (!(contact.impact_duration >= dt[0] && contact.impact_duration <= dt[1])) {
+    fail(contact, "impact_duration " + std::to_string(contact.impact_duration) + " outside " +
+                      interval(dt, "robust impact_duration"));
+  }
+  if (!(uncertainty.surface_tolerance >= 0.0) || !std::isfinite(uncertainty.surface_tolerance)) {
+    fail(contact, "robust surface_tolerance must be >= 0, got " +
+                      std::to_string(uncertainty.surface_tolerance));
+  }
+  if (!(uncertainty.normal_cone_angle >= 0.0 &&
+        uncertainty.normal_cone_angle <= kMaxNormalConeAngle)) {
+    fail(contact, "robust normal cone angle must be in [0, " +
+                      std::to_string(kMaxNormalConeAngle) + "] rad, got " +
+                      std::to_string(uncertainty.normal_cone_angle));
+  }
+}
+
+ImpactVertex lowVertex(const ImpactUncertainty& uncertainty, const Eigen::Vector3d& normal) {
+  return {uncertainty.restitution[0], uncertainty.impact_duration[1], normal};
+}
+
+ImpactVertex highVertex(const ImpactUncertainty& uncertainty, const Eigen::Vector3d& normal) {
+  return {uncertainty.restitution[1], uncertainty.impact_duration[0], normal};
+}
+
+std::vector<Eigen::Vector3d> normalConeVertices(const Eigen::Vector3d& normal, double angle) {
+  std::vector<Eigen::Vector3d> normals{normal};
+  if (!(angle > 0.0)) return normals;
+  // Tangent basis: t1 orthogonal to n (any), t2 = n x t1.
+  const Eigen::Vector3d t1 = normal.unitOrthogonal();
+  const Eigen::Vector3d t2 = normal.cross(t1);
+  const double half_side = std::tan(angle);  // the square circumscribing the cone's unit disc
+  for (const double a : {1.0, -1.0}) {
+    for (const double b : {1.0, -1.0}) {
+      normals.push_back((normal + half_side * (a * t1 + b * t2)).normalized());
+    }
+  }
+  return normals;
 }
 
 // --- ImpactModel -----------------------------------------------------------------------------
@@ -74,6 +132,12 @@ ImpactModel::ImpactModel(const model::Model& model, ExpectedContact contact)
   maps_.joint_velocity_after.resize(nv, nv);
   maps_.torque_jump.resize(nv, nv);
   maps_.torque_jump_per_speed.setZero(nv);
+  maps_.joint_velocity_jump_per_speed.setZero(nv);
+  vertex_generalized_.setZero(nv, 3);
+  vertex_joint_jump_.setZero(nv, 3);
+  vertex_jump_direction_.setZero(nv);
+  vertex_torque_direction_.setZero(nv);
+  vertex_normal_row_.setZero(nv);
   impulse_matrix_.setZero();
   generalized_impulse_.setZero(nv, 3);
   joint_jump_matrix_.setZero(nv, 3);
@@ -107,9 +171,19 @@ void ImpactModel::update(const model::Data& data, double dt,
     jdot_qd += frame_jdot_qd.tail<3>().cross(r) + w.cross(w.cross(r));
   }
 
-  // Impact zone: signed distance of the contact point to the surface plane.
+  // Impact zone: signed distance of the contact point to the surface plane, and the nearest the
+  // uncertain plane may be: shifted by the tolerance along n, tilted by up to the cone angle
+  // about surface_point (|n'^T x - n^T x| <= |n' - n| |x| = 2 sin(angle / 2) |x|).
+  horizon_ = dt;
+  maps_.contact_point = position;
   maps_.surface_distance = n.dot(position - contact_.surface_point);
-  maps_.in_impact_zone = maps_.surface_distance < contact_.zone_distance;
+  maps_.nearest_surface_distance = maps_.surface_distance;
+  if (contact_.uncertainty) {
+    const ImpactUncertainty& u = *contact_.uncertainty;
+    maps_.nearest_surface_distance -= u.surface_tolerance + 2.0 * std::sin(0.5 * u.normal_cone_angle) *
+                                                                (position - contact_.surface_point).norm();
+  }
+  maps_.in_impact_zone = maps_.nearest_surface_distance < contact_.zone_distance;
 
   // v- = J (qd + dt qdd) + dt Jdot qd (seed 004 "Delta x_{k+1} = P_Delta (J qd + J qdd dt +
   // Jdot qd dt)").
@@ -125,7 +199,8 @@ void ImpactModel::update(const model::Data& data, double dt,
   // Lambda = (J M^-1 J^T)^-1 with M^-1 J^T from the L^T D L factor (no explicit M^-1).
   minv_jt_ = jacobian_.transpose();
   model::solveM(model_, data, minv_jt_);
-  const Eigen::Matrix3d inverse_inertia = jacobian_ * minv_jt_;
+  inverse_inertia_ = jacobian_ * minv_jt_;
+  const Eigen::Matrix3d& inverse_inertia = inverse_inertia_;
   const Eigen::LDLT<Eigen::Matrix3d> factor(inverse_inertia);
   const Eigen::Vector3d pivots = factor.vectorD().cwiseAbs();
   if (factor.info() != Eigen::Success ||
@@ -147,7 +222,10 @@ void ImpactModel::update(const model::Data& data, double dt,
     joint_jump_matrix_.noalias() = minv_jt_ * impulse_matrix_;
     maps_.support_impulses.resize(0, model_.nv());
   } else {
-    distributeImpulse(data, supports);
+    distributeImpulse(data, supports, n, &impulse_matrix_, &generalized_impulse_,
+                      &joint_jump_matrix_, &support_impulses_);
+    maps_.support_impulses.linear.noalias() = support_impulses_ * maps_.velocity_jump.linear;
+    maps_.support_impulses.offset.noalias() = support_impulses_ * maps_.velocity_jump.offset;
   }
   maps_.impulse.linear.noalias() = impulse_matrix_ * maps_.velocity_jump.linear;
   maps_.impulse.offset.noalias() = impulse_matrix_ * maps_.velocity_jump.offset;
@@ -176,10 +254,87 @@ void ImpactModel::update(const model::Data& data, double dt,
   const Eigen::Vector3d unit_jump = (1.0 + contact_.restitution) * n;
   maps_.torque_jump_per_speed.noalias() = inverse_duration * (generalized_impulse_ * unit_jump);
   maps_.normal_force_per_speed = inverse_duration * n.dot(impulse_matrix_ * unit_jump);
+  maps_.joint_velocity_jump_per_speed.noalias() = joint_jump_matrix_ * unit_jump;
+}
+
+void ImpactModel::resizeVertexMaps(ImpactVertexMaps* out) const {
+  const int nv = model_.nv();
+  out->joint_velocity_after.resize(nv, nv);
+  out->torque_jump.resize(nv, nv);
+  out->normal_force.resize(1, nv);
+  out->joint_velocity_jump_per_speed.setZero(nv);
+  out->torque_jump_per_speed.setZero(nv);
+}
+
+void ImpactModel::evaluateVertex(const model::Data& data, const ImpactVertex& vertex,
+                                 const std::vector<EstablishedContact>& supports,
+                                 ImpactVertexMaps* out) {
+  const Eigen::Vector3d& n = vertex.normal;
+  // The impulse response per unit velocity jump: for sticking it does not depend on the normal
+  // (Lambda dv, or the stacked solution with E = [I; 0]); frictionless keeps it along n.
+  const Eigen::Matrix3d* impulse_matrix = &impulse_matrix_;
+  const Eigen::MatrixXd* generalized = &generalized_impulse_;
+  const Eigen::MatrixXd* joint_jump = &joint_jump_matrix_;
+  if (contact_.impulse_model == ImpulseModel::kFrictionless) {
+    if (supports.empty()) {
+      vertex_impulse_matrix_ = (1.0 / n.dot(inverse_inertia_ * n)) * n * n.transpose();
+      vertex_generalized_.noalias() = jacobian_.transpose() * vertex_impulse_matrix_;
+      vertex_joint_jump_.noalias() = minv_jt_ * vertex_impulse_matrix_;
+    } else {
+      distributeImpulse(data, supports, n, &vertex_impulse_matrix_, &vertex_generalized_,
+                        &vertex_joint_jump_, nullptr);
+    }
+    impulse_matrix = &vertex_impulse_matrix_;
+    generalized = &vertex_generalized_;
+    joint_jump = &vertex_joint_jump_;
+  }
+  // dv = -(1 + e) n (n^T v-(qdd)), v- = L qdd + o: every row is a column along n times the
+  // scalar n^T v-, so the maps are outer products (one per row family).
+  const AffineMap& v_before = maps_.contact_velocity_before;
+  vertex_normal_row_.noalias() = n.transpose() * v_before.linear;
+  out->normal_velocity = n.dot(v_before.offset);
+  const double jump_scale = 1.0 + vertex.restitution;
+  const double force_scale = jump_scale / vertex.impact_duration;
+  vertex_jump_direction_.noalias() = *joint_jump * n;     // dqd per unit dv along n
+  vertex_torque_direction_.noalias() = *generalized * n;  // Jc^T Ibar per unit dv along n
+  const double normal_impulse = n.dot(*impulse_matrix * n);
+
+  out->joint_velocity_after.linear.noalias() =
+      -jump_scale * vertex_jump_direction_ * vertex_normal_row_;
+  out->joint_velocity_after.linear.diagonal().array() += horizon_;
+  out->joint_velocity_after.offset = data.qd - jump_scale * out->normal_velocity *
+                                                   vertex_jump_direction_;
+  out->torque_jump.linear.noalias() = -force_scale * vertex_torque_direction_ * vertex_normal_row_;
+  out->torque_jump.offset = -force_scale * out->normal_velocity * vertex_torque_direction_;
+  out->normal_force.linear.noalias() = (-force_scale * normal_impulse) * vertex_normal_row_;
+  out->normal_force.offset[0] = -force_scale * normal_impulse * out->normal_velocity;
+  // Per unit approach speed (n^T v- = -1).
+  out->joint_velocity_jump_per_speed = jump_scale * vertex_jump_direction_;
+  out->torque_jump_per_speed = force_scale * vertex_torque_direction_;
+  out->normal_force_per_speed = force_scale * normal_impulse;
+}
+
+void ImpactModel::setImpactParameters(double restitution, double impact_duration) {
+  ExpectedContact changed = contact_;
+  changed.restitution = restitution;
+  changed.impact_duration = impact_duration;
+  changed.uncertainty.reset();  // the nominal alone (the set is changed by setUncertainty)
+  validateExpectedContact(model_, changed);
+  contact_.restitution = restitution;
+  contact_.impact_duration = impact_duration;
+}
+
+void ImpactModel::setUncertainty(const ImpactUncertainty& uncertainty) {
+  validateUncertainty(contact_, uncertainty);
+  contact_.uncertainty = uncertainty;
 }
 
 void ImpactModel::distributeImpulse(const model::Data& data,
-                                    const std::vector<EstablishedContact>& supports) {
+                                    const std::vector<EstablishedContact>& supports,
+                                    const Eigen::Vector3d& n, Eigen::Matrix3d* impulse_matrix,
+                                    Eigen::MatrixXd* generalized_impulse,
+                                    Eigen::MatrixXd* joint_jump_matrix,
+                                    Eigen::MatrixXd* support_impulses) {
   // Seed 004 impulse distribution ("Task space: end-effector momentum jump = external impulse",
   // "Controlled impacts: generalized momentum jump = known impulse"), fixed base: the
   // impacting point gets the jump dv (all of it, or its normal part for kFrictionless), the
@@ -191,7 +346,6 @@ void ImpactModel::distributeImpulse(const model::Data& data,
   const bool sticking = contact_.impulse_model == ImpulseModel::kSticking;
   const int impact_rows = sticking ? 3 : 1;
   const int rows = impact_rows + 3 * static_cast<int>(supports.size());
-  const Eigen::Vector3d& n = contact_.normal;
   stacked_jacobian_.resize(rows, nv);
   if (sticking) {
     stacked_jacobian_.topRows(3) = jacobian_;
@@ -219,15 +373,13 @@ void ImpactModel::distributeImpulse(const model::Data& data,
   }
   const Eigen::MatrixXd impulses = factor.solve(selection);  // Ibar per unit dv, rows x 3
   if (sticking) {
-    impulse_matrix_ = impulses.topRows(3);
+    *impulse_matrix = impulses.topRows(3);
   } else {
-    impulse_matrix_ = n * impulses.row(0);
+    *impulse_matrix = n * impulses.row(0);
   }
-  generalized_impulse_.noalias() = stacked_jacobian_.transpose() * impulses;
-  joint_jump_matrix_.noalias() = stacked_minv_jt_ * impulses;
-  const Eigen::MatrixXd support_impulses = impulses.bottomRows(rows - impact_rows);
-  maps_.support_impulses.linear.noalias() = support_impulses * maps_.velocity_jump.linear;
-  maps_.support_impulses.offset.noalias() = support_impulses * maps_.velocity_jump.offset;
+  generalized_impulse->noalias() = stacked_jacobian_.transpose() * impulses;
+  joint_jump_matrix->noalias() = stacked_minv_jt_ * impulses;
+  if (support_impulses) *support_impulses = impulses.bottomRows(rows - impact_rows);
 }
 
 }  // namespace jolt::control

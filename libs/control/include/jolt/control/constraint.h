@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -62,6 +63,27 @@ struct ExpectedImpact {
   std::string contact;                  // the expected contact's name
   double surface_distance = kInfinity;  // [m] from its surface
   Eigen::VectorXd joint_velocity_jump;  // predicted at the qdd given [rad/s]
+  // The contact point (model frame and offset in frame coordinates) and the surface normal
+  // (world, surface -> robot): what identifying the impact from measured signals needs.
+  int frame = -1;
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+};
+
+// An impact the controller observed and identified from measured signals only (the momentum
+// observer residual's shape and the measured velocity jump; ImpactIdentifier), attributed to an
+// expected contact.
+struct ObservedImpact {
+  std::string contact;              // the expected contact it was attributed to
+  int64_t utime_start = 0;          // first state sample carrying the contact torque [us]
+  int64_t utime_end = 0;            // the sample at which the impulsive phase had ended [us]
+  double restitution = 0.0;         // e = -v_n+ / v_n-
+  double impact_duration = 0.0;     // utime_end - utime_start [s]
+  double normal_velocity_before = 0.0;  // contact point along the normal [m/s] (< 0 approaching)
+  double normal_velocity_after = 0.0;
+  double peak_external_torque = 0.0;    // largest ||tau_ext|| sample of the phase [Nm]
+  // Generalized impulse of the contact over the phase, from the residual [N m s].
+  Eigen::VectorXd generalized_impulse;
 };
 
 class Constraint {
@@ -104,6 +126,9 @@ class Constraint {
   virtual bool expectedImpact(const Eigen::VectorXd& /*qdd*/, ExpectedImpact* /*impact*/) const {
     return false;
   }
+  // An impact was observed with these estimates (every constraint hears every one; those that
+  // model its contact may learn from it). Returns whether this constraint used it.
+  virtual bool observeImpact(const ObservedImpact& /*impact*/) { return false; }
 
  protected:
   std::vector<std::string> row_names_;

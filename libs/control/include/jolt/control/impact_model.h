@@ -19,10 +19,19 @@
 // Lambda dv is the sticking 3D impulse of the design (tangential contact velocity unchanged);
 // ImpulseModel::kFrictionless keeps the impulse along n (I = n m_n dv_n, m_n = 1/(n^T Lambda^-1
 // n), the effective mass of model::effectiveMass).
+//
+// Robust rows (issue 21, docs/impact.md "Robust rows"): e, delta_t, the surface position and
+// the normal are uncertain. For a fixed normal the jump is affine in (1 + e) (velocity rows) and
+// in c = (1 + e) / delta_t (torque and force rows), so a row holds for every e in [e_min, e_max]
+// and delta_t in [dt_min, dt_max] iff it holds at the two vertices (e_min, dt_max) and
+// (e_max, dt_min) (ImpactVertex, evaluateVertex). The normal enters as n n^T (quadratic): the
+// rows are imposed at the nominal normal and the 4 edges of the square pyramid circumscribing
+// the normal cone (normalConeVertices), exact to first order in the cone angle.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,6 +43,18 @@ namespace jolt::control {
 enum class ImpulseModel {
   kSticking,      // I = Lambda dv: the contact point keeps its tangential velocity
   kFrictionless,  // I = n (n^T Lambda^-1 n)^-1 n^T dv: impulse along the normal only
+};
+
+// The set an expected contact's uncertain impact parameters lie in (config `robust:`): the robust
+// rows hold for every value in it (docs/impact.md "Robust rows").
+struct ImpactUncertainty {
+  Eigen::Vector2d restitution{0.0, 0.0};      // [e_min, e_max], within [0, 1]
+  Eigen::Vector2d impact_duration{0.0, 0.0};  // [delta_t_min, delta_t_max] [s], > 0
+  // The surface plane lies within +- this along n of surface_point [m]: the impact can come
+  // this much earlier (the zone and the braking envelope use the nearest possible plane).
+  double surface_tolerance = 0.0;
+  // The true normal lies within this angle of `normal` [rad], the cone's apex at surface_point.
+  double normal_cone_angle = 0.0;
 };
 
 // One expected contact of the scenario (config `impact.contacts[]`, docs/impact.md).
@@ -64,6 +85,8 @@ struct ExpectedContact {
   // torque and force rows afford at the current configuration (x kApproachCapMargin), so a short
   // zone can be entered fast-but-brakeable instead of spanning the whole approach.
   double approach_deceleration = 0.0;
+  // Robust rows over this set instead of the nominal rows (none: the nominal rows, as before).
+  std::optional<ImpactUncertainty> uncertainty;
 };
 
 // Margin on the estimated affordable contact speed of the braking envelope (the cap changes
@@ -72,8 +95,34 @@ inline constexpr double kApproachCapMargin = 0.9;
 
 // Validates an expected contact against a model: std::invalid_argument naming the contact and
 // the field (frame out of range, non-unit or non-finite normal, e outside [0, 1], delta_t <= 0,
-// negative zone distance or force bound).
+// negative zone distance or force bound; an uncertainty interval with min > max, outside [0, 1]
+// or delta_t <= 0, or not containing the nominal value, a negative tolerance, a cone angle
+// outside [0, kMaxNormalConeAngle]).
 void validateExpectedContact(const model::Model& model, const ExpectedContact& contact);
+void validateUncertainty(const ExpectedContact& contact, const ImpactUncertainty& uncertainty);
+
+// Largest normal cone half angle of the robust rows [rad] (the first-order vertex argument).
+inline constexpr double kMaxNormalConeAngle = 0.35;  // ~20 deg
+
+// One point of the uncertainty set at which the robust rows are imposed.
+struct ImpactVertex {
+  double restitution = 0.0;
+  double impact_duration = 0.01;  // [s]
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+};
+
+// The two parameter vertices of the set, low (e_min, dt_max: the smallest jump and force) and
+// high (e_max, dt_min), at `normal`.
+ImpactVertex lowVertex(const ImpactUncertainty& uncertainty, const Eigen::Vector3d& normal);
+ImpactVertex highVertex(const ImpactUncertainty& uncertainty, const Eigen::Vector3d& normal);
+
+// The normals at which the robust rows hold: `normal` itself, and for angle > 0 the 4 edges of
+// the square pyramid circumscribing the circular cone of that half angle (unit vectors
+// n + tan(angle) (+-t1 +-t2), normalised; t1, t2 an orthonormal basis of the tangent plane).
+// The jump is quadratic in the normal; to first order in the tilt delta it is affine in delta,
+// whose worst case over the square (which contains the cone's disc) is at a corner.
+std::vector<Eigen::Vector3d> normalConeVertices(const Eigen::Vector3d& normal, double angle);
+
 
 // y = linear * qdd + offset.
 struct AffineMap {
@@ -88,6 +137,18 @@ struct AffineMap {
   }
 };
 
+// The maps of the rows at one vertex, all affine in qdd (ImpactModel::evaluateVertex).
+struct ImpactVertexMaps {
+  AffineMap joint_velocity_after;  // qd + dt qdd + dqd, nv rows
+  AffineMap torque_jump;           // dtau, nv rows
+  AffineMap normal_force;          // n_k^T F, 1 row
+  double normal_velocity = 0.0;    // n_k^T v- at qdd = 0 (> 0: separating under this normal)
+  // Per unit approach speed along this normal (v- = -s n_k, qdd = 0).
+  Eigen::VectorXd joint_velocity_jump_per_speed;  // dqd(s = 1) [rad/s / (m/s)]
+  Eigen::VectorXd torque_jump_per_speed;          // dtau(s = 1) [Nm / (m/s)]
+  double normal_force_per_speed = 0.0;            // n_k^T F(s = 1) [N / (m/s)]
+};
+
 // The affine maps of one expected contact at the current state (all in world coordinates).
 struct ImpactMaps {
   AffineMap contact_velocity_before;    // v-, 3 rows
@@ -100,10 +161,16 @@ struct ImpactMaps {
   AffineMap support_impulses;           // impulses on the robot at the supports, 3 per support
   Eigen::Matrix3d contact_inertia;      // Lambda = (J M^-1 J^T)^-1 (translational)
   double surface_distance = kInfinity;  // n^T (p - surface_point) [m]
-  bool in_impact_zone = false;
-  // Per unit normal approach speed s (v- = -s n, qdd = 0): torque jump and normal force.
-  Eigen::VectorXd torque_jump_per_speed;  // J^T I(s = 1) / delta_t [Nm / (m/s)]
-  double normal_force_per_speed = 0.0;    // n^T F(s = 1) [N / (m/s)]
+  // The nearest the surface may be: surface_distance less the uncertainty's tolerance and the
+  // cone's tilt over |p - surface_point| (equal to surface_distance without uncertainty).
+  double nearest_surface_distance = kInfinity;
+  bool in_impact_zone = false;  // nearest_surface_distance < zone_distance
+  Eigen::Vector3d contact_point = Eigen::Vector3d::Zero();  // p, world [m]
+  // Per unit normal approach speed s (v- = -s n, qdd = 0): torque jump, normal force and joint
+  // velocity jump.
+  Eigen::VectorXd torque_jump_per_speed;          // J^T I(s = 1) / delta_t [Nm / (m/s)]
+  double normal_force_per_speed = 0.0;            // n^T F(s = 1) [N / (m/s)]
+  Eigen::VectorXd joint_velocity_jump_per_speed;  // dqd(s = 1) [rad/s / (m/s)]
 };
 
 class ImpactModel {
@@ -121,7 +188,19 @@ class ImpactModel {
   void update(const model::Data& data, double dt,
               const std::vector<EstablishedContact>& supports = {});
 
+  // The rows' maps at one vertex of the uncertainty set, for the state of the last update()
+  // (call it first with the same data, dt and supports). No allocation without supports.
+  void evaluateVertex(const model::Data& data, const ImpactVertex& vertex,
+                      const std::vector<EstablishedContact>& supports, ImpactVertexMaps* out);
+  // Sizes `out` for this model (once, outside the control loop).
+  void resizeVertexMaps(ImpactVertexMaps* out) const;
+
   const ExpectedContact& contact() const { return contact_; }
+  // The nominal restitution and impact duration (e.g. from online identification);
+  // std::invalid_argument outside [0, 1] / not > 0.
+  void setImpactParameters(double restitution, double impact_duration);
+  // The uncertainty set (narrowed by identification); validated like the config's.
+  void setUncertainty(const ImpactUncertainty& uncertainty);
   // Moves the contact surface (world point and unit normal, surface -> robot), e.g. to the face
   // of an object seen by the camera. std::invalid_argument on a non-finite point or normal, or
   // a zero normal (normalised otherwise).
@@ -133,9 +212,13 @@ class ImpactModel {
   const Eigen::Vector3d& contactJdotQd() const { return jdot_qd_; }
 
  private:
-  // The stacked impact + support solution (supports non-empty): impulse_matrix_,
-  // generalized_impulse_, joint_jump_matrix_ and maps_.support_impulses.
-  void distributeImpulse(const model::Data& data, const std::vector<EstablishedContact>& supports);
+  // The stacked impact + support solution (supports non-empty) for the normal n: per unit
+  // velocity jump, the impulse on the robot at the contact, the generalized impulse and the
+  // joint velocity jump, and (when not null) the supports' impulses.
+  void distributeImpulse(const model::Data& data, const std::vector<EstablishedContact>& supports,
+                         const Eigen::Vector3d& n, Eigen::Matrix3d* impulse_matrix,
+                         Eigen::MatrixXd* generalized_impulse, Eigen::MatrixXd* joint_jump_matrix,
+                         Eigen::MatrixXd* support_impulses);
 
   const model::Model& model_;
   ExpectedContact contact_;
@@ -148,7 +231,15 @@ class ImpactModel {
   // impulse Jc^T Ibar (nv x 3) and joint velocity jump (nv x 3).
   Eigen::Matrix3d impulse_matrix_;
   Eigen::MatrixXd generalized_impulse_, joint_jump_matrix_;
+  Eigen::MatrixXd support_impulses_;  // per unit dv, 3 per support (supports non-empty)
   Eigen::MatrixXd stacked_jacobian_, stacked_minv_jt_;  // with supports
+  Eigen::Matrix3d inverse_inertia_ = Eigen::Matrix3d::Zero();  // J M^-1 J^T
+  double horizon_ = 0.0;  // dt of the last update
+  // evaluateVertex scratch: the impulse response at a vertex normal and its columns along it.
+  Eigen::Matrix3d vertex_impulse_matrix_ = Eigen::Matrix3d::Zero();
+  Eigen::MatrixXd vertex_generalized_, vertex_joint_jump_;
+  Eigen::VectorXd vertex_jump_direction_, vertex_torque_direction_;
+  Eigen::RowVectorXd vertex_normal_row_;
 };
 
 }  // namespace jolt::control
