@@ -9,27 +9,72 @@
 
 namespace jolt::control {
 
+namespace {
+// Below this normal approach speed the joint velocity direction of the approach is taken as
+// qd / kApproachDirectionMinSpeed (at rest the post-impact velocity is the jump alone) [m/s].
+constexpr double kApproachDirectionMinSpeed = 0.05;
+}  // namespace
+
 ImpactConstraint::ImpactConstraint(const model::Model& model, ExpectedContact contact,
-                                   ImpactBounds bounds)
+                                   ImpactBounds bounds, ImpactLearning learning)
     : Constraint("impact[" + contact.name + "]"),
       impact_model_(model, contact),
       bounds_(std::move(bounds)),
       has_force_row_(std::isfinite(contact.max_impulsive_force)),
-      has_approach_row_(contact.approach_deceleration > 0.0) {
+      has_approach_row_(contact.approach_deceleration > 0.0),
+      configured_(contact.uncertainty),
+      learning_(learning) {
   const int nv = model.nv();
   requireFiniteVector(bounds_.joint_velocity, nv, "impact joint_velocity bounds");
   requireFiniteVector(bounds_.torque, nv, "impact torque bounds");
   if (!(bounds_.joint_velocity.array() > 0.0).all() || !(bounds_.torque.array() > 0.0).all()) {
     throw std::invalid_argument("impact bounds of '" + contact.name + "' must be > 0");
   }
-  for (const model::Joint& joint : model.joints()) {
-    row_names_.push_back("post_impact_joint_velocity[" + contact.name + ":" + joint.name + "]");
+  if (learning_.window < 1 || learning_.window > ImpactLearning::kMaxWindow ||
+      !(learning_.restitution_margin >= 0.0) || !(learning_.duration_margin >= 0.0)) {
+    throw std::invalid_argument("impact learning of '" + contact.name +
+                                "': window in [1, 16], margins >= 0");
   }
-  for (const model::Joint& joint : model.joints()) {
-    row_names_.push_back("post_impact_torque[" + contact.name + ":" + joint.name + "]");
+  if (learning_.enabled && !configured_) {
+    throw std::invalid_argument("impact contact '" + contact.name +
+                                "': identification narrows a robust set; give one (robust:)");
   }
-  if (has_force_row_) row_names_.push_back("impulsive_force[" + contact.name + "]");
+  approach_direction_.setZero(nv);
+  // Nominal rows: one family each. Robust rows: the same families at every vertex.
+  std::vector<std::string> vertices{""};
+  if (configured_) {
+    vertex_normals_ = normalConeVertices(contact.normal, configured_->normal_cone_angle);
+    impact_model_.resizeVertexMaps(&vertex_maps_);
+    vertices.clear();
+    for (const char* side : {"lo", "hi"}) {
+      for (size_t k = 0; k < vertex_normals_.size(); ++k) {
+        vertices.push_back(std::string("@") + side +
+                           (vertex_normals_.size() > 1 ? ".n" + std::to_string(k) : ""));
+      }
+    }
+  }
+  for (const std::string& vertex : vertices) {
+    const std::string contact_name = contact.name + vertex;
+    for (const model::Joint& joint : model.joints()) {
+      row_names_.push_back("post_impact_joint_velocity[" + contact_name + ":" + joint.name + "]");
+    }
+    for (const model::Joint& joint : model.joints()) {
+      row_names_.push_back("post_impact_torque[" + contact_name + ":" + joint.name + "]");
+    }
+    if (has_force_row_) row_names_.push_back("impulsive_force[" + contact_name + "]");
+  }
   if (has_approach_row_) row_names_.push_back("impact_approach[" + contact.name + "]");
+}
+
+int ImpactConstraint::rowsPerVertex() const {
+  return 2 * static_cast<int>(bounds_.torque.size()) + (has_force_row_ ? 1 : 0);
+}
+
+ImpactVertex ImpactConstraint::vertex(int index) const {
+  const ImpactUncertainty& set = *impact_model_.contact().uncertainty;
+  const int normals = static_cast<int>(vertex_normals_.size());
+  const Eigen::Vector3d& normal = vertex_normals_[index % normals];
+  return index < normals ? lowVertex(set, normal) : highVertex(set, normal);
 }
 
 void ImpactConstraint::update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
@@ -46,6 +91,10 @@ void ImpactConstraint::update(const ControlContext& context, Eigen::Ref<Eigen::M
   const ExpectedContact& contact = impact_model_.contact();
   if (!maps.in_impact_zone) {
     if (has_approach_row_) updateApproachRow(context, A, lower);
+    return;
+  }
+  if (robust()) {
+    updateRobustRows(context, A, lower, upper);
     return;
   }
   // Rows stay at -inf/+inf outside the zone and while the contact point separates from the
@@ -76,6 +125,62 @@ void ImpactConstraint::update(const ControlContext& context, Eigen::Ref<Eigen::M
   }
 }
 
+void ImpactConstraint::updateRobustRows(const ControlContext& context,
+                                        Eigen::Ref<Eigen::MatrixXd> A,
+                                        Eigen::Ref<Eigen::VectorXd> lower,
+                                        Eigen::Ref<Eigen::VectorXd> upper) {
+  const ExpectedContact& contact = impact_model_.contact();
+  const int nv = context.nv();
+  const int block = rowsPerVertex();
+  for (int v = 0; v < numVertices(); ++v) {
+    impact_model_.evaluateVertex(*context.data, vertex(v), context.contacts, &vertex_maps_);
+    // Separating under this vertex's normal: no impact along it (the rows stay relaxed).
+    if (vertex_maps_.normal_velocity > 0.0) continue;
+    const int row = v * block;
+    A.block(row, 0, nv, nv) = vertex_maps_.joint_velocity_after.linear;
+    lower.segment(row, nv) = -bounds_.joint_velocity - vertex_maps_.joint_velocity_after.offset;
+    upper.segment(row, nv) = bounds_.joint_velocity - vertex_maps_.joint_velocity_after.offset;
+    A.block(row + nv, 0, nv, nv) = context.data->mass_matrix + vertex_maps_.torque_jump.linear;
+    if (context.numLambda() > 0) {
+      A.block(row + nv, nv, nv, context.numLambda()) = -context.contact_torque_map;
+    }
+    lower.segment(row + nv, nv) =
+        -bounds_.torque - context.data->bias - vertex_maps_.torque_jump.offset;
+    upper.segment(row + nv, nv) =
+        bounds_.torque - context.data->bias - vertex_maps_.torque_jump.offset;
+    if (has_force_row_) {
+      A.block(row + 2 * nv, 0, 1, nv) = vertex_maps_.normal_force.linear;
+      upper[row + 2 * nv] = contact.max_impulsive_force - vertex_maps_.normal_force.offset[0];
+    }
+  }
+}
+
+double ImpactConstraint::affordableSpeedOf(const ControlContext& context,
+                                           const Eigen::VectorXd& torque_per_speed,
+                                           double force_per_speed,
+                                           const Eigen::VectorXd& jump_per_speed) const {
+  const int nv = context.nv();
+  // Torque and force rows: |h_i + s dtau_i(1)| <= tau_res_i, s n^T F(1) <= F_max.
+  double cap = kInfinity;
+  for (int i = 0; i < nv; ++i) {
+    const double per_speed = std::abs(torque_per_speed[i]);
+    if (per_speed <= 0.0) continue;
+    const double room = bounds_.torque[i] - std::abs(context.data->bias[i]);
+    cap = std::min(cap, std::max(0.0, room) / per_speed);
+  }
+  if (has_force_row_ && force_per_speed > 0.0) {
+    cap = std::min(cap, impact_model_.contact().max_impulsive_force / force_per_speed);
+  }
+  // Post-impact joint velocity rows: at normal speed s the joint velocity is s u (the approach
+  // velocity scaled, approach_direction_) and the jump s w: |s (u_i + w_i)| <= qd_max_i.
+  for (int i = 0; i < nv; ++i) {
+    const double per_speed = std::abs(approach_direction_[i] + jump_per_speed[i]);
+    if (per_speed <= 0.0) continue;
+    cap = std::min(cap, bounds_.joint_velocity[i] / per_speed);
+  }
+  return cap;
+}
+
 void ImpactConstraint::attachToObject(const std::string& object,
                                       const Eigen::Vector3d& surface_point,
                                       const Eigen::Vector3d& normal) {
@@ -96,6 +201,10 @@ bool ImpactConstraint::setObjectPose(const std::string& object,
   requireRotation(world_from_object.linear(), "object '" + object + "' orientation");
   impact_model_.setSurface(world_from_object * object_surface_point_,
                            world_from_object.linear() * object_normal_);
+  if (configured_) {
+    vertex_normals_ =
+        normalConeVertices(impact_model_.contact().normal, configured_->normal_cone_angle);
+  }
   surface_known_ = true;
   return true;
 }
@@ -106,27 +215,34 @@ void ImpactConstraint::updateApproachRow(const ControlContext& context,
   const ImpactMaps& maps = impact_model_.maps();
   const ExpectedContact& contact = impact_model_.contact();
   const int nv = context.nv();
-  // v_cap: the normal speed whose impact the torque rows (with the static torque h, qdd = 0)
-  // and the force row afford: |h_i + s dtau_i(1)| <= tau_res_i, s n^T F(1) <= F_max.
+  const Eigen::Vector3d& n = contact.normal;
+  const model::Matrix3Xd& J = impact_model_.contactJacobian();
+  // The joint velocity per unit normal approach speed: u = qd / s, s = -n^T J qd (floored).
+  const double approach_speed = -n.dot(J * context.data->qd);
+  approach_direction_ = context.data->qd / std::max(approach_speed, kApproachDirectionMinSpeed);
+  // v_cap: the normal speed whose impact the torque rows (with the static torque h, qdd = 0),
+  // the force row and the post-impact joint velocity rows afford; over every vertex when robust.
   double cap = kInfinity;
-  for (int i = 0; i < nv; ++i) {
-    const double per_speed = std::abs(maps.torque_jump_per_speed[i]);
-    if (per_speed <= 0.0) continue;
-    const double room = bounds_.torque[i] - std::abs(context.data->bias[i]);
-    cap = std::min(cap, std::max(0.0, room) / per_speed);
-  }
-  if (has_force_row_ && maps.normal_force_per_speed > 0.0) {
-    cap = std::min(cap, contact.max_impulsive_force / maps.normal_force_per_speed);
+  if (robust()) {
+    for (int v = 0; v < numVertices(); ++v) {
+      impact_model_.evaluateVertex(*context.data, vertex(v), context.contacts, &vertex_maps_);
+      cap = std::min(cap, affordableSpeedOf(context, vertex_maps_.torque_jump_per_speed,
+                                            vertex_maps_.normal_force_per_speed,
+                                            vertex_maps_.joint_velocity_jump_per_speed));
+    }
+  } else {
+    cap = affordableSpeedOf(context, maps.torque_jump_per_speed, maps.normal_force_per_speed,
+                            maps.joint_velocity_jump_per_speed);
   }
   affordable_speed_ = kApproachCapMargin * cap;
-  // Braking envelope: reach v_cap at the zone boundary with the deceleration a.
-  const double distance_to_zone = std::max(0.0, maps.surface_distance - contact.zone_distance);
+  // Braking envelope: reach v_cap at the zone boundary with the deceleration a (the nearest
+  // the surface may be).
+  const double distance_to_zone =
+      std::max(0.0, maps.nearest_surface_distance - contact.zone_distance);
   allowed_approach_speed_ = std::sqrt(affordable_speed_ * affordable_speed_ +
                                       2.0 * contact.approach_deceleration * distance_to_zone);
   // n^T (J (qd + dt qdd) + dt Jdot qd) >= -v_allowed (one step ahead, like the velocity limits).
-  const int row = 2 * nv + (has_force_row_ ? 1 : 0);
-  const Eigen::Vector3d& n = contact.normal;
-  const model::Matrix3Xd& J = impact_model_.contactJacobian();
+  const int row = numRows() - 1;
   A.block(row, 0, 1, nv).noalias() = (context.dt * n.transpose()) * J;
   lower[row] = -allowed_approach_speed_ - n.dot(J * context.data->qd) -
                context.dt * n.dot(impact_model_.contactJdotQd());
@@ -142,9 +258,64 @@ bool ImpactConstraint::expectedImpact(const Eigen::VectorXd& qdd, ExpectedImpact
   const ImpactMaps& maps = impact_model_.maps();
   impact->contact = impact_model_.contact().name;
   impact->surface_distance = maps.surface_distance;
+  impact->frame = impact_model_.contact().frame;
+  impact->offset = impact_model_.contact().offset;
+  impact->normal = impact_model_.contact().normal;
   impact->joint_velocity_jump = qdd.size() == maps.joint_velocity_jump.linear.cols()
                                     ? maps.joint_velocity_jump.evaluate(qdd)
                                     : maps.joint_velocity_jump.offset;
+  return true;
+}
+
+bool ImpactConstraint::observeImpact(const ObservedImpact& impact) {
+  if (!learning_.enabled || impact.contact != impact_model_.contact().name) return false;
+  const double e = impact.restitution, duration = impact.impact_duration;
+  if (!std::isfinite(e) || !std::isfinite(duration) || !(duration > 0.0)) return false;
+  // A restitution outside [0, 1] is a measurement artefact (e.g. the controller's own
+  // acceleration during the phase): clamp it into the physical range.
+  const double e_estimate = std::clamp(e, 0.0, 1.0);
+  const int slot = observed_ % ImpactLearning::kMaxWindow;
+  restitution_estimates_[slot] = e_estimate;
+  duration_estimates_[slot] = duration;
+  ++observed_;
+  // The hull of the last `window` estimates, widened by the margins.
+  const int count = std::min(observed_, learning_.window);
+  Eigen::Vector2d e_hull(kInfinity, -kInfinity), duration_hull(kInfinity, -kInfinity);
+  for (int k = 0; k < count; ++k) {
+    const int index = (observed_ - 1 - k) % ImpactLearning::kMaxWindow;
+    e_hull[0] = std::min(e_hull[0], restitution_estimates_[index]);
+    e_hull[1] = std::max(e_hull[1], restitution_estimates_[index]);
+    duration_hull[0] = std::min(duration_hull[0], duration_estimates_[index]);
+    duration_hull[1] = std::max(duration_hull[1], duration_estimates_[index]);
+  }
+  const ImpactUncertainty& prior = *configured_;
+  const bool inside = e_hull[0] >= prior.restitution[0] && e_hull[1] <= prior.restitution[1] &&
+                      duration_hull[0] >= prior.impact_duration[0] &&
+                      duration_hull[1] <= prior.impact_duration[1];
+  if (!(e_estimate >= prior.restitution[0] && e_estimate <= prior.restitution[1] &&
+        duration >= prior.impact_duration[0] && duration <= prior.impact_duration[1])) {
+    ++outside_configured_;
+  }
+  ImpactUncertainty set = prior;
+  const auto narrow = [inside](const Eigen::Vector2d& hull, double margin, double floor,
+                               double ceiling, const Eigen::Vector2d& configured) {
+    Eigen::Vector2d widened(std::max(floor, hull[0] - margin), std::min(ceiling, hull[1] + margin));
+    if (inside) {
+      return Eigen::Vector2d(std::max(widened[0], configured[0]),
+                             std::min(widened[1], configured[1]));
+    }
+    return Eigen::Vector2d(std::min(widened[0], configured[0]),
+                           std::max(widened[1], configured[1]));
+  };
+  set.restitution = narrow(e_hull, learning_.restitution_margin, 0.0, 1.0, prior.restitution);
+  set.impact_duration = narrow(duration_hull, learning_.duration_margin,
+                               ExpectedContactConfig::kMinImpactDuration,
+                               ExpectedContactConfig::kMaxImpactDuration, prior.impact_duration);
+  // The nominal (IMPACT_EVENT's prediction) follows the latest estimate, inside the new set.
+  impact_model_.setImpactParameters(std::clamp(e_estimate, set.restitution[0], set.restitution[1]),
+                                    std::clamp(duration, set.impact_duration[0],
+                                               set.impact_duration[1]));
+  impact_model_.setUncertainty(set);
   return true;
 }
 
@@ -168,12 +339,30 @@ std::vector<ImpactConstraintSettings> impactConstraintSettings(const ImpactConst
       }
     }
     contact.frame = frameIdOrThrow(model, entry.frame, field + ".frame");
+    ImpactLearning learning;
+    if (entry.robust) {
+      const ExpectedContactConfig::Robust& robust = *entry.robust;
+      ImpactUncertainty set;
+      set.restitution = robust.restitution.value_or(
+          Eigen::Vector2d(contact.restitution, contact.restitution));
+      set.impact_duration = robust.impact_duration.value_or(
+          Eigen::Vector2d(contact.impact_duration, contact.impact_duration));
+      set.surface_tolerance = robust.surface_tolerance;
+      set.normal_cone_angle = robust.normal_cone_deg / kDegreesPerRadian;
+      learning = robust.learning;
+      try {
+        validateUncertainty(contact, set);
+      } catch (const std::invalid_argument& error) {
+        throw FieldError(field + ".robust", error.what());
+      }
+      contact.uncertainty = set;
+    }
     try {
       validateExpectedContact(model, contact);
     } catch (const std::invalid_argument& error) {
       throw FieldError(field, error.what());
     }
-    result.push_back({std::move(contact), bounds, entry.object});
+    result.push_back({std::move(contact), bounds, entry.object, learning});
   }
   return result;
 }
@@ -187,8 +376,9 @@ std::vector<std::unique_ptr<Constraint>> buildImpactConstraints(
     ImpactConstraintSettings& settings = all[i];
     const Eigen::Vector3d object_point = settings.contact.surface_point;
     const Eigen::Vector3d object_normal = settings.contact.normal;
-    auto constraint = std::make_unique<ImpactConstraint>(
-        *context.model, std::move(settings.contact), std::move(settings.bounds));
+    auto constraint = std::make_unique<ImpactConstraint>(*context.model, std::move(settings.contact),
+                                                         std::move(settings.bounds),
+                                                         settings.learning);
     if (!settings.object.empty()) {
       constraint->attachToObject(settings.object, object_point, object_normal);
       constraint->setObjectOrigin({context.origin.file, context.origin.path + ".contacts[" +

@@ -3,10 +3,13 @@
 //
 // YAML (controller.qp.constraints): impact: {contacts: [{name, frame, normal, surface_point,
 // restitution, impact_duration, offset, zone_distance, max_impulsive_force, impulse_model:
-// sticking|frictionless, prediction_horizon, approach_deceleration, object}],
+// sticking|frictionless, prediction_horizon, approach_deceleration, object, robust: {restitution:
+// [min, max], impact_duration: [min, max], surface_tolerance, normal_cone_deg, identify,
+// restitution_margin, duration_margin, identification_window}}],
 // joint_velocity_bounds: [rad/s] (1 or nv; default: the URDF's), torque_resilience_fraction (1)}.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +26,21 @@ struct ImpactBounds {
   Eigen::VectorXd torque;
 };
 
+// How observed impacts (Constraint::observeImpact, from the controller's ImpactIdentifier) narrow
+// an expected contact's uncertainty set (config `robust.identify`, docs/impact.md
+// "Identification"). After each impact on this contact the set becomes the hull of the last
+// `window` estimates widened by the margins, intersected with the configured set when every
+// estimate lies inside it (the stated range is a prior) and joined with it otherwise (the world
+// left the stated range: the rows must cover what was seen). The nominal values become the
+// latest estimate (clamped into the new set).
+struct ImpactLearning {
+  static constexpr int kMaxWindow = 16;
+  bool enabled = false;
+  double restitution_margin = 0.03;  // added on both sides of the estimates' hull
+  double duration_margin = 0.001;    // [s], idem (the estimate's resolution: one state period)
+  int window = 3;                    // estimates spanning the set, 1..kMaxWindow
+};
+
 // Impact-aware constraints of one expected contact, active only while its frame is inside the
 // impact zone and not separating from the surface (n^T v- >= 0 at qdd = 0 relaxes the rows:
 // no impact can follow; the linear model would predict a pulling impulse). Inactive rows stay
@@ -34,7 +52,15 @@ struct ImpactBounds {
 //       -tau_res <= M qdd + h - Jc^T G lambda + dtau(qdd) <= tau_res
 //   impulsive_force[<contact>]:  n^T F(qdd) <= F_max  (omitted when F_max is infinite)
 //   impact_approach[<contact>]:  n^T (J (qd + dt qdd) + dt Jdot qd) >= -v_allowed(d), outside
-//       the zone only (with approach_deceleration > 0; see ExpectedContact)
+//       the zone only (with approach_deceleration > 0; see ExpectedContact). v_cap is the
+//       largest normal speed whose impact (qdd = 0, the joint velocity scaled with the approach
+//       speed) the torque, force and post-impact joint velocity rows afford.
+// With an uncertainty set (ExpectedContact::uncertainty) the first three row families are
+// imposed at every vertex of the set instead (robust rows, docs/impact.md), named
+// post_impact_joint_velocity[<contact>@<lo|hi>[.n<k>]:<joint>] etc.: lo = (e_min, dt_max),
+// hi = (e_max, dt_min), n<k> the normal cone's vertices (normalConeVertices, k = 0 the nominal
+// normal); the zone and the envelope use the nearest possible surface, v_cap the smallest over
+// the vertices. The row count is fixed by the set's shape (2 x normals vertices).
 // The maps are linear in qdd only (seed 004); the established contacts' lambda enter the
 // torque rows exactly as in TorqueLimit. The established contacts of the cycle
 // (ControlContext::contacts) are supports that keep their velocity and share the impulse
@@ -45,13 +71,26 @@ class ImpactConstraint : public Constraint {
  public:
   static constexpr const char* kType = "impact";
 
-  ImpactConstraint(const model::Model& model, ExpectedContact contact, ImpactBounds bounds);
+  ImpactConstraint(const model::Model& model, ExpectedContact contact, ImpactBounds bounds,
+                   ImpactLearning learning = {});
   void update(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
               Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper,
               BoundSet& bounds) override;
 
   const ImpactModel& impactModel() const { return impact_model_; }
   bool active() const { return surface_known_ && impact_model_.maps().in_impact_zone; }
+  bool robust() const { return impact_model_.contact().uncertainty.has_value(); }
+  // The set the rows hold for now (the configured one, narrowed by observed impacts).
+  const std::optional<ImpactUncertainty>& uncertainty() const {
+    return impact_model_.contact().uncertainty;
+  }
+  const std::optional<ImpactUncertainty>& configuredUncertainty() const { return configured_; }
+  // Learns from an impact attributed to this contact (ImpactLearning); false for other contacts
+  // or when learning is off, and for an estimate that is not finite or out of physical range.
+  bool observeImpact(const ObservedImpact& impact) override;
+  int observedImpacts() const { return observed_; }
+  // Estimates that fell outside the configured set (the set was widened to cover them).
+  int estimatesOutsideConfiguredSet() const { return outside_configured_; }
 
   // Attaches the contact surface to a tracked object: `surface_point` and `normal` are then in
   // that object's frame and follow setObjectPose() (OBJECT_POSE from vision, never SIM_TRUTH).
@@ -78,10 +117,30 @@ class ImpactConstraint : public Constraint {
  private:
   void updateApproachRow(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
                          Eigen::Ref<Eigen::VectorXd> lower);
+  void updateRobustRows(const ControlContext& context, Eigen::Ref<Eigen::MatrixXd> A,
+                        Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper);
+  // The largest normal speed whose impact the rows afford (qdd = 0): torque, force and joint
+  // velocity per unit speed of one vertex (or of the nominal maps).
+  double affordableSpeedOf(const ControlContext& context, const Eigen::VectorXd& torque_per_speed,
+                           double force_per_speed, const Eigen::VectorXd& jump_per_speed) const;
+  // The vertex `index` of the current set (lo/hi outer, normals inner).
+  ImpactVertex vertex(int index) const;
+  int numVertices() const { return 2 * static_cast<int>(vertex_normals_.size()); }
+  int rowsPerVertex() const;
 
   ImpactModel impact_model_;
   ImpactBounds bounds_;
   bool has_force_row_, has_approach_row_;
+  // Robust rows: the configured set, the normals of the vertices, a vertex's maps (scratch) and
+  // the joint velocity direction of the approach (scratch).
+  std::optional<ImpactUncertainty> configured_;
+  std::vector<Eigen::Vector3d> vertex_normals_;
+  ImpactVertexMaps vertex_maps_;
+  Eigen::VectorXd approach_direction_;
+  // Learning: the last estimates (ring of ImpactLearning::kMaxWindow), how many were seen.
+  ImpactLearning learning_;
+  std::array<double, ImpactLearning::kMaxWindow> restitution_estimates_{}, duration_estimates_{};
+  int observed_ = 0, outside_configured_ = 0;
   std::string object_;  // "" = fixed in the world
   ConfigOrigin object_origin_;
   Eigen::Vector3d object_surface_point_ = Eigen::Vector3d::Zero();
@@ -100,6 +159,32 @@ struct ExpectedContactConfig {
   ExpectedContact contact;
   std::string frame;
   std::string object;
+
+  // `robust:` (optional): the uncertainty set of the robust rows and its online identification.
+  struct Robust {
+    static constexpr double kMaxConeDeg = 20.0;  // kMaxNormalConeAngle
+    static constexpr double kMaxTolerance = 1.0;  // [m]
+    static constexpr double kMaxMargin = 1.0;
+    std::optional<Eigen::Vector2d> restitution;      // [min, max]; default [e, e]
+    std::optional<Eigen::Vector2d> impact_duration;  // [s]; default [delta_t, delta_t]
+    double surface_tolerance = 0.0;                  // [m]
+    double normal_cone_deg = 0.0;                    // [deg]
+    ImpactLearning learning;
+    void Serialize(config::Archive* a) {
+      a->Visit("restitution", &restitution, config::Range(0.0, 1.0));
+      a->Visit("impact_duration", &impact_duration,
+               config::Range(kMinImpactDuration, kMaxImpactDuration));
+      a->Visit("surface_tolerance", &surface_tolerance, config::Range(0.0, kMaxTolerance));
+      a->Visit("normal_cone_deg", &normal_cone_deg, config::Range(0.0, kMaxConeDeg));
+      a->Visit("identify", &learning.enabled);
+      a->Visit("restitution_margin", &learning.restitution_margin, config::Range(0.0, kMaxMargin));
+      a->Visit("duration_margin", &learning.duration_margin,
+               config::Range(0.0, kMaxImpactDuration));
+      a->Visit("identification_window", &learning.window,
+               config::Range(1, ImpactLearning::kMaxWindow));
+    }
+  };
+  std::optional<Robust> robust;
 
   void Serialize(config::Archive* a) {
     a->Visit("name", &contact.name, config::Required().nonEmpty());
@@ -120,6 +205,7 @@ struct ExpectedContactConfig {
     a->Visit("approach_deceleration", &contact.approach_deceleration,
              config::Range(0.0, kMaxDeceleration));
     a->Visit("object", &object, config::NonEmpty());
+    a->Visit("robust", &robust);
   }
 };
 
@@ -148,6 +234,7 @@ struct ImpactConstraintSettings {
   // `object: <name>`: contact.normal and contact.surface_point are in that object's frame and
   // the surface follows its OBJECT_POSE (ImpactConstraint::attachToObject).
   std::string object;
+  ImpactLearning learning;
 };
 
 // The settings of every contact: frames resolved, bounds from the model (velocity limits,
