@@ -24,6 +24,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using jolt_msgs::heartbeat_t;
 
+// Range of the sim impact.resilience_fraction and impact.peak_load_factor keys.
+constexpr double kMinLoadFraction = 1e-3;
+constexpr double kMaxLoadFraction = 100.0;
+
 std::vector<double> optionalVector(const config::Node& node, const std::string& key) {
   return node.has(key) ? node.getVector(key) : std::vector<double>{};
 }
@@ -220,11 +224,18 @@ SimNodeConfig parseConfig(const config::Node& root) {
   c.publish_truth = node.get<bool>("publish_truth", true);
   c.heartbeat_period_ms = node.getInRange("heartbeat_period_ms", 10.0, 1e5, 1000.0);
   const config::Node impact = node["impact"];
-  impact.checkKeys({"min_normal_velocity", "velocity_tolerance", "max_duration"});
+  impact.checkKeys({"min_normal_velocity", "velocity_tolerance", "max_duration",
+                    "resilience_fraction", "peak_load_factor"});
   if (impact.isDefined()) {
     c.sim.impact.min_normal_velocity = impact.getInRange("min_normal_velocity", 0.0, 100.0, 0.01);
     c.sim.impact.velocity_tolerance = impact.getInRange("velocity_tolerance", 0.0, 10.0, 1e-3);
     c.sim.impact.max_duration = impact.getInRange("max_duration", 1e-4, 10.0, 0.1);
+    c.sim.impact_loads.resilience_fraction =
+        impact.getInRange("resilience_fraction", kMinLoadFraction, kMaxLoadFraction, 1.0);
+    if (impact.has("peak_load_factor")) {  // absent: peaks recorded, not flagged
+      c.sim.impact_loads.peak_load_factor =
+          impact.getInRange("peak_load_factor", kMinLoadFraction, kMaxLoadFraction, 1.0);
+    }
   }
   const config::Node cameras = node["cameras"];
   if (cameras.isDefined()) {
@@ -308,6 +319,10 @@ jolt_msgs::sim_truth_t toMessage(const sim::SimTruth& truth) {
     m.joint_velocity_before = r.joint_velocity_before;
     m.joint_velocity_after = r.joint_velocity_after;
     m.joint_velocity_after.resize(m.num_joints, 0.0);
+    m.num_carried = static_cast<int32_t>(r.carried_torque_average.size());
+    m.carried_torque_average = r.carried_torque_average;
+    m.carried_torque_peak = r.carried_torque_peak;
+    m.carried_torque_peak.resize(m.num_carried, 0.0);
     msg.impacts.push_back(m);
   }
   msg.num_impacts = static_cast<int32_t>(msg.impacts.size());
@@ -321,6 +336,12 @@ jolt_msgs::sim_truth_t toMessage(const sim::SimTruth& truth) {
   msg.position_bound_exceeded.assign(truth.position_bound_exceeded.begin(),
                                      truth.position_bound_exceeded.end());
   msg.total_bound_violations = truth.total_bound_violations;
+  msg.carried_torque_exceeded.assign(truth.carried_torque_exceeded.begin(),
+                                     truth.carried_torque_exceeded.end());
+  msg.carried_peak_exceeded.assign(truth.carried_peak_exceeded.begin(),
+                                   truth.carried_peak_exceeded.end());
+  msg.carried_torque_exceeded.resize(msg.num_joints, 0);
+  msg.carried_peak_exceeded.resize(msg.num_joints, 0);
   return msg;
 }
 

@@ -72,7 +72,16 @@ TEST(LcmTypes, SimTruthRoundTripsNestedRecords) {
   truth.velocity_bound_exceeded = {false, true};
   truth.torque_bound_exceeded = {false, false};
   truth.position_bound_exceeded = {true, false};
+  truth.carried_torque_exceeded = {false, true};
+  truth.carried_peak_exceeded = {true, false};
+  truth.impacts[0].num_carried = 2;
+  truth.impacts[0].carried_torque_average = {5.0, -6.0};
+  truth.impacts[0].carried_torque_peak = {9.0, 11.0};
   const jolt_msgs::sim_truth_t decoded = roundTrip(truth);
+  EXPECT_TRUE(decoded.carried_torque_exceeded[1]);
+  EXPECT_TRUE(decoded.carried_peak_exceeded[0]);
+  EXPECT_DOUBLE_EQ(decoded.impacts[0].carried_torque_average[1], -6.0);
+  EXPECT_DOUBLE_EQ(decoded.impacts[0].carried_torque_peak[1], 11.0);
   EXPECT_EQ(decoded.objects[0].name, "box");
   EXPECT_EQ(decoded.impacts[0].body2, "box");
   EXPECT_DOUBLE_EQ(decoded.impacts[0].impulse_normal, 3.5);

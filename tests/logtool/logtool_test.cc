@@ -78,7 +78,8 @@ void put(logger::EventLogWriter& writer, const std::string& channel, const Msg& 
 }
 
 // 200 lock-step cycles at 1 kHz: state, command (kp = 10), truth, status; joint 1 exceeds its
-// velocity bound (1.0) in 10 samples; a heartbeat and a procman status with one restart.
+// velocity bound (1.0) in 10 samples; the impact at k = 150 overloads joint 2 (carried, the
+// phase average); a heartbeat and a procman status with one restart.
 void writeRunLog(const std::string& base) {
   logger::EventLogWriter writer(base, 0);
   PdController controller(10.0);
@@ -105,7 +106,9 @@ void writeRunLog(const std::string& base) {
     truth.velocity_bound_exceeded = {qd0 > 1.0, 0};
     truth.torque_bound_exceeded = {0, 0};
     truth.position_bound_exceeded = {0, 0};
-    truth.total_bound_violations = k >= 110 ? 10 : std::max(0, k - 99);
+    truth.carried_torque_exceeded = {0, k == 150};
+    truth.carried_peak_exceeded = {0, 0};
+    truth.total_bound_violations = (k >= 110 ? 10 : std::max(0, k - 99)) + (k >= 150 ? 1 : 0);
     if (k == 150) {
       jolt_msgs::impact_record_t impact{};
       impact.body1 = "hand";
@@ -365,7 +368,11 @@ TEST_F(LogtoolTest, ReportShowsPeaksViolationsLatencyHeartbeatsAndRestarts) {
   EXPECT_NE(report.find("1000.0"), std::string::npos) << "1 kHz rate";
   EXPECT_NE(report.find("150.0%"), std::string::npos) << "joint 1 peak qd / bound";
   EXPECT_NE(report.find("50.0%"), std::string::npos) << "tau 3 of 6 and 4 of 8";
-  EXPECT_NE(report.find("samples with a bound exceeded: 10 of 200"), std::string::npos);
+  EXPECT_NE(report.find("samples with a bound exceeded: 11 of 200"), std::string::npos);
+  // Requested and carried torque violations are counted apart (issue 21).
+  EXPECT_NE(report.find("torque violations: requested 0 samples, carried 1 impacts"),
+            std::string::npos);
+  EXPECT_NE(report.find("carried impacts per joint:  0 1"), std::string::npos);
   EXPECT_NE(report.find("velocity samples per joint: 10 0"), std::string::npos);
   EXPECT_NE(report.find("latency mean 0.000, max 0; histogram: 0:200"), std::string::npos);
   EXPECT_NE(report.find("states never answered 0"), std::string::npos);

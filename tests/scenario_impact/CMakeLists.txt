@@ -1,5 +1,5 @@
 # Impact experiment (docs/impact.md "Experiment"): ControllerNode + jolt::sim in lock-step on
-# configs/impact_wall.yaml, three controllers x reference contact velocities, bisection, report.
+# configs/impact_wall.yaml, four controllers x reference contact velocities, bisection, report.
 jolt_add_test(NAME test_scenario_impact
   SOURCES test_scenario_impact.cc
   LIBS jolt_controller_node jolt_sim_node mujoco::mujoco

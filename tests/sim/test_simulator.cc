@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <map>
 
 #include "jolt/sim/simulator.h"
 #include "sim_test_util.h"
@@ -231,6 +232,101 @@ TEST(Simulator, MeasuredTorqueBalancesTheLinkDynamicsWithContactLoads) {
   // steps are enough for the balance check above.
   EXPECT_GT(touching_steps, 5) << "the box must land on the arm";
   EXPECT_GT(max_contact_torque, 1.0);
+}
+
+// Issue 21: SIM_TRUTH judges what the joints carry through an impact (requested torque +
+// J^T f_contact), not the requested torque alone. Oracle: the record's phase average and peak
+// recomputed from the per-step truth; the flags against resilience_fraction x tau_max.
+TEST(Simulator, FlagsTheTorqueTheJointsCarryThroughAnImpact) {
+  // The box (1 kg) dropped from above the hand onto the arm: a robot impact.
+  constexpr double kDropHeight = 0.45;  // above the ee_contact site [m]
+  const auto drop_on_arm = [](double resilience_fraction, double peak_factor,
+                              std::vector<ImpactRecord>* impacts,
+                              std::map<int64_t, std::vector<double>>* loads, int64_t* carried_flags,
+                              int64_t* peak_flags, int64_t* counted) {
+    int64_t total_before = 0;
+    SimOptions options = pandaOptions();
+    options.impact_loads.resilience_fraction = resilience_fraction;
+    options.impact_loads.peak_load_factor = peak_factor;
+    Simulator sim(options);
+    test::GravityCompensation gravity(sim);
+    const auto ee = test::sitePosition(sim, "ee_contact");
+    sim.setObjectPose("box", {ee[0], ee[1], ee[2] + kDropHeight}, {1, 0, 0, 0});
+    for (int k = 0; k < 600; ++k) {
+      const DriveDecision decision = applyTorque(gravity.torque());
+      sim.step(decision);
+      std::vector<double> load(7);
+      for (int i = 0; i < 7; ++i) load[i] = decision.tau_requested[i] + sim.truth().tau_contact[i];
+      (*loads)[sim.truth().utime] = load;
+      for (const ImpactRecord& r : sim.truth().impacts) impacts->push_back(r);
+      const auto any = [](const std::vector<bool>& flags) {
+        return std::find(flags.begin(), flags.end(), true) != flags.end();
+      };
+      const bool flagged =
+          any(sim.truth().carried_torque_exceeded) || any(sim.truth().carried_peak_exceeded);
+      for (bool flag : sim.truth().carried_torque_exceeded) *carried_flags += flag;
+      for (bool flag : sim.truth().carried_peak_exceeded) *peak_flags += flag;
+      // A sample with a carried flag is counted as a violating sample.
+      if (flagged) *counted += sim.truth().total_bound_violations == total_before + 1;
+      total_before = sim.truth().total_bound_violations;
+    }
+  };
+  std::vector<ImpactRecord> impacts;
+  std::map<int64_t, std::vector<double>> loads;
+  int64_t carried = 0, peaks = 0, violations = 0;
+  drop_on_arm(1.0, kInfinity, &impacts, &loads, &carried, &peaks, &violations);
+  const ImpactRecord* hit = nullptr;
+  for (const ImpactRecord& r : impacts) {
+    if (!r.carried_torque_average.empty() && !hit) hit = &r;
+  }
+  ASSERT_NE(hit, nullptr) << "the box must hit the arm (a robot pair)";
+  ASSERT_EQ(hit->carried_torque_average.size(), 7u);
+  // Pairs without exactly one robot body (the table and the box, the arm against itself)
+  // record no loads.
+  for (const ImpactRecord& r : impacts) {
+    if ((r.body1.rfind("panda_", 0) == 0) == (r.body2.rfind("panda_", 0) == 0)) {
+      EXPECT_TRUE(r.carried_torque_average.empty());
+    }
+  }
+  std::vector<double> impulse(7, 0.0), peak(7, 0.0);
+  const double dt = pandaOptions().timestep;
+  for (const auto& [utime, load] : loads) {
+    if (utime < hit->utime_start || utime >= hit->utime_end) continue;
+    for (int i = 0; i < 7; ++i) {
+      impulse[i] += load[i] * dt;
+      peak[i] = std::max(peak[i], std::abs(load[i]));
+    }
+  }
+  const double duration = 1e-6 * static_cast<double>(hit->utime_end - hit->utime_start);
+  double largest_ratio = 0.0, largest_peak_ratio = 0.0;
+  const std::vector<double> tau_max = Simulator(pandaOptions()).limits().tau_max;
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_NEAR(hit->carried_torque_average[i], impulse[i] / duration, 1e-9) << "joint " << i;
+    EXPECT_NEAR(hit->carried_torque_peak[i], peak[i], 1e-9) << "joint " << i;
+    largest_ratio = std::max(largest_ratio, std::abs(hit->carried_torque_average[i]) / tau_max[i]);
+    largest_peak_ratio = std::max(largest_peak_ratio, hit->carried_torque_peak[i] / tau_max[i]);
+  }
+  ASSERT_GT(largest_ratio, 0.0);
+  EXPECT_EQ(carried, 0) << "a 1 kg box dropped 45 cm stays within the effort limits";
+  // A resilience bound just below the largest carried average flags exactly that impact.
+  std::vector<ImpactRecord> impacts2;
+  std::map<int64_t, std::vector<double>> loads2;
+  int64_t carried2 = 0, peaks2 = 0, violations2 = 0;
+  drop_on_arm(0.99 * largest_ratio, kInfinity, &impacts2, &loads2, &carried2, &peaks2,
+              &violations2);
+  EXPECT_EQ(carried2, 1) << "one joint of one impact";
+  EXPECT_EQ(violations2, 1) << "the flagged sample counts in total_bound_violations";
+  EXPECT_EQ(violations, 0);
+  EXPECT_EQ(peaks + peaks2, 0) << "peaks are not flagged without a peak_load_factor";
+  // The peak criterion: a factor just below the largest peak / average bound flags it.
+  ASSERT_GT(largest_peak_ratio, largest_ratio);
+  std::vector<ImpactRecord> impacts3;
+  std::map<int64_t, std::vector<double>> loads3;
+  int64_t carried3 = 0, peaks3 = 0, violations3 = 0;
+  drop_on_arm(1.0, 0.99 * largest_peak_ratio, &impacts3, &loads3, &carried3, &peaks3, &violations3);
+  EXPECT_EQ(carried3, 0);
+  EXPECT_EQ(peaks3, 1);
+  EXPECT_EQ(violations3, 1);
 }
 
 // Hash of a stream of states (FNV-1a over the raw doubles).

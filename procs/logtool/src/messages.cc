@@ -113,6 +113,8 @@ bool flatten(const std::string& type, const void* data, int32_t size, Columns& o
     addArray(out, "torque_bound_exceeded", m.torque_bound_exceeded);
     addArray(out, "position_bound_exceeded", m.position_bound_exceeded);
     out.emplace_back("total_bound_violations", m.total_bound_violations);
+    addArray(out, "carried_torque_exceeded", m.carried_torque_exceeded);
+    addArray(out, "carried_peak_exceeded", m.carried_peak_exceeded);
     // The first impact that ended this step (NaN when none), for contact-velocity plots.
     const double nan = std::numeric_limits<double>::quiet_NaN();
     const bool impact = !m.impacts.empty();

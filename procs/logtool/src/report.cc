@@ -161,6 +161,15 @@ class BoundViolations : public ReportSection {
     any |= count(velocity_, m.velocity_bound_exceeded);
     any |= count(torque_, m.torque_bound_exceeded);
     any |= count(position_, m.position_bound_exceeded);
+    // Requested (the drive torque asked for) and carried (requested + J^T f over an impact,
+    // its phase average and its peak) are separate findings (issue 21).
+    const bool carried = count(carried_, m.carried_torque_exceeded);
+    const bool carried_peak = count(carried_peak_, m.carried_peak_exceeded);
+    carried_impacts_ += carried;
+    carried_peak_impacts_ += carried_peak;
+    requested_samples_ += std::any_of(m.torque_bound_exceeded.begin(),
+                                      m.torque_bound_exceeded.end(), [](int8_t f) { return f; });
+    any |= carried || carried_peak;
     if (any) {
       ++violating_samples_;
       if (first_violation_utime_ < 0) first_violation_utime_ = m.utime;
@@ -181,10 +190,15 @@ class BoundViolations : public ReportSection {
       for (int64_t c : counts) out << " " << c;
       out << "\n";
     };
+    out << "  torque violations: requested " << requested_samples_ << " samples, carried "
+        << carried_impacts_ << " impacts (phase average > resilience bound), carried peak "
+        << carried_peak_impacts_ << " impacts\n";
     if (violating_samples_ > 0) {
       row("velocity samples per joint:", velocity_);
       row("torque samples per joint:  ", torque_);
       row("position samples per joint:", position_);
+      row("carried impacts per joint: ", carried_);
+      row("carried peak per joint:    ", carried_peak_);
     }
   }
 
@@ -204,7 +218,8 @@ class BoundViolations : public ReportSection {
   int64_t violating_samples_ = 0;
   int64_t first_violation_utime_ = -1;
   int64_t total_reported_ = 0;
-  std::vector<int64_t> velocity_, torque_, position_;
+  int64_t requested_samples_ = 0, carried_impacts_ = 0, carried_peak_impacts_ = 0;
+  std::vector<int64_t> velocity_, torque_, position_, carried_, carried_peak_;
 };
 
 class Impacts : public ReportSection {

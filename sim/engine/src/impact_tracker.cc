@@ -1,6 +1,7 @@
 #include "jolt/sim/impact_tracker.h"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 
 namespace jolt::sim {
@@ -17,7 +18,22 @@ void ImpactTracker::resetWith(const std::vector<PairSample>& pairs) {
 std::vector<ImpactRecord> ImpactTracker::update(int64_t utime, double dt,
                                                 const std::vector<PairSample>& pairs,
                                                 const std::vector<double>& robot_qd,
-                                                const std::vector<std::string>& names) {
+                                                const std::vector<std::string>& names,
+                                                const std::vector<double>& joint_load,
+                                                const std::vector<bool>& is_robot_body) {
+  const auto robot = [&](int body) {
+    return body >= 0 && body < static_cast<int>(is_robot_body.size()) && is_robot_body[body];
+  };
+  // The carried load average over the phase: impulse / (utime_end - utime_start).
+  const auto finish_loads = [](Phase& phase) {
+    ImpactRecord& record = phase.record;
+    if (!phase.robot_pair) return;
+    const double duration = (record.utime_end - record.utime_start) * 1e-6;
+    record.carried_torque_average.assign(phase.load_impulse.size(), 0.0);
+    for (size_t j = 0; j < phase.load_impulse.size() && duration > 0.0; ++j) {
+      record.carried_torque_average[j] = phase.load_impulse[j] / duration;
+    }
+  };
   std::vector<ImpactRecord> finished;
   std::set<std::pair<int, int>> present;
   for (const PairSample& pair : pairs) {
@@ -36,6 +52,11 @@ std::vector<ImpactRecord> ImpactTracker::update(int64_t utime, double dt,
       record.normal = pair.normal;
       record.normal_velocity_before = pair.normal_velocity;
       record.joint_velocity_before = robot_qd;
+      phase.robot_pair = !joint_load.empty() && robot(pair.body1) != robot(pair.body2);
+      if (phase.robot_pair) {
+        phase.load_impulse.assign(joint_load.size(), 0.0);
+        record.carried_torque_peak.assign(joint_load.size(), 0.0);
+      }
       phase.previous_normal_velocity = pair.normal_velocity;
       it = active_.emplace(key, std::move(phase)).first;
     }
@@ -53,12 +74,20 @@ std::vector<ImpactRecord> ImpactTracker::update(int64_t utime, double dt,
         record.utime_end = utime;
         record.normal_velocity_after = velocity;
         record.joint_velocity_after = robot_qd;
+        finish_loads(phase);
         finished.push_back(record);
         phase.done = true;
       } else {
         for (int k = 0; k < 3; ++k) record.impulse[k] += pair.force[k] * dt;
         record.impulse_normal += pair.normal_force * dt;
         record.peak_force = std::max(record.peak_force, pair.normal_force);
+        if (phase.robot_pair) {
+          for (size_t j = 0; j < phase.load_impulse.size() && j < joint_load.size(); ++j) {
+            phase.load_impulse[j] += joint_load[j] * dt;
+            record.carried_torque_peak[j] =
+                std::max(record.carried_torque_peak[j], std::abs(joint_load[j]));
+          }
+        }
       }
     }
     phase.previous_normal_velocity = pair.normal_velocity;
@@ -73,6 +102,7 @@ std::vector<ImpactRecord> ImpactTracker::update(int64_t utime, double dt,
       phase.record.utime_end = utime;
       phase.record.normal_velocity_after = phase.previous_normal_velocity;
       phase.record.joint_velocity_after = robot_qd;
+      finish_loads(phase);
       finished.push_back(phase.record);
     }
     it = active_.erase(it);

@@ -49,6 +49,15 @@ Simulator::Simulator(const SimOptions& options) : options_(options), impacts_(op
     resolveRobot(options);
     resolveObjects(options);
     for (int b = 0; b < model_->nbody; ++b) body_names_.push_back(nameOf(model_, mjOBJ_BODY, b));
+    resolveRobotBodies();
+    const ImpactLoadOptions& loads = options.impact_loads;
+    if (!(loads.resilience_fraction > 0.0) || !std::isfinite(loads.resilience_fraction) ||
+        !(loads.peak_load_factor > 0.0)) {
+      throw std::invalid_argument(
+          "sim option impact resilience_fraction = " + std::to_string(loads.resilience_fraction) +
+          " must be finite and > 0, peak_load_factor = " + std::to_string(loads.peak_load_factor) +
+          " must be > 0");
+    }
     data_ = mj_makeData(model_);
     applyInitialState();
   } catch (...) {
@@ -64,6 +73,16 @@ Simulator::~Simulator() {
 }
 
 double Simulator::timestep() const { return model_->opt.timestep; }
+
+void Simulator::resolveRobotBodies() {
+  // A body is the robot's when a robot joint moves it: the joint's body or one of its descendants
+  // (MuJoCo numbers a parent before its children).
+  is_robot_body_.assign(model_->nbody, false);
+  for (const int joint : joint_ids_) is_robot_body_[model_->jnt_bodyid[joint]] = true;
+  for (int b = 1; b < model_->nbody; ++b) {
+    if (is_robot_body_[model_->body_parentid[b]]) is_robot_body_[b] = true;
+  }
+}
 
 void Simulator::resolveRobot(const SimOptions& options) {
   const mjModel* m = model_;
@@ -217,6 +236,7 @@ void Simulator::applyInitialState() {
   qvel_before_.assign(data_->qvel, data_->qvel + m->nv);
   extract(state_.qd, idle);
   truth_.impacts.clear();
+  flagCarriedLoads();
   impacts_.resetWith(pairs_);
 }
 
@@ -288,7 +308,34 @@ void Simulator::step(const DriveDecision& decision) {
     state_.qd[i] = data_->qvel[dof_adr_[i]];
   }
   extract(qd_before, decision);
-  truth_.impacts = impacts_.update(state_.utime, timestep(), pairs_, qd_before, body_names_);
+  joint_load_.resize(n);
+  for (int i = 0; i < n; ++i) joint_load_[i] = decision.tau_requested[i] + truth_.tau_contact[i];
+  truth_.impacts = impacts_.update(state_.utime, timestep(), pairs_, qd_before, body_names_,
+                                   joint_load_, is_robot_body_);
+  flagCarriedLoads();
+}
+
+void Simulator::flagCarriedLoads() {
+  const int n = numJoints();
+  truth_.carried_torque_exceeded.assign(n, false);
+  truth_.carried_peak_exceeded.assign(n, false);
+  bool any = sample_flagged_;
+  const ImpactLoadOptions& loads = options_.impact_loads;
+  for (const ImpactRecord& record : truth_.impacts) {
+    if (static_cast<int>(record.carried_torque_average.size()) != n) continue;  // not the robot
+    for (int i = 0; i < n; ++i) {
+      const double bound = loads.resilience_fraction * limits_.tau_max[i];
+      if (std::abs(record.carried_torque_average[i]) > bound) {
+        truth_.carried_torque_exceeded[i] = true;
+        any = true;
+      }
+      if (record.carried_torque_peak[i] > loads.peak_load_factor * bound) {
+        truth_.carried_peak_exceeded[i] = true;
+        any = true;
+      }
+    }
+  }
+  if (any) ++truth_.total_bound_violations;
 }
 
 void Simulator::extract(const std::vector<double>& qd_before, const DriveDecision& decision) {
@@ -410,7 +457,7 @@ void Simulator::extract(const std::vector<double>& qd_before, const DriveDecisio
     any |= truth_.velocity_bound_exceeded[i] || truth_.torque_bound_exceeded[i] ||
            truth_.position_bound_exceeded[i];
   }
-  if (any) ++truth_.total_bound_violations;
+  sample_flagged_ = any;  // counted with the carried-load flags (flagCarriedLoads)
 }
 
 }  // namespace jolt::sim

@@ -34,10 +34,15 @@ class ImpactTracker {
 
   // Pairs present now are treated as established (no impact), e.g. the box resting on the table.
   void resetWith(const std::vector<PairSample>& pairs);
-  // Feeds one sample; returns the impacts whose phase ended. `names` maps body ids to names.
+  // Feeds one sample; returns the impacts whose phase ended. `names` maps body ids to names;
+  // `joint_load` is this sample's tau_requested + tau_contact of the robot joints, accumulated
+  // into the record's carried_torque_average/peak for pairs where is_robot_body holds for
+  // exactly one body (indexed by body id; empty: no loads recorded).
   std::vector<ImpactRecord> update(int64_t utime, double dt, const std::vector<PairSample>& pairs,
                                    const std::vector<double>& robot_qd,
-                                   const std::vector<std::string>& names);
+                                   const std::vector<std::string>& names,
+                                   const std::vector<double>& joint_load = {},
+                                   const std::vector<bool>& is_robot_body = {});
 
  private:
   struct Phase {
@@ -45,6 +50,8 @@ class ImpactTracker {
     double previous_normal_velocity = 0;
     bool is_impact = false;  // false: a slow touch, tracked only to know the pair is in contact
     bool done = false;
+    bool robot_pair = false;
+    std::vector<double> load_impulse;  // integral of joint_load over the phase [N m s]
   };
   ImpactOptions options_;
   std::map<std::pair<int, int>, Phase> active_;

@@ -32,6 +32,20 @@ struct ObjectPlacement {
   std::array<double, 4> orientation{1, 0, 0, 0};  // w, x, y, z (normalised when applied)
 };
 
+// What SIM_TRUTH flags of the loads the joints carry through an impact (sim config `impact:`
+// resilience_fraction, peak_load_factor): per joint the resilience bound is
+// resilience_fraction x tau_max; a robot impact whose phase-average carried torque
+// (ImpactRecord::carried_torque_average, the impulse over the phase) exceeds it sets
+// carried_torque_exceeded. The average is the quantity the controller's post-impact torque rows
+// bound (F = I / delta_t, docs/impact.md). The peak sample is recorded always but flagged
+// (carried_peak_exceeded) only with a finite peak_load_factor (peak > factor x bound): MuJoCo's
+// soft contact peaks at its first sample (damping), 2.4-3.2x its average in the wall
+// experiment, a figure of the contact parameters rather than of the hardware.
+struct ImpactLoadOptions {
+  double resilience_fraction = 1.0;
+  double peak_load_factor = kInfinity;  // off
+};
+
 struct SimOptions {
   std::string scene_path;  // MJCF (or URDF) file
   double timestep = 0.0;   // [s]; 0 keeps the scene's
@@ -48,6 +62,7 @@ struct SimOptions {
   // qd_max defaults to +inf (no flag) when neither the config nor the scene gives it.
   std::vector<double> qd_max, tau_max, q_min, q_max;
   ImpactOptions impact;
+  ImpactLoadOptions impact_loads;
 };
 
 class Simulator {
@@ -87,8 +102,11 @@ class Simulator {
  private:
   void resolveRobot(const SimOptions& options);
   void resolveObjects(const SimOptions& options);
+  void resolveRobotBodies();
   void applyInitialState();
   void extract(const std::vector<double>& qd_before, const DriveDecision& decision);
+  // The carried-load flags of the impacts that ended this step, then the violation count.
+  void flagCarriedLoads();
 
   mjModel_* model_ = nullptr;
   mjData_* data_ = nullptr;
@@ -104,6 +122,9 @@ class Simulator {
   std::vector<double> qvel_before_;      // all dofs, at the start of the last step
   std::vector<PairSample> pairs_;        // body pairs in contact over the last step
   std::vector<std::string> body_names_;  // by body id
+  std::vector<bool> is_robot_body_;      // by body id: moved by a robot joint
+  std::vector<double> joint_load_;       // tau_requested + tau_contact of the last step [Nm]
+  bool sample_flagged_ = false;          // the last extract() set a bound flag
   int64_t time_offset_us_ = 0;           // sim time before the last reset
   int64_t instability_count_ = 0;
   int last_warning_count_ = 0;

@@ -78,6 +78,12 @@ struct ImpactRecord {
   std::array<double, 3> impulse{};
   double impulse_normal = 0;
   std::vector<double> joint_velocity_before, joint_velocity_after;
+  // What the robot joints carried over the phase (robot pairs only; empty otherwise): the
+  // requested drive torque plus the contact torque J^T f of every contact, per joint,
+  //   average = integral of (tau_requested + tau_contact) over [utime_start, utime_end) /
+  //             (utime_end - utime_start)   (the impulse over the impulsive phase) [Nm]
+  //   peak    = max over the phase's samples of |tau_requested + tau_contact| [Nm].
+  std::vector<double> carried_torque_average, carried_torque_peak;
 };
 
 // Ground truth for evaluation only (mirrors sim_truth_t).
@@ -90,7 +96,11 @@ struct SimTruth {
   std::vector<double> tau_actuator;   // [Nm]
   std::vector<double> tau_contact;    // J^T f of all contacts on the robot joints [Nm]
   std::vector<bool> velocity_bound_exceeded, torque_bound_exceeded, position_bound_exceeded;
-  int64_t total_bound_violations = 0;
+  // Set in the sample whose impacts ended a robot impulsive phase (ImpactRecord above): the
+  // joint's |carried_torque_average| > the resilience bound (carried), or its carried_torque_peak
+  // > peak_load_factor x that bound (carried peak). SimOptions::impact_loads.
+  std::vector<bool> carried_torque_exceeded, carried_peak_exceeded;
+  int64_t total_bound_violations = 0;  // samples with any flag (all five kinds) since the start
 };
 
 }  // namespace jolt::sim
