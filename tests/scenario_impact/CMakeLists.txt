@@ -6,3 +6,11 @@ jolt_add_test(NAME test_scenario_impact
   LABELS integration
   TIMEOUT 300)
 add_dependencies(test_scenario_impact jolt_assets)
+# The model-mismatch sweep (issue 21, docs/impact.md "Mismatch sweep"): short variant in CI,
+# JOLT_IMPACT_SWEEP=full for the whole table.
+jolt_add_test(NAME test_impact_sweep
+  SOURCES test_impact_sweep.cc
+  LIBS jolt_controller_node jolt_sim_node mujoco::mujoco
+  LABELS integration
+  TIMEOUT 300)
+add_dependencies(test_impact_sweep jolt_assets)

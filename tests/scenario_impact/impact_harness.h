@@ -102,6 +102,7 @@ struct RunResult {
   // tau_res_i (the phase average of tau_requested + J^T f) and the same for the peak sample;
   // carried_flags = joints flagged carried (the average over the resilience bound).
   double carried_load_ratio = 0.0, carried_peak_ratio = 0.0;
+  double true_restitution = 0.0;  // -v_n after / v_n before of the impact record
   int64_t carried_flags = 0;
   int64_t velocity_flags = 0, torque_flags = 0, position_flags = 0;
   double task_time = 0.0;      // approach start -> retreat done [s]
@@ -302,6 +303,7 @@ inline RunResult run(const std::string& config, Kind kind, double v_ref, bool wr
       result.hit = true;
       impact_time = 1e-6 * static_cast<double>(record.utime_start);
       result.contact_velocity = -record.normal_velocity_before;
+      result.true_restitution = -record.normal_velocity_after / record.normal_velocity_before;
       result.phase_ms = 1e-3 * static_cast<double>(record.utime_end - record.utime_start);
       for (size_t j = 0; j < record.carried_torque_average.size(); ++j) {
         result.carried_load_ratio =
