@@ -2,6 +2,7 @@
 // sequencer's impact switches (`until: {impact_detected: true}`, `on_impact: <phase>`).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include "jolt/control/impact_model.h"
@@ -163,6 +164,44 @@ TEST(ImpactConfig, ErrorsNameTheKey) {
                     "0.2, impact_duration: 0.01}]}\n")
                 .find("torque_resilience_fraction"),
             std::string::npos);
+}
+
+// Issue 21: `robust:` gives the uncertainty set of the robust rows (typed config inside the
+// impact kind); every key is read, the set is validated against the nominal values.
+TEST(ImpactConfig, ReadsTheRobustSetAndNamesItsErrors) {
+  const std::string contact =
+      "  impact: {contacts: [{name: wall, frame: panda_contact, normal: [-1, 0, 0], "
+      "surface_point: [0.73, 0, 0], restitution: 0.2, impact_duration: 0.007, ";
+  const auto controller = build(contact +
+                                "robust: {restitution: [0.1, 0.3], impact_duration: [0.005, "
+                                "0.009], surface_tolerance: 0.01, normal_cone_deg: 5}}]}\n");
+  const auto* wall = controller->constraintAs<ImpactConstraint>("impact[wall]");
+  ASSERT_NE(wall, nullptr);
+  ASSERT_TRUE(wall->robust());
+  const ImpactUncertainty& set = *wall->uncertainty();
+  EXPECT_TRUE(set.restitution.isApprox(Eigen::Vector2d(0.1, 0.3)));
+  EXPECT_TRUE(set.impact_duration.isApprox(Eigen::Vector2d(0.005, 0.009)));
+  EXPECT_DOUBLE_EQ(set.surface_tolerance, 0.01);
+  EXPECT_NEAR(set.normal_cone_angle, 5.0 * M_PI / 180.0, 1e-12);
+  EXPECT_EQ(wall->numRows(), 2 * 5 * 14);  // lo/hi x 5 normals x (7 + 7), no force bound
+  // Omitted intervals default to the nominal value (a point).
+  const auto point = build(contact + "robust: {surface_tolerance: 0.02}}]}\n");
+  const auto* point_wall = point->constraintAs<ImpactConstraint>("impact[wall]");
+  EXPECT_TRUE(point_wall->uncertainty()->restitution.isApprox(Eigen::Vector2d(0.2, 0.2)));
+  EXPECT_EQ(point_wall->numRows(), 2 * 14);
+  auto message = [&](const std::string& robust) {
+    try {
+      build(contact + "robust: " + robust + "}]}\n");
+    } catch (const config::ConfigError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  const std::string outside = message("{restitution: [0.3, 0.5]}");
+  EXPECT_NE(outside.find("robust"), std::string::npos) << outside;
+  EXPECT_NE(outside.find("restitution"), std::string::npos) << outside;
+  EXPECT_NE(message("{normal_cone_deg: 45}").find("normal_cone_deg"), std::string::npos);
+  EXPECT_NE(message("{restitution: [0.1, 0.3], bounce: 1}").find("bounce"), std::string::npos);
 }
 
 // --- Sequencer impact switches ---------------------------------------------------------------

@@ -538,3 +538,147 @@ TEST(ImpactConstraint, ClosedLoopKeepsThePostImpactVelocityWithinBounds) {
 
 }  // namespace
 }  // namespace jolt::control
+
+// --- Robust rows (issue 21, docs/impact.md "Robust rows") -----------------------------------
+namespace jolt::control {
+namespace {
+
+ExpectedContact robustBoxTop(double cone_angle) {
+  ExpectedContact contact = boxTop();
+  ImpactUncertainty set;
+  set.restitution = Eigen::Vector2d(0.1, 0.5);
+  set.impact_duration = Eigen::Vector2d(0.004, 0.016);
+  set.surface_tolerance = 0.01;
+  set.normal_cone_angle = cone_angle;
+  contact.uncertainty = set;
+  return contact;
+}
+
+// An approaching state inside the zone and its robust rows.
+struct RobustRows {
+  Sample s;
+  Eigen::MatrixXd A;
+  Eigen::VectorXd lower, upper;
+};
+
+RobustRows robustRowsAt(ImpactConstraint& constraint, const ExpectedContact& contact,
+                        model::Data& data, unsigned seed) {
+  RobustRows rows;
+  std::mt19937 rng(seed);
+  rows.s = randomSample(rng);
+  ImpactModel probe(panda(), contact);
+  model::update(panda(), data, rows.s.q, rows.s.qd);
+  probe.update(data, 0.0);
+  if (contact.normal.dot(probe.maps().contact_velocity_before.offset) > 0.0) rows.s.qd *= -1.0;
+  const ControlContext context = contextAt(data, rows.s.q, rows.s.qd, 1e-3);
+  const int m = constraint.numRows();
+  rows.A = Eigen::MatrixXd::Zero(m, 7);
+  rows.lower = Eigen::VectorXd::Constant(m, -kInfinity);
+  rows.upper = Eigen::VectorXd::Constant(m, kInfinity);
+  BoundSet bound_set;
+  bound_set.reset(7);
+  constraint.update(context, rows.A, rows.lower, rows.upper, bound_set);
+  return rows;
+}
+
+// Each vertex block equals the nominal rows of a contact with that vertex's e, delta_t, n
+// (evaluated independently by reference()): lo = (e_min, dt_max), hi = (e_max, dt_min).
+TEST(RobustImpactRows, EachVertexBlockIsTheNominalRowOfThatVertex) {
+  const ExpectedContact contact = robustBoxTop(0.0);
+  ImpactConstraint constraint(panda(), contact, bounds(2.0, 0.5));
+  ASSERT_EQ(constraint.numRows(), 2 * 15);
+  EXPECT_EQ(constraint.rowNames()[0], "post_impact_joint_velocity[box_top@lo:panda_joint1]");
+  EXPECT_EQ(constraint.rowNames()[15 + 7], "post_impact_torque[box_top@hi:panda_joint1]");
+  EXPECT_EQ(constraint.rowNames()[29], "impulsive_force[box_top@hi]");
+  model::Data data(panda());
+  const RobustRows rows = robustRowsAt(constraint, contact, data, 21);
+  ASSERT_TRUE(constraint.active());
+  const Eigen::VectorXd limits = panda().effortLimits() * 0.5;
+  const Eigen::VectorXd tau = data.mass_matrix * rows.s.qdd + data.bias;
+  const Eigen::VectorXd values = rows.A * rows.s.qdd;
+  const ImpactUncertainty& set = *contact.uncertainty;
+  for (int v = 0; v < 2; ++v) {
+    ExpectedContact vertex = contact;
+    vertex.restitution = v == 0 ? set.restitution[0] : set.restitution[1];
+    vertex.impact_duration = v == 0 ? set.impact_duration[1] : set.impact_duration[0];
+    const Reference r = reference(vertex, rows.s.q, rows.s.qd, rows.s.qdd, 1e-3);
+    const int row = 15 * v;
+    expectNear(values.segment(row, 7) - rows.lower.segment(row, 7),
+               r.joint_velocity_after.array() + 2.0, 1e-9, "velocity rows");
+    expectNear(values.segment(row + 7, 7) - rows.lower.segment(row + 7, 7),
+               tau + r.torque_jump + limits, 1e-8, "torque rows");
+    EXPECT_NEAR(rows.upper[row + 14] - values[row + 14], 500.0 - contact.normal.dot(r.force), 1e-8);
+  }
+}
+
+// The rows hold for every (e, delta_t) of the set: at any sampled pair the nominal row value
+// lies between the two vertex values (affine in 1 + e and in (1 + e) / delta_t).
+TEST(RobustImpactRows, EveryParameterOfTheSetLiesBetweenTheVertexRows) {
+  const ExpectedContact contact = robustBoxTop(0.0);
+  ImpactConstraint constraint(panda(), contact, bounds(2.0, 0.5));
+  model::Data data(panda());
+  const RobustRows rows = robustRowsAt(constraint, contact, data, 22);
+  const Eigen::VectorXd values = rows.A * rows.s.qdd;
+  const Eigen::VectorXd tau = data.mass_matrix * rows.s.qdd + data.bias;
+  // Row values in physical units: qd+ and tau + dtau, both vertices.
+  Eigen::MatrixXd vertex_values(14, 2);
+  for (int v = 0; v < 2; ++v) {
+    vertex_values.col(v).head(7) = values.segment(15 * v, 7) - rows.lower.segment(15 * v, 7) -
+                                   Eigen::VectorXd::Constant(7, 2.0);
+    vertex_values.col(v).tail(7) = values.segment(15 * v + 7, 7) -
+                                   rows.lower.segment(15 * v + 7, 7) - panda().effortLimits() * 0.5;
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> e(0.1, 0.5), dt(0.004, 0.016);
+  for (int k = 0; k < 50; ++k) {
+    ExpectedContact sample = contact;
+    sample.restitution = e(rng);
+    sample.impact_duration = dt(rng);
+    const Reference r = reference(sample, rows.s.q, rows.s.qd, rows.s.qdd, 1e-3);
+    Eigen::VectorXd value(14);
+    value << r.joint_velocity_after, tau + r.torque_jump;
+    for (int i = 0; i < 14; ++i) {
+      EXPECT_GE(value[i], vertex_values.row(i).minCoeff() - 1e-9) << "row " << i;
+      EXPECT_LE(value[i], vertex_values.row(i).maxCoeff() + 1e-9) << "row " << i;
+    }
+  }
+}
+
+// The normal cone: 5 normals (nominal + the square pyramid's 4 edges at the cone angle's
+// tangent), each named; the zone uses the nearest possible surface.
+TEST(RobustImpactRows, NormalConeVerticesAreNamedAndCoverTheCone) {
+  const double angle = 0.1;
+  const std::vector<Eigen::Vector3d> normals = normalConeVertices(Eigen::Vector3d::UnitZ(), angle);
+  ASSERT_EQ(normals.size(), 5u);
+  for (size_t k = 1; k < normals.size(); ++k) {
+    EXPECT_NEAR(normals[k].norm(), 1.0, 1e-12);
+    // An edge of the pyramid circumscribing the cone: tilt atan(sqrt(2) tan(angle)).
+    EXPECT_NEAR(std::acos(normals[k].z()), std::atan(std::sqrt(2.0) * std::tan(angle)), 1e-12);
+  }
+  const ExpectedContact contact = robustBoxTop(angle);
+  ImpactConstraint constraint(panda(), contact, bounds(2.0, 0.5));
+  ASSERT_EQ(constraint.numRows(), 2 * 5 * 15);
+  EXPECT_EQ(constraint.rowNames()[15 * 4],
+            "post_impact_joint_velocity[box_top@lo.n4:panda_joint1]");
+  EXPECT_EQ(constraint.rowNames()[2 * 5 * 15 - 1], "impulsive_force[box_top@hi.n4]");
+  model::Data data(panda());
+  robustRowsAt(constraint, contact, data, 23);
+  const ImpactMaps& maps = constraint.impactModel().maps();
+  const double tilt =
+      2.0 * std::sin(0.5 * angle) * (maps.contact_point - contact.surface_point).norm();
+  EXPECT_NEAR(maps.nearest_surface_distance, maps.surface_distance - 0.01 - tilt, 1e-12);
+}
+
+TEST(RobustImpactRows, RejectsASetThatDoesNotHoldTheNominal) {
+  ExpectedContact contact = robustBoxTop(0.0);
+  contact.restitution = 0.6;  // outside [0.1, 0.5]
+  EXPECT_THROW(ImpactModel(panda(), contact), std::invalid_argument);
+  contact = robustBoxTop(0.0);
+  contact.uncertainty->impact_duration = Eigen::Vector2d(0.02, 0.01);
+  EXPECT_THROW(ImpactModel(panda(), contact), std::invalid_argument);
+  contact = robustBoxTop(kMaxNormalConeAngle + 0.1);
+  EXPECT_THROW(ImpactModel(panda(), contact), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace jolt::control
