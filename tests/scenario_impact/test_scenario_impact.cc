@@ -202,3 +202,31 @@ TEST(ScenarioImpact, ImpactAwareQpHitsTheWallAsFastAsTheBoundsAllow) {
 
 }  // namespace
 }  // namespace jolt::impact_scenario
+
+namespace jolt::impact_scenario {
+namespace {
+
+// Regression (issue 21): with the post-impact joint velocity bounds at 0.4x and v_ref 1.5 m/s
+// the braking envelope's v_cap, which looked at the torque and force rows only, let the arm
+// enter the zone faster than the velocity rows afford: one infeasible QP cycle (fallback) at
+// zone entry. v_cap now also bounds |s (u + w)| <= qd_max (ImpactConstraint::updateApproachRow).
+TEST(ScenarioImpact, BrakingEnvelopeCapIgnoredThePostImpactVelocityRows) {
+  constexpr double kBoundScale = 0.4;
+  const Adjust slow_joints = [](YAML::Node controller) {
+    YAML::Node bounds = controller["qp"]["constraints"]["impact"]["joint_velocity_bounds"];
+    for (size_t i = 0; i < bounds.size(); ++i) bounds[i] = kBoundScale * bounds[i].as<double>();
+  };
+  for (const Kind kind : {Kind::kImpactAware, Kind::kRobust}) {
+    const RunResult r = run(kConfigDir + "impact_wall.yaml", kind, 1.5, false, slow_joints);
+    std::printf(
+        "%s, joint velocity bounds x%.1f, v_ref 1.5: contact %.3f m/s, peak qd/max %.2f, "
+        "fallbacks %d, SIM_TRUTH violations %lld\n",
+        label(kind), kBoundScale, r.contact_velocity, r.peak_velocity_ratio, r.fallback_cycles,
+        static_cast<long long>(r.violations));
+    EXPECT_TRUE(r.hit && r.finished) << label(kind) << ": " << r.end_phase;
+    EXPECT_EQ(r.fallback_cycles, 0) << label(kind);
+  }
+}
+
+}  // namespace
+}  // namespace jolt::impact_scenario

@@ -13,6 +13,9 @@ namespace {
 // Below this normal approach speed the joint velocity direction of the approach is taken as
 // qd / kApproachDirectionMinSpeed (at rest the post-impact velocity is the jump alone) [m/s].
 constexpr double kApproachDirectionMinSpeed = 0.05;
+// v_cap may fall at most this fraction of approach_deceleration per second: riding the
+// envelope already takes the deceleration a, a falling cap adds (v_cap / v) dv_cap/dt to it.
+constexpr double kCapFallFraction = 0.2;
 }  // namespace
 
 ImpactConstraint::ImpactConstraint(const model::Model& model, ExpectedContact contact,
@@ -93,6 +96,7 @@ void ImpactConstraint::update(const ControlContext& context, Eigen::Ref<Eigen::M
     if (has_approach_row_) updateApproachRow(context, A, lower);
     return;
   }
+  previous_cap_ = kInfinity;
   if (robust()) {
     updateRobustRows(context, A, lower, upper);
     return;
@@ -234,7 +238,18 @@ void ImpactConstraint::updateApproachRow(const ControlContext& context,
     cap = affordableSpeedOf(context, maps.torque_jump_per_speed, maps.normal_force_per_speed,
                             maps.joint_velocity_jump_per_speed);
   }
-  affordable_speed_ = kApproachCapMargin * cap;
+  // The cap moves with the configuration and with the joint velocity direction u; falling
+  // faster than the arm may brake along the envelope would ask the one-step row for more than
+  // the acceleration limits give (an infeasible cycle just before the zone, measured with the
+  // velocity rows at 0.4x): its fall is limited to approach_deceleration (the exact rows take
+  // over inside the zone).
+  const double raw_cap = kApproachCapMargin * cap;
+  affordable_speed_ =
+      std::isfinite(previous_cap_)
+          ? std::max(raw_cap,
+                     previous_cap_ - kCapFallFraction * contact.approach_deceleration * context.dt)
+          : raw_cap;
+  previous_cap_ = affordable_speed_;
   // Braking envelope: reach v_cap at the zone boundary with the deceleration a (the nearest
   // the surface may be).
   const double distance_to_zone =
@@ -308,13 +323,13 @@ bool ImpactConstraint::observeImpact(const ObservedImpact& impact) {
                            std::max(widened[1], configured[1]));
   };
   set.restitution = narrow(e_hull, learning_.restitution_margin, 0.0, 1.0, prior.restitution);
-  set.impact_duration = narrow(duration_hull, learning_.duration_margin,
-                               ExpectedContactConfig::kMinImpactDuration,
-                               ExpectedContactConfig::kMaxImpactDuration, prior.impact_duration);
+  set.impact_duration =
+      narrow(duration_hull, learning_.duration_margin, ExpectedContactConfig::kMinImpactDuration,
+             ExpectedContactConfig::kMaxImpactDuration, prior.impact_duration);
   // The nominal (IMPACT_EVENT's prediction) follows the latest estimate, inside the new set.
-  impact_model_.setImpactParameters(std::clamp(e_estimate, set.restitution[0], set.restitution[1]),
-                                    std::clamp(duration, set.impact_duration[0],
-                                               set.impact_duration[1]));
+  impact_model_.setImpactParameters(
+      std::clamp(e_estimate, set.restitution[0], set.restitution[1]),
+      std::clamp(duration, set.impact_duration[0], set.impact_duration[1]));
   impact_model_.setUncertainty(set);
   return true;
 }
@@ -343,8 +358,8 @@ std::vector<ImpactConstraintSettings> impactConstraintSettings(const ImpactConst
     if (entry.robust) {
       const ExpectedContactConfig::Robust& robust = *entry.robust;
       ImpactUncertainty set;
-      set.restitution = robust.restitution.value_or(
-          Eigen::Vector2d(contact.restitution, contact.restitution));
+      set.restitution =
+          robust.restitution.value_or(Eigen::Vector2d(contact.restitution, contact.restitution));
       set.impact_duration = robust.impact_duration.value_or(
           Eigen::Vector2d(contact.impact_duration, contact.impact_duration));
       set.surface_tolerance = robust.surface_tolerance;
@@ -376,9 +391,8 @@ std::vector<std::unique_ptr<Constraint>> buildImpactConstraints(
     ImpactConstraintSettings& settings = all[i];
     const Eigen::Vector3d object_point = settings.contact.surface_point;
     const Eigen::Vector3d object_normal = settings.contact.normal;
-    auto constraint = std::make_unique<ImpactConstraint>(*context.model, std::move(settings.contact),
-                                                         std::move(settings.bounds),
-                                                         settings.learning);
+    auto constraint = std::make_unique<ImpactConstraint>(
+        *context.model, std::move(settings.contact), std::move(settings.bounds), settings.learning);
     if (!settings.object.empty()) {
       constraint->attachToObject(settings.object, object_point, object_normal);
       constraint->setObjectOrigin({context.origin.file, context.origin.path + ".contacts[" +

@@ -147,6 +147,7 @@ class ImpactConstraint : public Constraint {
   Eigen::Vector3d object_normal_ = Eigen::Vector3d::UnitZ();
   bool surface_known_ = true;
   double affordable_speed_ = kInfinity, allowed_approach_speed_ = kInfinity;
+  double previous_cap_ = kInfinity;  // the last cycle's v_cap (rate limit), inf inside the zone
 };
 
 // One expected contact of the YAML (impact.contacts[]).
@@ -162,7 +163,7 @@ struct ExpectedContactConfig {
 
   // `robust:` (optional): the uncertainty set of the robust rows and its online identification.
   struct Robust {
-    static constexpr double kMaxConeDeg = 20.0;  // kMaxNormalConeAngle
+    static constexpr double kMaxConeDeg = 20.0;   // kMaxNormalConeAngle
     static constexpr double kMaxTolerance = 1.0;  // [m]
     static constexpr double kMaxMargin = 1.0;
     std::optional<Eigen::Vector2d> restitution;      // [min, max]; default [e, e]
