@@ -682,3 +682,55 @@ TEST(RobustImpactRows, RejectsASetThatDoesNotHoldTheNominal) {
 
 }  // namespace
 }  // namespace jolt::control
+
+namespace jolt::control {
+namespace {
+
+// The constraint side of online identification (ImpactLearning; the node-side identifier is
+// not written yet, docs/impact.md "Remains"): estimates narrow the set to their hull widened by
+// the margins, inside the configured set; an estimate outside it widens the set to cover it.
+TEST(RobustImpactRows, ObservedImpactsNarrowTheSetWithinTheConfiguredOne) {
+  ExpectedContact contact = robustBoxTop(0.0);
+  contact.uncertainty->impact_duration = Eigen::Vector2d(0.004, 0.016);
+  ImpactLearning learning;
+  learning.enabled = true;
+  learning.restitution_margin = 0.03;
+  learning.duration_margin = 0.001;
+  learning.window = 3;
+  ImpactConstraint constraint(panda(), contact, bounds(2.0, 0.5), learning);
+  const auto observe = [&](const std::string& name, double e, double duration) {
+    ObservedImpact impact;
+    impact.contact = name;
+    impact.restitution = e;
+    impact.impact_duration = duration;
+    return constraint.observeImpact(impact);
+  };
+  EXPECT_FALSE(observe("other_contact", 0.2, 0.007));
+  EXPECT_TRUE(observe("box_top", 0.2, 0.007));
+  EXPECT_TRUE(observe("box_top", 0.22, 0.006));
+  EXPECT_TRUE(observe("box_top", 0.18, 0.008));
+  const ImpactUncertainty& set = *constraint.uncertainty();
+  EXPECT_NEAR(set.restitution[0], 0.15, 1e-12);
+  EXPECT_NEAR(set.restitution[1], 0.25, 1e-12);
+  EXPECT_NEAR(set.impact_duration[0], 0.005, 1e-12);
+  EXPECT_NEAR(set.impact_duration[1], 0.009, 1e-12);
+  EXPECT_DOUBLE_EQ(constraint.impactModel().contact().restitution, 0.18);  // the latest
+  EXPECT_EQ(constraint.estimatesOutsideConfiguredSet(), 0);
+  // An estimate outside the configured [0.1, 0.5]: the rows must cover what was seen.
+  EXPECT_TRUE(observe("box_top", 0.6, 0.007));
+  EXPECT_EQ(constraint.estimatesOutsideConfiguredSet(), 1);
+  EXPECT_NEAR(constraint.uncertainty()->restitution[0], 0.1, 1e-12);
+  EXPECT_NEAR(constraint.uncertainty()->restitution[1], 0.63, 1e-12);
+  EXPECT_FALSE(observe("box_top", std::nan(""), 0.007));
+  // Learning off: the set stays the configured one.
+  ImpactConstraint fixed(panda(), contact, bounds(2.0, 0.5));
+  ObservedImpact impact;
+  impact.contact = "box_top";
+  impact.restitution = 0.2;
+  impact.impact_duration = 0.007;
+  EXPECT_FALSE(fixed.observeImpact(impact));
+  EXPECT_TRUE(fixed.uncertainty()->restitution.isApprox(contact.uncertainty->restitution));
+}
+
+}  // namespace
+}  // namespace jolt::control

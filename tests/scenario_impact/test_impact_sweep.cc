@@ -33,9 +33,11 @@ constexpr double kSurfaceTolerance = 0.015;    // [m] covers the +-1 cm offsets
 constexpr double kCarriedTolerance = 1.05;     // the impulse prediction error (0-7 %)
 
 struct Cell {
-  double restitution;     // believed e
-  double duration;        // believed delta_t [s]
-  double surface_offset;  // believed wall minus true wall, along the normal [m] (+: farther)
+  double restitution;  // believed e
+  double duration;     // believed delta_t [s]
+  // Believed wall minus true wall along the normal (surface -> robot) [m]: + believes the wall
+  // nearer to the robot than it is, - farther.
+  double surface_offset;
 };
 
 struct CellResult {

@@ -1,9 +1,10 @@
 // Impact experiment (design "Headline experiments" 1; docs/impact.md "Experiment"): the Panda
 // hits the wall of panda_scene.xml with its pad at reference contact velocities, in lock-step
 // with the real simulator (jolt::sim + its command gate) and the real ControllerNode
-// (configs/impact_wall.yaml). Three controllers on identical conditions:
+// (configs/impact_wall.yaml). Four controllers on identical conditions:
 //   (a) impact-aware QP: the post-impact joint velocity, torque + torque jump and impulsive
 //       force rows of the one-step-ahead predicted impact (seed 004 "State jump = D qdd");
+//   (r) (a) with robust rows over an uncertainty set of e, delta_t and the wall (issue 21);
 //   (b) the same QP without the impact constraints;
 //   (c) conservative: a min-jerk approach (peak speed = reference) to 1 cm before the wall, then
 //       a 0.05 m/s creep until the impact is detected.
@@ -77,9 +78,9 @@ Experiment runExperiment(const std::string& config) {
     const double mid = 0.5 * (lo + hi);
     const RunResult r = run(config, Kind::kNoImpactConstraints, mid, false);
     std::printf(
-        "bisection: v_ref %.4f -> contact %.4f m/s, SIM_TRUTH flags %lld, impact load %.2f of "
+        "bisection: v_ref %.4f -> contact %.4f m/s, SIM_TRUTH flags %lld, carried load %.2f of "
         "the resilience bound\n",
-        mid, r.contact_velocity, static_cast<long long>(r.violations), r.average_load_ratio);
+        mid, r.contact_velocity, static_cast<long long>(r.violations), r.carried_load_ratio);
     if (respectsEveryBound(r)) {
       lo = mid;
       best_contact_velocity = r.contact_velocity;

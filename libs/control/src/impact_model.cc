@@ -79,9 +79,8 @@ void validateUncertainty(const ExpectedContact& contact, const ImpactUncertainty
   }
   if (!(uncertainty.normal_cone_angle >= 0.0 &&
         uncertainty.normal_cone_angle <= kMaxNormalConeAngle)) {
-    fail(contact, "robust normal cone angle must be in [0, " +
-                      std::to_string(kMaxNormalConeAngle) + "] rad, got " +
-                      std::to_string(uncertainty.normal_cone_angle));
+    fail(contact, "robust normal cone angle must be in [0, " + std::to_string(kMaxNormalConeAngle) +
+                      "] rad, got " + std::to_string(uncertainty.normal_cone_angle));
   }
 }
 
@@ -180,8 +179,9 @@ void ImpactModel::update(const model::Data& data, double dt,
   maps_.nearest_surface_distance = maps_.surface_distance;
   if (contact_.uncertainty) {
     const ImpactUncertainty& u = *contact_.uncertainty;
-    maps_.nearest_surface_distance -= u.surface_tolerance + 2.0 * std::sin(0.5 * u.normal_cone_angle) *
-                                                                (position - contact_.surface_point).norm();
+    maps_.nearest_surface_distance -=
+        u.surface_tolerance +
+        2.0 * std::sin(0.5 * u.normal_cone_angle) * (position - contact_.surface_point).norm();
   }
   maps_.in_impact_zone = maps_.nearest_surface_distance < contact_.zone_distance;
 
@@ -302,8 +302,8 @@ void ImpactModel::evaluateVertex(const model::Data& data, const ImpactVertex& ve
   out->joint_velocity_after.linear.noalias() =
       -jump_scale * vertex_jump_direction_ * vertex_normal_row_;
   out->joint_velocity_after.linear.diagonal().array() += horizon_;
-  out->joint_velocity_after.offset = data.qd - jump_scale * out->normal_velocity *
-                                                   vertex_jump_direction_;
+  out->joint_velocity_after.offset =
+      data.qd - jump_scale * out->normal_velocity * vertex_jump_direction_;
   out->torque_jump.linear.noalias() = -force_scale * vertex_torque_direction_ * vertex_normal_row_;
   out->torque_jump.offset = -force_scale * out->normal_velocity * vertex_torque_direction_;
   out->normal_force.linear.noalias() = (-force_scale * normal_impulse) * vertex_normal_row_;

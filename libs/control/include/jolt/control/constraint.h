@@ -74,14 +74,14 @@ struct ExpectedImpact {
 // observer residual's shape and the measured velocity jump; ImpactIdentifier), attributed to an
 // expected contact.
 struct ObservedImpact {
-  std::string contact;              // the expected contact it was attributed to
-  int64_t utime_start = 0;          // first state sample carrying the contact torque [us]
-  int64_t utime_end = 0;            // the sample at which the impulsive phase had ended [us]
-  double restitution = 0.0;         // e = -v_n+ / v_n-
-  double impact_duration = 0.0;     // utime_end - utime_start [s]
+  std::string contact;                  // the expected contact it was attributed to
+  int64_t utime_start = 0;              // first state sample carrying the contact torque [us]
+  int64_t utime_end = 0;                // the sample at which the impulsive phase had ended [us]
+  double restitution = 0.0;             // e = -v_n+ / v_n-
+  double impact_duration = 0.0;         // utime_end - utime_start [s]
   double normal_velocity_before = 0.0;  // contact point along the normal [m/s] (< 0 approaching)
   double normal_velocity_after = 0.0;
-  double peak_external_torque = 0.0;    // largest ||tau_ext|| sample of the phase [Nm]
+  double peak_external_torque = 0.0;  // largest ||tau_ext|| sample of the phase [Nm]
   // Generalized impulse of the contact over the phase, from the residual [N m s].
   Eigen::VectorXd generalized_impulse;
 };

@@ -123,7 +123,6 @@ ImpactVertex highVertex(const ImpactUncertainty& uncertainty, const Eigen::Vecto
 // whose worst case over the square (which contains the cone's disc) is at a corner.
 std::vector<Eigen::Vector3d> normalConeVertices(const Eigen::Vector3d& normal, double angle);
 
-
 // y = linear * qdd + offset.
 struct AffineMap {
   Eigen::MatrixXd linear;
@@ -232,9 +231,9 @@ class ImpactModel {
   Eigen::Matrix3d impulse_matrix_;
   Eigen::MatrixXd generalized_impulse_, joint_jump_matrix_;
   Eigen::MatrixXd support_impulses_;  // per unit dv, 3 per support (supports non-empty)
-  Eigen::MatrixXd stacked_jacobian_, stacked_minv_jt_;  // with supports
+  Eigen::MatrixXd stacked_jacobian_, stacked_minv_jt_;         // with supports
   Eigen::Matrix3d inverse_inertia_ = Eigen::Matrix3d::Zero();  // J M^-1 J^T
-  double horizon_ = 0.0;  // dt of the last update
+  double horizon_ = 0.0;                                       // dt of the last update
   // evaluateVertex scratch: the impulse response at a vertex normal and its columns along it.
   Eigen::Matrix3d vertex_impulse_matrix_ = Eigen::Matrix3d::Zero();
   Eigen::MatrixXd vertex_generalized_, vertex_joint_jump_;

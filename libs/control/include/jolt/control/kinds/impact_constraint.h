@@ -32,7 +32,8 @@ struct ImpactBounds {
 // `window` estimates widened by the margins, intersected with the configured set when every
 // estimate lies inside it (the stated range is a prior) and joined with it otherwise (the world
 // left the stated range: the rows must cover what was seen). The nominal values become the
-// latest estimate (clamped into the new set).
+// latest estimate (clamped into the new set). Not finished (issue 21): no identifier in the
+// controller node produces ObservedImpact yet, so in a run nothing calls observeImpact.
 struct ImpactLearning {
   static constexpr int kMaxWindow = 16;
   bool enabled = false;
