@@ -18,6 +18,7 @@ add_library(jolt_control
   src/trajectory.cc
   src/sequencer.cc
   src/impact_model.cc
+  src/hitting.cc
   src/momentum_observer.cc
   src/validation.cc)
 add_library(jolt::control ALIAS jolt_control)
