@@ -1,6 +1,6 @@
 # Robot and scene assets. Target jolt_assets fills ${CMAKE_BINARY_DIR}/assets/ with
 #   panda.urdf, panda_robot.xml (generated from panda.urdf), panda_scene.xml,
-#   mobile_dual_arm.urdf, textures/ (tag36h11 box faces + tags.yaml).
+#   panda_hitting_scene.xml, mobile_dual_arm.urdf, textures/ (tag36h11 box faces + tags.yaml).
 # Anything loading the scene depends on jolt_assets and reads ${JOLT_ASSETS_DIR}.
 pkg_check_modules(JOLT_ASSETS_URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 pkg_check_modules(JOLT_ASSETS_APRILTAG REQUIRED IMPORTED_TARGET apriltag)
@@ -25,15 +25,15 @@ target_include_directories(jolt_make_tag_textures PRIVATE ${OpenCV_INCLUDE_DIRS}
 set(source_dir ${CMAKE_CURRENT_SOURCE_DIR})
 set(copied_files
     ${JOLT_ASSETS_DIR}/panda.urdf ${JOLT_ASSETS_DIR}/mobile_dual_arm.urdf
-    ${JOLT_ASSETS_DIR}/panda_scene.xml)
+    ${JOLT_ASSETS_DIR}/panda_scene.xml ${JOLT_ASSETS_DIR}/panda_hitting_scene.xml)
 add_custom_command(
   OUTPUT ${copied_files}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${JOLT_ASSETS_DIR}
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${source_dir}/urdf/panda.urdf
           ${source_dir}/urdf/mobile_dual_arm.urdf ${source_dir}/scene/panda_scene.xml
-          ${JOLT_ASSETS_DIR}/
+          ${source_dir}/scene/panda_hitting_scene.xml ${JOLT_ASSETS_DIR}/
   DEPENDS ${source_dir}/urdf/panda.urdf ${source_dir}/urdf/mobile_dual_arm.urdf
-          ${source_dir}/scene/panda_scene.xml
+          ${source_dir}/scene/panda_scene.xml ${source_dir}/scene/panda_hitting_scene.xml
   COMMENT "Copying robot and scene assets")
 
 add_custom_command(

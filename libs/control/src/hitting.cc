@@ -243,7 +243,8 @@ void InertiaShaping::update(const model::Data& data) {
   data_ = &data;
   model::frameJacobian(model_, data, frame_, frame_jacobian_);
   const Eigen::Isometry3d pose = model::framePose(model_, data, frame_);
-  const Eigen::Vector3d arm = pose.linear() * offset_;
+  arm_ = pose.linear() * offset_;
+  const Eigen::Vector3d& arm = arm_;
   point_ = pose.translation() + arm;
   // Linear velocity of p: v_o + w x arm = J_v qd - arm x (J_w qd).
   for (int j = 0; j < model_.nv(); ++j) {

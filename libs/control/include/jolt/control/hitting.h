@@ -133,7 +133,10 @@ class InertiaShaping {
 
   const Eigen::Vector3d& point() const { return point_; }         // p, world [m]
   const model::Matrix3Xd& jacobian() const { return jacobian_; }  // J (3 x nv)
-  const Eigen::Matrix3d& inertia() const { return inertia_; }     // Lambda_t [kg]
+  // The frame's 6 x nv Jacobian [linear; angular] and the lever arm p - frame origin (world).
+  const model::Matrix6Xd& frameJacobian() const { return frame_jacobian_; }
+  const Eigen::Vector3d& arm() const { return arm_; }
+  const Eigen::Matrix3d& inertia() const { return inertia_; }  // Lambda_t [kg]
   // lambda_h = h^T Lambda_t h for a unit h (normalised here).
   double directionalInertia(const Eigen::Vector3d& direction) const;
   // lambda_h and d lambda_h / dq (nv).
@@ -152,7 +155,7 @@ class InertiaShaping {
   Eigen::Vector3d offset_;
   int body_ = -1;
   const model::Data* data_ = nullptr;
-  Eigen::Vector3d point_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d point_ = Eigen::Vector3d::Zero(), arm_ = Eigen::Vector3d::Zero();
   model::Matrix6Xd frame_jacobian_;
   model::Matrix3Xd jacobian_;
   Eigen::MatrixXd minv_jt_;  // M^-1 J^T (nv x 3)
