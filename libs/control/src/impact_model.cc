@@ -44,6 +44,9 @@ void validateExpectedContact(const model::Model& model, const ExpectedContact& c
     fail(contact, "approach_deceleration must be >= 0, got " +
                       std::to_string(contact.approach_deceleration));
   }
+  if (!(contact.object_mass > 0.0)) {
+    fail(contact, "object_mass must be > 0, got " + std::to_string(contact.object_mass));
+  }
   if (!(contact.max_impulsive_force > 0.0)) {
     fail(contact,
          "max_impulsive_force must be > 0, got " + std::to_string(contact.max_impulsive_force));
@@ -117,11 +120,6 @@ void ImpactModel::update(const model::Data& data, double dt,
   v_before.linear = dt * jacobian_;
   v_before.offset = jacobian_ * data.qd + dt * jdot_qd;
 
-  // dv = P_Delta v-, P_Delta = -(1 + e) n n^T (seed 004 kinematic impact model).
-  const Eigen::Matrix3d projection = -(1.0 + contact_.restitution) * n * n.transpose();
-  maps_.velocity_jump.linear.noalias() = projection * v_before.linear;
-  maps_.velocity_jump.offset.noalias() = projection * v_before.offset;
-
   // Lambda = (J M^-1 J^T)^-1 with M^-1 J^T from the L^T D L factor (no explicit M^-1).
   minv_jt_ = jacobian_.transpose();
   model::solveM(model_, data, minv_jt_);
@@ -134,6 +132,21 @@ void ImpactModel::update(const model::Data& data, double dt,
                              "': contact Jacobian is rank deficient (singular configuration)");
   }
   maps_.contact_inertia = factor.solve(Eigen::Matrix3d::Identity());
+
+  // dv = P_Delta v-, P_Delta = -(1 + e) n n^T (seed 004 kinematic impact model), times
+  // m / (m + m_n) against a free object of mass m (two-body impact along n).
+  double restitution_gain = 1.0 + contact_.restitution;
+  if (std::isfinite(contact_.object_mass)) {
+    if (!supports.empty()) {
+      throw std::runtime_error("ImpactModel '" + contact_.name +
+                               "': object_mass with established supports is not modelled");
+    }
+    const double normal_mass = 1.0 / n.dot(inverse_inertia * n);
+    restitution_gain *= contact_.object_mass / (contact_.object_mass + normal_mass);
+  }
+  const Eigen::Matrix3d projection = -restitution_gain * n * n.transpose();
+  maps_.velocity_jump.linear.noalias() = projection * v_before.linear;
+  maps_.velocity_jump.offset.noalias() = projection * v_before.offset;
 
   // Impulse map: I = Lambda dv (sticking) or n m_n n^T dv (frictionless), the generalized
   // impulse J^T I and the joint velocity jump M^-1 J^T I per unit dv.
@@ -173,7 +186,7 @@ void ImpactModel::update(const model::Data& data, double dt,
       inverse_duration * (generalized_impulse_ * maps_.velocity_jump.offset);
 
   // Per unit approach speed (v- = -n): dv = (1 + e) n, F = impulse_matrix dv / delta_t.
-  const Eigen::Vector3d unit_jump = (1.0 + contact_.restitution) * n;
+  const Eigen::Vector3d unit_jump = restitution_gain * n;
   maps_.torque_jump_per_speed.noalias() = inverse_duration * (generalized_impulse_ * unit_jump);
   maps_.normal_force_per_speed = inverse_duration * n.dot(impulse_matrix_ * unit_jump);
 }

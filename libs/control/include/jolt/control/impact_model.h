@@ -64,6 +64,12 @@ struct ExpectedContact {
   // torque and force rows afford at the current configuration (x kApproachCapMargin), so a short
   // zone can be entered fast-but-brakeable instead of spanning the whole approach.
   double approach_deceleration = 0.0;
+  // Mass of a free object at rest that the contact strikes [kg] (infinite: a rigid, fixed
+  // surface). Finite: the two-body impact along n (issue 20, hitting a box), the robot's jump
+  // is dv = -(1 + e) m / (m + m_n) n n^T v-, m_n = (n^T Lambda^-1 n)^-1 its effective mass
+  // along n (exact for a frictionless contact; with kSticking the impulse Lambda dv of that
+  // scaled normal jump). Not combined with established supports (validated).
+  double object_mass = kInfinity;
 };
 
 // Margin on the estimated affordable contact speed of the braking envelope (the cap changes

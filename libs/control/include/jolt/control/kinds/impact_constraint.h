@@ -3,7 +3,8 @@
 //
 // YAML (controller.qp.constraints): impact: {contacts: [{name, frame, normal, surface_point,
 // restitution, impact_duration, offset, zone_distance, max_impulsive_force, impulse_model:
-// sticking|frictionless, prediction_horizon, approach_deceleration, object}],
+// sticking|frictionless, prediction_horizon, approach_deceleration, object, object_mass (kg,
+// default: a rigid fixed surface)}],
 // joint_velocity_bounds: [rad/s] (1 or nv; default: the URDF's), torque_resilience_fraction (1)}.
 #pragma once
 
@@ -97,6 +98,7 @@ struct ExpectedContactConfig {
   static constexpr double kMinForce = 1e-3, kMaxForce = 1e9;                    // [N]
   static constexpr double kMaxHorizon = 1.0;                                    // [s]
   static constexpr double kMaxDeceleration = 1e3;                               // [m/s^2]
+  static constexpr double kMinObjectMass = 1e-3;                                // [kg]
   ExpectedContact contact;
   std::string frame;
   std::string object;
@@ -119,6 +121,7 @@ struct ExpectedContactConfig {
     a->Visit("prediction_horizon", &contact.prediction_horizon, config::Range(0.0, kMaxHorizon));
     a->Visit("approach_deceleration", &contact.approach_deceleration,
              config::Range(0.0, kMaxDeceleration));
+    a->Visit("object_mass", &contact.object_mass, config::Range(kMinObjectMass, kInfinity));
     a->Visit("object", &object, config::NonEmpty());
   }
 };

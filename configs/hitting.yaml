@@ -1,0 +1,122 @@
+# Hitting a box to a goal (issue 20, seed 000 §6, docs/hitting.md): the torque-controlled Panda
+# strikes the free 0.5 kg box of panda_hitting_scene.xml (table mu 0.1) so that it slides to a
+# goal. Run in lock-step in one process (MuJoCo and the QP at 1 kHz, no LCM) by the hitting
+# experiment: tests/hitting (2 goals per option, CI) and build/bin/jolt-hitting-sweep (the
+# 20-goal sweep). The experiment sets the phase weights below per null-space option.
+scenario:
+  name: hitting
+  description: Panda hits a box to 20 goals with the directional-inertia null-space options
+
+sim:
+  scene: panda_hitting_scene.xml
+  timestep: 0.001
+  qd_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]   # [rad/s] Panda datasheet
+  tau_max: [87, 87, 87, 87, 12, 12, 12]                     # [Nm]
+
+hitting:
+  box_centre: [0.65, 0.0, 0.06]   # initial box pose (yawed to face the hitting direction)
+  box_half_size: 0.06             # [m]
+  approach_distance: 0.2          # [m] pad start behind the box face, on the line
+  lateral_offset: 0.02            # [m] start off the line (the DS pulls it onto the line)
+  goal_distances: [0.2, 0.8]      # [m] sweep range from the box centre
+  goal_angles_deg: [-30, 30]      # sweep range about the robot's forward (+x) direction
+  sweep_distances: 5              # the sweep's grid: 5 distances x 4 angles = 20 goals
+  sweep_angles: 4
+  settle_speed: 0.002             # [m/s] the box has stopped below this
+  max_slide_time: 8.0             # [s] after the impact
+  max_approach_time: 3.0          # [s]
+
+controller:
+  robot_urdf: panda.urdf
+  joint_hold:
+    stiffness: [0, 0, 0, 0, 0, 0, 0]
+    damping: [20, 20, 20, 20, 5, 5, 2]
+  qp:
+    period_s: 0.001
+    tasks:
+      # Seed 000 §6 hitting DS at the pad centre; the prediction values (mass, friction,
+      # restitution) are the config's, not the simulator's.
+      hit:
+        type: hitting_ds
+        frame: panda_contact
+        object: box
+        gain: 2.0
+        sigma: 0.1
+        constant_speed: true
+        damping: 30
+        object_mass: 0.5
+        friction: 0.1
+        restitution: 0.08   # calibrated: box / pad speed 1.003 at lambda_h 6.4 kg (docs/hitting.md)
+        max_speed: 1.5
+        weight: 0
+      # Orientation of the pad (normal along h, pad x down) while hitting; position free.
+      orientation:
+        type: ee_pose
+        frame: panda_contact
+        stiffness: [0, 0, 0, 900, 900, 900]
+        selection: [0, 0, 0, 1, 1, 1]
+        weight: 0
+      # After the hit: brake the pad to rest.
+      brake:
+        type: ee_velocity
+        frame: panda_contact
+        damping: 30
+        weight: 0
+      # The null-space options (one active per run).
+      max_inertia:
+        type: directional_inertia
+        frame: panda_contact
+        object: box
+        mode: maximise
+        beta2: 2.0
+        damping: 10
+        max_joint_speed: 0.8
+        weight: 0
+      track_inertia:
+        type: directional_inertia
+        frame: panda_contact
+        object: box
+        mode: track
+        lambda_star: 2.0
+        beta2: 2.0
+        damping: 10
+        max_joint_speed: 0.8
+        weight: 0
+      stein:
+        type: inertia_stein
+        frame: panda_contact
+        target: [4.0, 4.0, 4.0]
+        k1: 1.0
+        k2: 0.5
+        damping: 10
+        max_joint_speed: 0.8
+        weight: 0
+      posture:
+        type: posture
+        stiffness: 10
+        weight: 0.01
+      regularisation: {type: joint_regularisation, weight: 0.001, damping: 1.0}
+    constraints:
+      joint_acceleration: {limits: [15, 7.5, 10, 12.5, 15, 20, 20]}
+      joint_position: {margin: 0.05, gain: 3}
+      joint_velocity: {scale: 0.9}
+      torque: {scale: 0.95}
+      # Impact-aware constraints on the box face the pad strikes (the box's -x face: the
+      # experiment yaws the box to face the hitting direction); the box pose is given each
+      # cycle. object_mass: the two-body impact with the free box (a rigid-surface model
+      # would cap the pad at ~0.18 m/s: it predicts the Panda stopping against a wall).
+      impact:
+        joint_velocity_bounds: [1.96, 1.96, 1.96, 1.96, 2.35, 2.35, 2.35]
+        torque_resilience_fraction: 1.0
+        contacts:
+          - name: box_face
+            frame: panda_contact
+            object: box
+            normal: [-1, 0, 0]
+            surface_point: [-0.06, 0, 0]
+            restitution: 0.08   # calibrated: box / pad speed 1.003 at lambda_h 6.4 kg (docs/hitting.md)
+            impact_duration: 0.007
+            zone_distance: 0.05
+            max_impulsive_force: 2000
+            impulse_model: frictionless
+            object_mass: 0.5

@@ -1,0 +1,351 @@
+#include "hitting_experiment.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "jolt/config/archive.h"
+#include "jolt/config/yaml_archive.h"
+#include "jolt/control/hitting.h"
+#include "jolt/control/kinds/directional_inertia_task.h"
+#include "jolt/control/kinds/ee_pose_task.h"
+#include "jolt/control/kinds/hitting_ds_task.h"
+#include "jolt/control/kinds/inertia_stein_task.h"
+#include "jolt/control/qp_controller.h"
+#include "jolt/control/yaml/controller_config.h"
+#include "jolt/model/algorithms.h"
+#include "jolt/sim/simulator.h"
+#include "jolt/test_assets/panda.h"
+
+namespace jolt::hitting_experiment {
+namespace {
+
+using control::hitting::HittingLine;
+using test_assets::panda;
+
+constexpr double kImpactSpeed = 0.05;  // [m/s] box speed that marks the impact (SIM_TRUTH)
+constexpr double kSettleTime = 0.1;    // [s] below settle_speed to count as stopped
+constexpr double kDsWeight = 100.0;    // the hitting task: the priority of seed 000 §6
+constexpr double kOrientationWeight = 100.0;
+constexpr double kNullSpaceWeight = 1.0;  // the inertia option, below the DS
+constexpr double kBrakeWeight = 100.0;
+constexpr int kIkIterations = 300;
+constexpr double kIkTolerance = 1e-6;  // [m, rad]
+constexpr double kIkDamping = 1e-3;
+constexpr double kMaxIkStep = 0.2;   // [rad]
+constexpr double kIkCentring = 0.1;  // null-space gain towards mid-range per iteration
+constexpr double kDegrees = M_PI / 180.0;
+
+// The experiment's `hitting:` section.
+struct Section {
+  Eigen::Vector3d box_centre = Eigen::Vector3d(0.65, 0.0, 0.06);
+  double box_half_size = 0.06, approach_distance = 0.2, lateral_offset = 0.02;
+  Eigen::Vector2d goal_distances = Eigen::Vector2d(0.2, 0.8);
+  Eigen::Vector2d goal_angles_deg = Eigen::Vector2d(-30.0, 30.0);
+  double settle_speed = 0.002, max_slide_time = 8.0, max_approach_time = 3.0;
+  int sweep_distances = 5, sweep_angles = 4;  // the sweep's goal grid (20 goals)
+  void Serialize(config::Archive* a) {
+    a->Visit("sweep_distances", &sweep_distances, config::Range(1, 100));
+    a->Visit("sweep_angles", &sweep_angles, config::Range(1, 100));
+    a->Visit("box_centre", &box_centre, config::Required());
+    a->Visit("box_half_size", &box_half_size, config::Range(0.01, 0.5));
+    a->Visit("approach_distance", &approach_distance, config::Range(0.01, 1.0));
+    a->Visit("lateral_offset", &lateral_offset, config::Range(-0.2, 0.2));
+    a->Visit("goal_distances", &goal_distances, config::Range(0.0, 3.0));
+    a->Visit("goal_angles_deg", &goal_angles_deg, config::Range(-90.0, 90.0));
+    a->Visit("settle_speed", &settle_speed, config::Range(0.0, 1.0));
+    a->Visit("max_slide_time", &max_slide_time, config::Range(0.1, 60.0));
+    a->Visit("max_approach_time", &max_approach_time, config::Range(0.1, 60.0));
+  }
+};
+
+// The pad orientation for a horizontal hitting direction h: z (pad normal) = h, x = world -z
+// or +z (`down`; the hand's finger axis horizontal, clear of the table).
+Eigen::Matrix3d padOrientation(const Eigen::Vector3d& h, bool down) {
+  Eigen::Matrix3d r;
+  r.col(2) = h;
+  r.col(0) = (down ? -1.0 : 1.0) * Eigen::Vector3d::UnitZ();
+  r.col(1) = r.col(2).cross(r.col(0));
+  return r;
+}
+
+// Damped least-squares inverse kinematics of panda_contact from `q`, with a null-space pull
+// towards the middle of the joint ranges (the start posture keeps away from the limits).
+bool inverseKinematics(const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation,
+                       Eigen::VectorXd& q) {
+  const model::Model& m = panda();
+  const int frame = m.frameId("panda_contact");
+  model::Data data(m);
+  model::Matrix6Xd jacobian(6, m.nv());
+  const Eigen::VectorXd lo = m.lowerPositionLimits(), hi = m.upperPositionLimits();
+  const Eigen::VectorXd middle = 0.5 * (lo + hi);
+  const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(m.nv(), m.nv());
+  for (int it = 0; it < kIkIterations; ++it) {
+    model::forwardKinematics(m, data, q);
+    const Eigen::Isometry3d pose = model::framePose(m, data, frame);
+    model::Vector6d error;
+    error.head<3>() = position - pose.translation();
+    error.tail<3>() = control::orientationError(rotation, pose.rotation());
+    if (error.norm() < kIkTolerance && it > kIkIterations / 2) return true;
+    model::frameJacobian(m, data, frame, jacobian);
+    const Eigen::Matrix<double, 6, 6> jjt =
+        jacobian * jacobian.transpose() + kIkDamping * Eigen::Matrix<double, 6, 6>::Identity();
+    const Eigen::MatrixXd pinv = jacobian.transpose() * jjt.inverse();
+    // Centring in the first half only: the second half converges onto the pose.
+    const double centring = it < kIkIterations / 2 ? kIkCentring : 0.0;
+    Eigen::VectorXd step = pinv * error + (identity - pinv * jacobian) * (centring * (middle - q));
+    const double peak = step.cwiseAbs().maxCoeff();
+    if (peak > kMaxIkStep) step *= kMaxIkStep / peak;
+    q = (q + step).cwiseMax(lo).cwiseMin(hi);
+  }
+  model::forwardKinematics(m, data, q);
+  const Eigen::Isometry3d pose = model::framePose(m, data, frame);
+  return (position - pose.translation()).norm() < kIkTolerance &&
+         control::orientationError(rotation, pose.rotation()).norm() < kIkTolerance;
+}
+
+// The smallest distance to a joint limit as a fraction of the joint's range.
+double limitMargin(const Eigen::VectorXd& q) {
+  const Eigen::VectorXd lo = panda().lowerPositionLimits(), hi = panda().upperPositionLimits();
+  return ((q - lo).cwiseMin(hi - q).array() / (hi - lo).array()).minCoeff();
+}
+
+std::vector<double> toStd(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
+Eigen::VectorXd toEigen(const std::vector<double>& v) {
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<int>(v.size()));
+}
+
+const sim::ObjectState& boxState(const sim::Simulator& sim) {
+  for (const sim::ObjectState& object : sim.truth().objects) {
+    if (object.name == "box") return object;
+  }
+  throw std::runtime_error("hitting experiment: the scene has no body 'box' on SIM_TRUTH");
+}
+
+Eigen::Isometry3d boxPose(const sim::ObjectState& box) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(box.position[0], box.position[1], box.position[2]);
+  pose.linear() = Eigen::Quaterniond(box.orientation[0], box.orientation[1], box.orientation[2],
+                                     box.orientation[3])
+                      .normalized()
+                      .toRotationMatrix();
+  return pose;
+}
+
+}  // namespace
+
+const char* optionName(Option option) {
+  switch (option) {
+    case Option::kBaseline:
+      return "baseline";
+    case Option::kMaximise:
+      return "maximise";
+    case Option::kTrack:
+      return "track";
+    case Option::kStein:
+      return "stein";
+  }
+  return "?";
+}
+
+Experiment::Experiment(const std::string& config_path, const std::string& assets_dir)
+    : root_(config::loadFile(config_path)), assets_dir_(assets_dir) {
+  const Section section = config::load<Section>(root_["hitting"]);
+  box_centre_ = section.box_centre;
+  box_half_size_ = section.box_half_size;
+  approach_distance_ = section.approach_distance;
+  lateral_offset_ = section.lateral_offset;
+  settle_speed_ = section.settle_speed;
+  max_slide_time_ = section.max_slide_time;
+  max_approach_time_ = section.max_approach_time;
+  distances_ = section.goal_distances;
+  angles_ = section.goal_angles_deg;
+  sweep_distances_ = section.sweep_distances;
+  sweep_angles_ = section.sweep_angles;
+}
+
+Eigen::Vector3d Experiment::goal(double distance, double angle_deg) const {
+  const double a = angle_deg * kDegrees;
+  return box_centre_ + distance * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+}
+
+std::vector<Eigen::Vector3d> Experiment::goalGrid(int distances, int angles) const {
+  std::vector<Eigen::Vector3d> goals;
+  for (int i = 0; i < distances; ++i) {
+    const double d = distances == 1
+                         ? distances_[0]
+                         : distances_[0] + (distances_[1] - distances_[0]) * i / (distances - 1);
+    for (int j = 0; j < angles; ++j) {
+      const double a =
+          angles == 1 ? angles_[0] : angles_[0] + (angles_[1] - angles_[0]) * j / (angles - 1);
+      goals.push_back(goal(d, a));
+    }
+  }
+  return goals;
+}
+
+HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
+  HitResult out;
+  out.option = option;
+  out.goal = goal;
+  const model::Model& m = panda();
+  const HittingLine line = control::hitting::hittingLine(box_centre_, goal);
+  const Eigen::Vector3d h = line.direction;
+  const Eigen::Vector3d lateral = Eigen::Vector3d::UnitZ().cross(h);
+  const Eigen::Vector3d start =
+      box_centre_ - (box_half_size_ + approach_distance_) * h + lateral_offset_ * lateral;
+  // Seeds: a grid over the shoulder, elbow and wrist pitch (q1 = q3 = q5 = 0) and both pad
+  // rolls; the start is the solution with the largest joint-limit margin.
+  Eigen::VectorXd q0;
+  Eigen::Matrix3d pad;
+  double best = -1.0;
+  for (const bool down : {true, false}) {
+    const Eigen::Matrix3d rotation = padOrientation(h, down);
+    for (const double q2 : {0.2, 0.6, 1.0}) {
+      for (const double q4 : {-2.4, -1.8}) {
+        for (const double q6 : {0.5, 1.5, 2.5, 3.5}) {
+          for (const double q7 : {M_PI / 4, -M_PI / 4}) {
+            Eigen::VectorXd q(m.nv());
+            q << 0.0, q2, 0.0, q4, 0.0, q6, q7;
+            const bool ok = inverseKinematics(start, rotation, q);
+            if (ok && limitMargin(q) > best) {
+              best = limitMargin(q);
+              q0 = q;
+              pad = rotation;
+            }
+          }
+        }
+      }
+    }
+  }
+  out.start_ok = best > 0.0;
+  if (!out.start_ok) return out;
+
+  sim::SimOptions options;
+  options.scene_path = assets_dir_ + "/panda_hitting_scene.xml";
+  options.timestep = root_["sim"].get<double>("timestep");
+  options.initial_q = toStd(q0);
+  options.qd_max = root_["sim"].getVector("qd_max", m.nv());
+  options.tau_max = root_["sim"].getVector("tau_max", m.nv());
+  const double yaw = std::atan2(h.y(), h.x());
+  sim::ObjectPlacement placement;
+  placement.object = "box";
+  placement.position = {box_centre_.x(), box_centre_.y(), box_centre_.z()};
+  placement.orientation = {std::cos(yaw / 2), 0.0, 0.0, std::sin(yaw / 2)};
+  options.object_placements.push_back(placement);
+  sim::Simulator sim(options);
+
+  const config::Node& controller_section = root_["controller"];
+  control::JointHoldGains gains{toEigen(controller_section["joint_hold"].getVector("stiffness")),
+                                toEigen(controller_section["joint_hold"].getVector("damping"))};
+  auto controller = control::buildQpController(m, controller_section["qp"], gains);
+  const double dt = options.timestep;
+
+  // Start: every task holds the start posture; then the hitting phase's weights.
+  {
+    model::Data data(m);
+    model::forwardKinematics(m, data, q0);
+    for (const auto& task : controller->tasks()) task->hold(m, data, q0);
+  }
+  auto* hit = controller->taskAs<control::HittingDsTask>("hit");
+  auto* orientation = controller->taskAs<control::EndEffectorPoseTask>("orientation");
+  auto* max_inertia = controller->taskAs<control::DirectionalInertiaTask>("max_inertia");
+  auto* track_inertia = controller->taskAs<control::DirectionalInertiaTask>("track_inertia");
+  auto* stein = controller->taskAs<control::InertiaSteinTask>("stein");
+  if (!hit || !orientation || !max_inertia || !track_inertia || !stein) {
+    throw std::runtime_error(
+        "configs/hitting.yaml: tasks hit, orientation, max_inertia, "
+        "track_inertia, stein are required");
+  }
+  hit->setLine(box_centre_, goal);
+  control::PoseReference pad_reference;
+  pad_reference.position = start;
+  pad_reference.orientation = Eigen::Quaterniond(pad);
+  orientation->setReference(pad_reference);
+  max_inertia->setDirection(h);
+  track_inertia->setDirection(h);
+  stein->setDirection(h);
+  hit->setWeight(kDsWeight);
+  orientation->setWeight(kOrientationWeight);
+  if (option == Option::kMaximise) max_inertia->setWeight(kNullSpaceWeight);
+  if (option == Option::kTrack) track_inertia->setWeight(kNullSpaceWeight);
+  if (option == Option::kStein) stein->setWeight(kNullSpaceWeight);
+
+  const double mass = controller_section["qp"]["tasks"]["hit"].get<double>("object_mass");
+  const double restitution = controller_section["qp"]["tasks"]["hit"].get<double>("restitution");
+  Eigen::VectorXd tau_previous = Eigen::VectorXd::Zero(m.nv());
+  double lambda_before = 0.0, contact_before = 0.0, speed_before = 0.0;
+  double time = 0.0, impact_time = -1.0, still_since = -1.0;
+  const Eigen::Vector3d box_start = box_centre_;
+  for (int cycle = 0;; ++cycle) {
+    const sim::RobotState& state = sim.state();
+    const sim::ObjectState& box = boxState(sim);
+    const Eigen::Vector3d box_velocity(box.linear_velocity[0], box.linear_velocity[1],
+                                       box.linear_velocity[2]);
+    const Eigen::Isometry3d box_pose = boxPose(box);
+    for (const auto& constraint : controller->constraints()) {
+      constraint->setObjectPose("box", box_pose);
+    }
+    if (!out.impacted && box_velocity.norm() > kImpactSpeed) {
+      out.impacted = true;
+      impact_time = time;
+      out.approach_time = time;
+      out.lambda_h_impact = lambda_before;
+      out.contact_speed = contact_before;
+      out.commanded_speed = speed_before;
+      out.predicted_box_speed = control::hitting::boxSpeedAfterImpact(
+          std::max(0.0, contact_before), lambda_before, mass, restitution);
+      // The brake phase: the pad comes to rest where it is; the hit and the options stop.
+      model::Data data(m);
+      model::forwardKinematics(m, data, toEigen(state.q));
+      controller->task("brake")->hold(m, data, toEigen(state.q));
+      controller->task("brake")->setWeight(kBrakeWeight);
+      hit->setWeight(0.0);
+      max_inertia->setWeight(0.0);
+      track_inertia->setWeight(0.0);
+      stein->setWeight(0.0);
+    }
+    if (out.impacted) {
+      out.measured_box_speed = std::max(out.measured_box_speed, box_velocity.norm());
+      if (box_velocity.norm() < settle_speed_) {
+        if (still_since < 0) still_since = time;
+        if (time - still_since >= kSettleTime) break;
+      } else {
+        still_since = -1.0;
+      }
+      if (time - impact_time > max_slide_time_) break;
+    } else if (time > max_approach_time_) {
+      break;
+    }
+    const control::ControlResult& result =
+        controller->compute(time, toEigen(state.q), toEigen(state.qd), tau_previous);
+    if (result.fallback_active) ++out.qp_fallbacks;
+    if (!out.impacted) {
+      lambda_before = hit->errorValues()[1];
+      speed_before = hit->errorValues()[2];
+      contact_before = hit->errorValues()[3];
+      if (cycle % kSamplePeriod == 0) out.lambda_h.push_back(lambda_before);
+    }
+    tau_previous = result.tau;
+    sim::DriveDecision decision;
+    decision.state = sim::DriveState::kOk;
+    decision.tau_requested = toStd(result.tau);
+    decision.tau_applied = decision.tau_requested;
+    sim.step(decision);
+    time += dt;
+  }
+  const sim::ObjectState& box = boxState(sim);
+  out.box_final = Eigen::Vector3d(box.position[0], box.position[1], box.position[2]);
+  Eigen::Vector3d miss = out.box_final - goal;
+  miss.z() = 0.0;
+  out.error = miss.norm();
+  out.travel = (out.box_final - box_start).head<2>().norm();
+  out.lateral_error =
+      line.distance(Eigen::Vector3d(out.box_final.x(), out.box_final.y(), line.origin.z()));
+  out.distance_error = (out.box_final - box_start).dot(h) - line.goal_distance;
+  out.bound_violations = sim.truth().total_bound_violations;
+  return out;
+}
+
+}  // namespace jolt::hitting_experiment

@@ -1,0 +1,72 @@
+// The hitting experiment of issue 20 (seed 000 §6, docs/hitting.md) in lock-step in one process:
+// MuJoCo (jolt::sim, panda_hitting_scene.xml) and the QP controller of configs/hitting.yaml
+// step together at 1 kHz, no LCM. One run: the box is placed at `hitting.box_centre`, yawed so
+// that its -x face faces the goal; the arm starts at an inverse-kinematics posture with the pad
+// `approach_distance` behind that face (and `lateral_offset` beside the line), pad normal along
+// h; the hitting_ds task (+ the pad orientation, + one null-space option) drives the pad
+// through the box; once the box moves (SIM_TRUTH speed > kImpactSpeed) the pad brakes to rest
+// and the run waits for the box to stop. Impact-aware constraints get the box pose from
+// SIM_TRUTH each cycle (a stand-in for vision: the vision-aimed variant is not built).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "jolt/config/config.h"
+#include "jolt/model/model.h"
+
+namespace jolt::hitting_experiment {
+
+enum class Option { kBaseline, kMaximise, kTrack, kStein };
+const char* optionName(Option option);
+inline constexpr Option kOptions[] = {Option::kBaseline, Option::kMaximise, Option::kTrack,
+                                      Option::kStein};
+
+struct HitResult {
+  Option option = Option::kBaseline;
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+  bool start_ok = false;  // the inverse kinematics found the start posture
+  bool impacted = false;
+  double approach_time = 0.0;        // [s] start -> impact
+  double lambda_h_impact = 0.0;      // [kg] at the last cycle before the impact
+  double contact_speed = 0.0;        // [m/s] h^T v of the pad, same cycle
+  double commanded_speed = 0.0;      // [m/s] the DS speed v_h, same cycle
+  double predicted_box_speed = 0.0;  // [m/s] momentum transfer at lambda_h, contact speed
+  double measured_box_speed = 0.0;   // [m/s] peak box speed after the impact
+  Eigen::Vector3d box_final = Eigen::Vector3d::Zero();
+  double error = 0.0;            // [m] |P_xy (box_final - goal)|
+  double travel = 0.0;           // [m] box centre travel
+  double lateral_error = 0.0;    // [m] box final distance from the hitting line (aim)
+  double distance_error = 0.0;   // [m] travel - goal distance (speed / slide)
+  int64_t bound_violations = 0;  // SIM_TRUTH position / velocity / torque flags
+  int qp_fallbacks = 0;          // cycles the controller fell back to the joint hold
+  std::vector<double> lambda_h;  // [kg] along the approach, every kSamplePeriod cycles
+};
+
+inline constexpr int kSamplePeriod = 10;  // cycles between lambda_h samples
+
+class Experiment {
+ public:
+  // `config_path`: configs/hitting.yaml; assets from JOLT_BINARY_DIR/assets.
+  Experiment(const std::string& config_path, const std::string& assets_dir);
+  // Goals at distance d and angle a (deg, about +x) from the box centre.
+  Eigen::Vector3d goal(double distance, double angle_deg) const;
+  // `count` goals spread over the config's distance x angle ranges (a deterministic grid).
+  std::vector<Eigen::Vector3d> goalGrid(int distances, int angles) const;
+  std::vector<Eigen::Vector3d> sweepGoals() const {
+    return goalGrid(sweep_distances_, sweep_angles_);
+  }
+  HitResult run(Option option, const Eigen::Vector3d& goal) const;
+
+ private:
+  config::Node root_;
+  std::string assets_dir_;
+  Eigen::Vector3d box_centre_;
+  double box_half_size_, approach_distance_, lateral_offset_, settle_speed_, max_slide_time_,
+      max_approach_time_;
+  Eigen::Vector2d distances_, angles_;
+  int sweep_distances_ = 1, sweep_angles_ = 1;
+};
+
+}  // namespace jolt::hitting_experiment
