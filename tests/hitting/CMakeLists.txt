@@ -19,3 +19,7 @@ add_dependencies(test_hitting_experiment jolt_assets)
 add_executable(jolt-hitting-sweep hitting_sweep.cc)
 target_link_libraries(jolt-hitting-sweep PRIVATE jolt_hitting_experiment jolt::lcmio)
 target_compile_definitions(jolt-hitting-sweep PRIVATE JOLT_BINARY_DIR="${CMAKE_BINARY_DIR}")
+
+jolt_add_test(NAME test_hitting_kinds SOURCES test_hitting_kinds.cc LIBS jolt::control_yaml
+              LABELS unit TIMEOUT 60)
+add_dependencies(test_hitting_kinds jolt_assets)
