@@ -275,7 +275,7 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
   const double mass = controller_section["qp"]["tasks"]["hit"].get<double>("object_mass");
   const double restitution = controller_section["qp"]["tasks"]["hit"].get<double>("restitution");
   Eigen::VectorXd tau_previous = Eigen::VectorXd::Zero(m.nv());
-  double lambda_before = 0.0, contact_before = 0.0, speed_before = 0.0;
+  double lambda_before = 0.0, contact_before = 0.0, speed_before = 0.0, tilt_before = 0.0;
   double time = 0.0, impact_time = -1.0, still_since = -1.0;
   const Eigen::Vector3d box_start = box_centre_;
   for (int cycle = 0;; ++cycle) {
@@ -294,6 +294,7 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
       out.lambda_h_impact = lambda_before;
       out.contact_speed = contact_before;
       out.commanded_speed = speed_before;
+      out.pad_tilt_deg = tilt_before;
       out.predicted_box_speed = control::hitting::boxSpeedAfterImpact(
           std::max(0.0, contact_before), lambda_before, mass, restitution);
       // The brake phase: the pad comes to rest where it is; the hit and the options stop.
@@ -307,7 +308,11 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
       stein->setWeight(0.0);
     }
     if (out.impacted) {
-      out.measured_box_speed = std::max(out.measured_box_speed, box_velocity.norm());
+      if (box_velocity.norm() > out.measured_box_speed) {
+        out.measured_box_speed = box_velocity.norm();
+        out.launch_angle_deg =
+            std::atan2(h.cross(box_velocity).z(), h.dot(box_velocity)) / kDegrees;
+      }
       if (box_velocity.norm() < settle_speed_) {
         if (still_since < 0) still_since = time;
         if (time - still_since >= kSettleTime) break;
@@ -325,6 +330,7 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
       lambda_before = hit->errorValues()[1];
       speed_before = hit->errorValues()[2];
       contact_before = hit->errorValues()[3];
+      tilt_before = orientation->errorValues()[1];
       if (cycle % kSamplePeriod == 0) out.lambda_h.push_back(lambda_before);
     }
     tau_previous = result.tau;

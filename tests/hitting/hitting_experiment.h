@@ -32,6 +32,8 @@ struct HitResult {
   double lambda_h_impact = 0.0;      // [kg] at the last cycle before the impact
   double contact_speed = 0.0;        // [m/s] h^T v of the pad, same cycle
   double commanded_speed = 0.0;      // [m/s] the DS speed v_h, same cycle
+  double pad_tilt_deg = 0.0;         // [deg] pad orientation error, same cycle
+  double launch_angle_deg = 0.0;     // [deg] box velocity direction - h, at its peak speed
   double predicted_box_speed = 0.0;  // [m/s] momentum transfer at lambda_h, contact speed
   double measured_box_speed = 0.0;   // [m/s] peak box speed after the impact
   Eigen::Vector3d box_final = Eigen::Vector3d::Zero();

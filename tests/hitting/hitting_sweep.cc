@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
     std::printf(
         "option    goal_x goal_y  error_m lateral_m distance_m  lambda_h_kg v_contact v_box_pred "
         "v_box_meas "
-        "violations fallbacks lambda_min lambda_max\n");
+        "violations fallbacks lambda_min lambda_max tilt_deg launch_deg\n");
     for (const Option option : kOptions) {
       double sum = 0.0, worst = 0.0;
       int count = 0;
@@ -33,10 +33,11 @@ int main(int argc, char** argv) {
         for (double l : r.lambda_h) lo = std::min(lo, l), hi = std::max(hi, l);
         std::printf(
             "%-9s %6.3f %6.3f %8.4f %9.4f %10.4f %11.3f %9.3f %10.3f %10.3f %10lld %9d %10.3f "
-            "%10.3f%s\n",
+            "%10.3f %8.2f %10.2f%s\n",
             optionName(option), r.goal.x(), r.goal.y(), r.error, r.lateral_error, r.distance_error,
             r.lambda_h_impact, r.contact_speed, r.predicted_box_speed, r.measured_box_speed,
-            static_cast<long long>(r.bound_violations), r.qp_fallbacks, lo, hi,
+            static_cast<long long>(r.bound_violations), r.qp_fallbacks, lo, hi, r.pad_tilt_deg,
+            r.launch_angle_deg,
             !r.start_ok   ? "  (no start posture)"
             : !r.impacted ? "  (no impact)"
                           : "");
