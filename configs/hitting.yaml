@@ -7,6 +7,8 @@ scenario:
   name: hitting
   description: Panda hits a box to 20 goals with the directional-inertia null-space options
 
+robot: panda       # configs/robots/panda.yaml: URDF, limits, capsules, self-collision pairs
+
 sim:
   scene: panda_hitting_scene.xml
   timestep: 0.001
@@ -27,7 +29,6 @@ hitting:
   max_approach_time: 3.0          # [s]
 
 controller:
-  robot_urdf: panda.urdf
   joint_hold:
     stiffness: [0, 0, 0, 0, 0, 0, 0]
     damping: [20, 20, 20, 20, 5, 5, 2]
@@ -97,7 +98,7 @@ controller:
         weight: 0.01
       regularisation: {type: joint_regularisation, weight: 0.001, damping: 1.0}
     constraints:
-      joint_acceleration: {limits: [15, 7.5, 10, 12.5, 15, 20, 20]}
+      joint_acceleration: {}     # the robot profile's limits (configs/robots/panda.yaml)
       joint_position: {margin: 0.05, gain: 3}
       joint_velocity: {scale: 0.9}
       torque: {scale: 0.95}

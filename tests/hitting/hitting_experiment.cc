@@ -239,7 +239,8 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
   const config::Node& controller_section = root_["controller"];
   control::JointHoldGains gains{toEigen(controller_section["joint_hold"].getVector("stiffness")),
                                 toEigen(controller_section["joint_hold"].getVector("damping"))};
-  auto controller = control::buildQpController(m, controller_section["qp"], gains);
+  auto controller = control::buildQpController(m, controller_section["qp"], gains,
+                                               control::robotProfileFromConfig(root_));
   const double dt = options.timestep;
 
   // Start: every task holds the start posture; then the hitting phase's weights.
