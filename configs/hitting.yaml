@@ -12,8 +12,8 @@ robot: panda       # configs/robots/panda.yaml: URDF, limits, capsules, self-col
 sim:
   scene: panda_hitting_scene.xml
   timestep: 0.001
-  qd_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]   # [rad/s] Panda datasheet
-  tau_max: [87, 87, 87, 87, 12, 12, 12]                     # [Nm]
+  # Drive bounds qd_max, tau_max: the robot profile's (configs/robots/panda.yaml).
+  tau_rate_max: []   # off (Panda: 1000 Nm/s), as in the impact scenarios: the strike's torque steps
 
 hitting:
   box_centre: [0.65, 0.0, 0.06]   # initial box pose (yawed to face the hitting direction)

@@ -226,8 +226,9 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
   options.scene_path = assets_dir_ + "/panda_hitting_scene.xml";
   options.timestep = root_["sim"].get<double>("timestep");
   options.initial_q = toStd(q0);
-  options.qd_max = root_["sim"].getVector("qd_max", m.nv());
-  options.tau_max = root_["sim"].getVector("tau_max", m.nv());
+  // The drive bounds of the robot profile (`robot: panda`), as jolt-sim takes them.
+  options.qd_max = root_["robot"].getVector("velocity_limits", m.nv());
+  options.tau_max = root_["robot"].getVector("effort_limits", m.nv());
   const double yaw = std::atan2(h.y(), h.x());
   sim::ObjectPlacement placement;
   placement.object = "box";
