@@ -59,7 +59,7 @@ class ClearanceMonitor {
   std::vector<control::RobotCapsule> capsules_;
   // The controller's collision constraint: the obstacles, moved as the controller moves them.
   std::unique_ptr<control::CollisionAvoidance> avoidance_;
-  std::vector<std::pair<int, int>> pairs_;            // (capsule, obstacle) checked
+  std::vector<std::pair<int, int>> pairs_;  // (capsule, obstacle) checked
   double safety_ = 0.0, influence_ = 0.0;
   Clearance minimum_;
 };

@@ -119,7 +119,7 @@ struct SimTruth {
   // > peak_load_factor x that bound (carried peak). SimOptions::impact_loads.
   std::vector<bool> carried_torque_exceeded, carried_peak_exceeded;
   int64_t total_bound_violations = 0;  // samples with any flag (all five kinds) since the start
-  Reflex reflex = Reflex::kNone;  // the drive reflex that braked the step just taken
+  Reflex reflex = Reflex::kNone;       // the drive reflex that braked the step just taken
   int reflex_joint = -1;
 };
 
