@@ -49,6 +49,7 @@ struct Section {
   std::vector<Gains> stages;
   std::optional<Gains> extra;
   std::vector<std::pair<std::string, std::string>> pairs;
+  std::vector<std::string> modes;
   void Serialize(Archive* a) {
     a->Visit("frame", &frame, Required().nonEmpty());
     a->VisitChoice("law", &law, {{"hold", Law::kHold}, {"qp", Law::kQp}});
@@ -58,6 +59,7 @@ struct Section {
     a->Visit("stages", &stages);
     a->Visit("extra", &extra);
     a->Visit("pairs", &pairs);
+    a->Visit("modes", &modes, OneOf({"walk", "run"}));
   }
 };
 
@@ -111,6 +113,10 @@ TEST(ConfigArchive, ErrorsNameTheFileKeyPathAndValue) {
   const std::string list =
       errorOf([] { load("frame: h\nstages: [{stiffness: 1}, {stiffness: x}]\n"); });
   EXPECT_NE(list.find("stages[1].stiffness"), std::string::npos) << list;
+  const std::string listed_choice = errorOf([] { load("frame: h\nmodes: [run, fly]\n"); });
+  EXPECT_NE(listed_choice.find("modes[1]"), std::string::npos) << listed_choice;
+  EXPECT_NE(listed_choice.find("fly"), std::string::npos) << listed_choice;
+  EXPECT_NE(listed_choice.find("walk"), std::string::npos) << listed_choice;
   EXPECT_NE(errorOf([] { load("frame: h\nnormal: [0, 0, 0]\n"); }).find("normal"),
             std::string::npos);
   EXPECT_NE(errorOf([] { load("frame: h\niterations: 1.5\n"); }).find("iterations"),

@@ -474,9 +474,33 @@ TEST(Config, ErrorsNameTheKey) {
   } catch (const config::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("tag99"), std::string::npos) << e.what();
   }
+  const auto error_of = [](const std::string& text) -> std::string {
+    try {
+      parseVisionConfig(config::loadString(text, "v.yaml"));
+    } catch (const config::ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string bad_face = error_of(base + "        - {id: 0, face: \"+x\", x_axis: \"+y\"}\n" +
+                                        "        - {id: 1, face: \"+q\", x_axis: \"+y\"}\n");
+  EXPECT_NE(bad_face.find("v.yaml: vision.objects[0].tags[1].face"), std::string::npos) << bad_face;
+  EXPECT_NE(bad_face.find("+q"), std::string::npos) << bad_face;
+  const std::string twice = error_of(base + "        - {id: 2, face: \"+x\", x_axis: \"+y\"}\n" +
+                                     "        - {id: 2, face: \"-x\", x_axis: \"+y\"}\n");
+  EXPECT_NE(twice.find("tags[1]"), std::string::npos) << twice;
+  EXPECT_NE(twice.find("listed twice"), std::string::npos) << twice;
+  const std::string typo = error_of(base + "        - {id: 0, face: \"+x\", x_axis: \"+y\"}\n" +
+                                    "  detector: {decimat: 2}\n");
+  EXPECT_NE(typo.find("vision.detector"), std::string::npos) << typo;
+  EXPECT_NE(typo.find("decimate"), std::string::npos) << "allowed keys listed: " << typo;
   const VisionConfig ok = parseVisionConfig(
-      config::loadString(base + "        - {id: 3, face: \"-y\", x_axis: \"+z\"}\n"));
+      config::loadString(base + "        - {id: 3, face: \"-y\", x_axis: \"+z\"}\n" +
+                         "        - {id: 4, face: \"+y\", x_axis: \"+z\", size: 0.05}\n"));
   EXPECT_EQ(ok.pipeline.objects.at(0).tags.at(0).id, 3);
+  EXPECT_DOUBLE_EQ(ok.pipeline.objects.at(0).tags.at(0).size, 0.09) << "the object's size";
+  EXPECT_DOUBLE_EQ(ok.pipeline.objects.at(0).tags.at(1).size, 0.05) << "the tag's own size";
+  EXPECT_EQ(ok.pipeline.objects.at(0).tags.at(1).family, "tag36h11");
 }
 
 }  // namespace

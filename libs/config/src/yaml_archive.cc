@@ -155,7 +155,13 @@ void YamlReader::visitStrings(const char* name, std::vector<std::string>* value,
   if (!node.isDefined()) return;
   if (!node.isSequence()) node.fail("expected a list of strings, got " + describe(node.yaml()));
   std::vector<std::string> parsed;
-  for (size_t i = 0; i < node.size(); ++i) parsed.push_back(node[i].as<std::string>());
+  for (size_t i = 0; i < node.size(); ++i) {
+    parsed.push_back(node[i].as<std::string>());
+    if (!spec.choices.empty() &&
+        std::find(spec.choices.begin(), spec.choices.end(), parsed.back()) == spec.choices.end()) {
+      node[i].fail("expected one of {" + joined(spec.choices) + "}, got '" + parsed.back() + "'");
+    }
+  }
   if (spec.is_non_empty && parsed.empty()) node.fail("expected a non-empty list");
   *value = std::move(parsed);
 }

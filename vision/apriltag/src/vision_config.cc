@@ -2,116 +2,126 @@
 
 #include <stdexcept>
 
+#include "jolt/config/yaml_archive.h"
+
 namespace jolt::vision {
 namespace {
 
-DetectorOptions parseDetector(const config::Node& node) {
-  DetectorOptions d;
-  if (!node.isDefined()) return d;
-  node.checkKeys({"families", "decimate", "threads", "sharpening", "blur", "refine_edges",
-                  "max_hamming", "min_decision_margin", "corner_subpix_window", "edge_offset_px",
-                  "edge_refinement"});
-  if (node.has("families")) d.families = node.getStrings("families");
-  const std::vector<std::string> known = supportedFamilies();
-  for (size_t i = 0; i < d.families.size(); ++i) {
-    bool ok = false;
-    for (const std::string& k : known) ok = ok || k == d.families[i];
-    if (!ok) node["families"][i].fail("unknown tag family '" + d.families[i] + "'");
-  }
-  d.decimate = node.getInRange("decimate", 1.0, 8.0, d.decimate);
-  d.threads = static_cast<int>(node.getInRange("threads", 1, 64, d.threads));
-  d.sharpening = node.getInRange("sharpening", 0.0, 10.0, d.sharpening);
-  d.blur = node.getInRange("blur", 0.0, 10.0, d.blur);
-  d.refine_edges = node.get<bool>("refine_edges", d.refine_edges);
-  d.max_hamming = static_cast<int>(node.getInRange("max_hamming", 0, 2, d.max_hamming));
-  d.min_decision_margin = node.getInRange("min_decision_margin", 0, 1e3, d.min_decision_margin);
-  d.corner_subpix_window =
-      static_cast<int>(node.getInRange("corner_subpix_window", 0, 20, d.corner_subpix_window));
-  d.edge_refinement = node.get<bool>("edge_refinement", d.edge_refinement);
-  d.edge_offset_px = node.getInRange("edge_offset_px", -5.0, 5.0, d.edge_offset_px);
-  return d;
-}
+// Accepted ranges (beyond them a value is a typo, not a setting).
+constexpr double kMaxDecimate = 8.0;
+constexpr int kMaxThreads = 64;
+constexpr double kMaxSharpening = 10.0, kMaxBlurPx = 10.0;
+constexpr int kMaxHamming = 2;  // apriltag 3 corrects at most 2 bits per tag
+constexpr double kMaxDecisionMargin = 1e3;
+constexpr int kMaxCornerSubpixWindowPx = 20;
+constexpr double kMaxEdgeOffsetPx = 5.0;
+constexpr double kMinReprojectionErrorPx = 1e-3, kMaxReprojectionErrorPx = 1e3;
+constexpr double kMaxAmbiguityFactor = 100.0, kMaxAmbiguityMarginPx = 100.0;
+constexpr double kMaxConsistencyWindowS = 1e6;
+constexpr double kMinViewAngleDeg = 1.0, kMaxViewAngleDeg = 90.0;
+constexpr double kMinTagSize = 1e-4, kMaxLength = 10.0;  // [m]
+constexpr int kMaxTagId = 1'000'000;
+constexpr double kMinHeartbeatMs = 10, kMaxHeartbeatMs = 1e6;
 
-EstimatorOptions parseEstimator(const config::Node& node) {
-  EstimatorOptions e;
-  if (!node.isDefined()) return e;
-  node.checkKeys({"refine", "max_reprojection_error_px", "ambiguity_factor", "ambiguity_margin_px",
-                  "consistency_window_s", "max_view_angle_deg"});
-  e.refine = node.get<bool>("refine", e.refine);
-  e.max_reprojection_error_px =
-      node.getInRange("max_reprojection_error_px", 1e-3, 1e3, e.max_reprojection_error_px);
-  e.ambiguity_factor = node.getInRange("ambiguity_factor", 1.0, 100.0, e.ambiguity_factor);
-  e.ambiguity_margin_px = node.getInRange("ambiguity_margin_px", 0.0, 100.0, e.ambiguity_margin_px);
-  e.consistency_window_s =
-      node.getInRange("consistency_window_s", 0.0, 1e6, e.consistency_window_s);
-  e.max_view_angle_deg = node.getInRange("max_view_angle_deg", 1.0, 90.0, e.max_view_angle_deg);
-  return e;
-}
+config::FieldSpec axis() { return config::OneOf({"+x", "-x", "+y", "-y", "+z", "-z"}).required(); }
 
-ObjectModel parseObject(const config::Node& node) {
-  node.checkKeys({"name", "family", "size", "face_distance", "tags"});
-  ObjectModel object;
-  object.name = node.get<std::string>("name");
-  const std::string family = node.get<std::string>("family", "tag36h11");
-  const double size = node.getInRange("size", 1e-4, 10.0, 0.0);
-  const double face_distance = node.getInRange("face_distance", 0.0, 10.0, 0.0);
-  const config::Node tags = node["tags"];
-  if (!tags.isSequence() || tags.size() == 0) tags.fail("expected a non-empty list of tags");
-  for (size_t i = 0; i < tags.size(); ++i) {
-    const config::Node t = tags[i];
-    t.checkKeys({"id", "family", "size", "face", "x_axis", "distance", "offset"});
-    const int id = static_cast<int>(t.getInRange("id", 0, 1e6));
-    const std::string tag_family = t.get<std::string>("family", family);
-    const double tag_size = t.getInRange("size", 1e-4, 10.0, size);
-    if (!(tag_size > 0)) t.fail("size missing (per tag or per object)");
-    const double distance = t.getInRange("distance", 0.0, 10.0, face_distance);
-    Eigen::Vector3d offset = Eigen::Vector3d::Zero();
-    if (t.has("offset")) {
-      const std::vector<double> v = t.getVector("offset", 3);
-      offset = Eigen::Vector3d(v[0], v[1], v[2]);
-    }
+// Places the tags of `object` (the defaults of each tag come from the object); `node` is the
+// object's YAML, for errors naming the tag.
+ObjectModel placeTags(const ObjectConfig& object, const config::Node& node) {
+  ObjectModel model;
+  model.name = object.name;
+  for (size_t i = 0; i < object.tags.size(); ++i) {
+    const TagConfig& tag = object.tags[i];
+    const config::Node tag_node = node["tags"][i];
+    const std::string family = tag.family.value_or(object.family);
+    const std::optional<double> size = tag.size ? tag.size : object.size;
+    if (!size) tag_node.fail("size missing (per tag or per object)");
     try {
-      object.tags.push_back(placeOnFace(
-          tag_family, id, tag_size, t.getChoice("face", {"+x", "-x", "+y", "-y", "+z", "-z"}),
-          t.getChoice("x_axis", {"+x", "-x", "+y", "-y", "+z", "-z"}), distance, offset));
+      model.tags.push_back(placeOnFace(family, tag.id, *size, tag.face, tag.x_axis,
+                                       tag.distance.value_or(object.face_distance), tag.offset));
     } catch (const std::invalid_argument& e) {
-      t.fail(e.what());
+      tag_node.fail(e.what());
     }
-    for (size_t j = 0; j + 1 < object.tags.size(); ++j) {
-      if (object.tags[j].id == id && object.tags[j].family == tag_family) {
-        t.fail("tag id " + std::to_string(id) + " listed twice");
+    for (size_t j = 0; j < i; ++j) {
+      if (model.tags[j].id == tag.id && model.tags[j].family == family) {
+        tag_node.fail("tag id " + std::to_string(tag.id) + " listed twice");
       }
     }
   }
-  return object;
+  return model;
 }
 
 }  // namespace
 
+void DetectorOptions::Serialize(config::Archive* a) {
+  config::FieldSpec known_family;
+  known_family.choices = supportedFamilies();
+  a->Visit("families", &families, known_family.nonEmpty());
+  a->Visit("decimate", &decimate, config::Range(1.0, kMaxDecimate));
+  a->Visit("threads", &threads, config::Range(1, kMaxThreads));
+  a->Visit("sharpening", &sharpening, config::Range(0.0, kMaxSharpening));
+  a->Visit("blur", &blur, config::Range(0.0, kMaxBlurPx));
+  a->Visit("refine_edges", &refine_edges);
+  a->Visit("max_hamming", &max_hamming, config::Range(0, kMaxHamming));
+  a->Visit("min_decision_margin", &min_decision_margin, config::Range(0.0, kMaxDecisionMargin));
+  a->Visit("corner_subpix_window", &corner_subpix_window,
+           config::Range(0, kMaxCornerSubpixWindowPx));
+  a->Visit("edge_offset_px", &edge_offset_px, config::Range(-kMaxEdgeOffsetPx, kMaxEdgeOffsetPx));
+  a->Visit("edge_refinement", &edge_refinement);
+}
+
+void EstimatorOptions::Serialize(config::Archive* a) {
+  a->Visit("refine", &refine);
+  a->Visit("max_reprojection_error_px", &max_reprojection_error_px,
+           config::Range(kMinReprojectionErrorPx, kMaxReprojectionErrorPx));
+  a->Visit("ambiguity_factor", &ambiguity_factor, config::Range(1.0, kMaxAmbiguityFactor));
+  a->Visit("ambiguity_margin_px", &ambiguity_margin_px, config::Range(0.0, kMaxAmbiguityMarginPx));
+  a->Visit("consistency_window_s", &consistency_window_s,
+           config::Range(0.0, kMaxConsistencyWindowS));
+  a->Visit("max_view_angle_deg", &max_view_angle_deg,
+           config::Range(kMinViewAngleDeg, kMaxViewAngleDeg));
+}
+
+void TagConfig::Serialize(config::Archive* a) {
+  a->Visit("id", &id, config::Range(0, kMaxTagId).required());
+  a->Visit("family", &family, config::NonEmpty());
+  a->Visit("size", &size, config::Range(kMinTagSize, kMaxLength));
+  a->Visit("face", &face, axis());
+  a->Visit("x_axis", &x_axis, axis());
+  a->Visit("distance", &distance, config::Range(0.0, kMaxLength));
+  a->Visit("offset", &offset);
+}
+
+void ObjectConfig::Serialize(config::Archive* a) {
+  a->Visit("name", &name, config::Required().nonEmpty());
+  a->Visit("family", &family, config::NonEmpty());
+  a->Visit("size", &size, config::Range(kMinTagSize, kMaxLength));
+  a->Visit("face_distance", &face_distance, config::Range(0.0, kMaxLength));
+  a->Visit("tags", &tags, config::Required().nonEmpty());
+}
+
+void VisionConfig::Serialize(config::Archive* a) {
+  a->Visit("cameras", &cameras, config::Required().nonEmpty());
+  a->Visit("detector", &pipeline.detector);
+  a->Visit("estimator", &pipeline.estimator);
+  a->Visit("objects", &objects, config::Required().nonEmpty());
+  a->Visit("heartbeat_period_ms", &heartbeat_period_ms,
+           config::Range(kMinHeartbeatMs, kMaxHeartbeatMs));
+}
+
 VisionConfig parseVisionConfig(const config::Node& root) {
   const config::Node node = root["vision"];
   if (!node.isMap()) node.fail("missing 'vision' section");
-  node.checkKeys({"cameras", "detector", "estimator", "objects", "heartbeat_period_ms"});
-  VisionConfig config;
-  config.cameras = node.getStrings("cameras");
-  if (config.cameras.empty()) node["cameras"].fail("expected at least one camera");
-  config.pipeline.detector = parseDetector(node["detector"]);
-  config.pipeline.estimator = parseEstimator(node["estimator"]);
-  const config::Node objects = node["objects"];
-  if (!objects.isSequence() || objects.size() == 0) objects.fail("expected a list of objects");
-  for (size_t i = 0; i < objects.size(); ++i) {
-    config.pipeline.objects.push_back(parseObject(objects[i]));
-    const ObjectModel& object = config.pipeline.objects.back();
-    for (const TagPlacement& tag : object.tags) {
+  VisionConfig config = config::load<VisionConfig>(node);
+  for (size_t i = 0; i < config.objects.size(); ++i) {
+    const config::Node object_node = node["objects"][i];
+    config.pipeline.objects.push_back(placeTags(config.objects[i], object_node));
+    for (const TagPlacement& tag : config.pipeline.objects.back().tags) {
       bool listed = false;
       for (const std::string& f : config.pipeline.detector.families) listed |= f == tag.family;
-      if (!listed) {
-        objects[i].fail("tag family '" + tag.family + "' is not in detector.families");
-      }
+      if (!listed) object_node.fail("tag family '" + tag.family + "' is not in detector.families");
     }
   }
-  config.heartbeat_period_ms =
-      node.getInRange("heartbeat_period_ms", 10, 1e6, config.heartbeat_period_ms);
   return config;
 }
 

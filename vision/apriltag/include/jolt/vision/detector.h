@@ -8,6 +8,10 @@
 #include <string>
 #include <vector>
 
+namespace jolt::config {
+class Archive;
+}
+
 namespace jolt::vision {
 
 struct DetectorOptions {
@@ -27,6 +31,9 @@ struct DetectorOptions {
   // Re-fits each border line through the sub-pixel mid-intensity crossings (bilinear profiles
   // across the edge), then intersects the lines: removes apriltag's edge bias.
   bool edge_refinement = false;
+
+  // `vision.detector:` keys and ranges (vision_config.cc; docs/vision.md).
+  void Serialize(config::Archive* a);
 };
 
 std::vector<std::string> supportedFamilies();

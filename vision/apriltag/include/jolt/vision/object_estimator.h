@@ -45,6 +45,9 @@ struct EstimatorOptions {
   // Tags viewed more obliquely than this (angle between the line of sight and the tag normal)
   // are left out of the fusion unless no other tag is visible.
   double max_view_angle_deg = 60.0;
+
+  // `vision.estimator:` keys and ranges (vision_config.cc; docs/vision.md).
+  void Serialize(config::Archive* a);
 };
 
 struct ObjectEstimate {

@@ -45,7 +45,7 @@ struct FieldSpec {
   int size = -1;                     // vectors: exact length (-1: any, or implied by the type)
   Dim dim = Dim::kNone;              // vectors: length from the archive (e.g. the joint count)
   bool is_unit = false;              // 3-vectors: non-zero, normalised on load
-  std::vector<std::string> choices;  // strings: one of these (empty: any)
+  std::vector<std::string> choices;  // strings, each string of a list: one of these (empty: any)
   bool is_non_empty = false;         // strings and lists: not empty
 
   FieldSpec required() const {
