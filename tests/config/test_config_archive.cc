@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -50,6 +51,8 @@ struct Section {
   std::optional<Gains> extra;
   std::vector<std::pair<std::string, std::string>> pairs;
   std::vector<std::string> modes;
+  std::map<std::string, std::string> env;
+  std::vector<int> cpus;
   void Serialize(Archive* a) {
     a->Visit("frame", &frame, Required().nonEmpty());
     a->VisitChoice("law", &law, {{"hold", Law::kHold}, {"qp", Law::kQp}});
@@ -60,6 +63,8 @@ struct Section {
     a->Visit("extra", &extra);
     a->Visit("pairs", &pairs);
     a->Visit("modes", &modes, OneOf({"walk", "run"}));
+    a->Visit("env", &env, NonEmpty());
+    a->Visit("cpus", &cpus, Range(0, 7));
   }
 };
 
@@ -93,10 +98,26 @@ TEST(ConfigArchive, ReadsEveryFieldKind) {
   EXPECT_EQ(s.pairs[1].second, "d");
 }
 
+TEST(ConfigArchive, ReadsStringMapsAndIntegerLists) {
+  const Section s = load("frame: h\nenv: {A: '1', B: two}\ncpus: [0, 3]\n");
+  EXPECT_EQ(s.env, (std::map<std::string, std::string>{{"A", "1"}, {"B", "two"}}));
+  EXPECT_EQ(s.cpus, (std::vector<int>{0, 3}));
+  const std::string nested = errorOf([] { load("frame: h\nenv: {A: [1]}\n"); });
+  EXPECT_NE(nested.find("env.A"), std::string::npos) << nested;
+  EXPECT_NE(errorOf([] { load("frame: h\nenv: {A: ''}\n"); }).find("env.A"), std::string::npos);
+  const std::string fractional = errorOf([] { load("frame: h\ncpus: [1.5]\n"); });
+  EXPECT_NE(fractional.find("cpus"), std::string::npos) << fractional;
+  EXPECT_NE(fractional.find("integer"), std::string::npos) << fractional;
+  EXPECT_NE(errorOf([] { load("frame: h\ncpus: [9]\n"); }).find("cpus[0]"), std::string::npos);
+}
+
 TEST(ConfigArchive, ErrorsNameTheFileKeyPathAndValue) {
   const std::string required = errorOf([] { load("law: qp\n"); });
   EXPECT_NE(required.find("s.yaml: "), std::string::npos) << required;
   EXPECT_NE(required.find("missing required key 'frame'"), std::string::npos) << required;
+  // Regression: an absent optional (`extra`) was missing from the allowed keys of the message.
+  const std::string top_typo = errorOf([] { load("frame: h\nextr: {}\n"); });
+  EXPECT_NE(top_typo.find("gains, stages, extra, pairs"), std::string::npos) << top_typo;
   const std::string typo = errorOf([] { load("frame: h\ngains: {stifness: 1}\n"); });
   EXPECT_NE(typo.find("gains"), std::string::npos) << typo;
   EXPECT_NE(typo.find("stifness"), std::string::npos) << typo;

@@ -181,6 +181,14 @@ TEST(Channels, DefaultsToLogicalNameAndHonoursTheMap) {
     EXPECT_NE(std::string(error.what()).find("remote.yaml: lcm"), std::string::npos)
         << error.what();
   }
+  // Regression: a misspelt key of `lcm:` was ignored and the run went to the default URL.
+  try {
+    urlFromConfig(config::loadString("lcm: {ulr: 'memq://'}\n", "typo.yaml"));
+    FAIL() << "lcm.ulr accepted";
+  } catch (const config::ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("ulr"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("url"), std::string::npos) << error.what();
+  }
 }
 
 TEST(Heartbeat, PublishesStateChangesAndCounters) {

@@ -172,6 +172,36 @@ TEST(GroupConfig, RejectsBadInputNamingKeyAndValue) {
   }
 }
 
+// Issue 14: the entry's defaults are ProcessSpec's initialisers (written once), and typos in
+// nested maps list the allowed keys.
+TEST(GroupConfig, DefaultsAreTheSpecsAndTyposListTheAllowedKeys) {
+  const GroupConfig group = parse("processes:\n  - {name: a, command: x}\n");
+  const ProcessSpec defaults;
+  const ProcessSpec& a = group.processes.at(0);
+  EXPECT_EQ(a.host, defaults.host);
+  EXPECT_EQ(a.ready_timeout_s, defaults.ready_timeout_s);
+  EXPECT_EQ(a.stop_signal, defaults.stop_signal);
+  EXPECT_EQ(a.stop_timeout_s, defaults.stop_timeout_s);
+  EXPECT_EQ(a.restart.max_restarts, defaults.restart.max_restarts);
+  EXPECT_EQ(a.restart.backoff_max_s, defaults.restart.backoff_max_s);
+  EXPECT_EQ(a.heartbeat_timeout_s, kDefaultHeartbeatTimeoutS);
+  EXPECT_EQ(a.heartbeat_name, "a");
+  EXPECT_FALSE(a.realtime.enabled());
+  const std::string ready =
+      configError("processes:\n  - {name: a, command: x, ready: {hartbeat: a}}\n");
+  EXPECT_NE(ready.find("processes[0].ready"), std::string::npos) << ready;
+  EXPECT_NE(ready.find("hartbeat"), std::string::npos) << ready;
+  EXPECT_NE(ready.find("heartbeat, channel, state"), std::string::npos) << ready;
+  const std::string env = configError("processes:\n  - {name: a, command: x, env: {A: [1]}}\n");
+  EXPECT_NE(env.find("processes[0].env.A"), std::string::npos) << env;
+  const std::string lcm = configError("lcm: {ulr: x}\nprocesses:\n  - {name: a, command: x}\n");
+  EXPECT_NE(lcm.find("ulr"), std::string::npos) << lcm;
+  const std::string top_level_typo =
+      configError("processes:\n  - {name: a, command: x, start_ordr: 1}\n");
+  EXPECT_NE(top_level_typo.find("start_ordr"), std::string::npos) << top_level_typo;
+  EXPECT_NE(top_level_typo.find("start_order"), std::string::npos) << top_level_typo;
+}
+
 // Defect (issue 22): `processes: []` was accepted and jolt-procman exited 0 (or waited forever
 // with --until-run-end) instead of naming the mistake.
 TEST(GroupConfig, EmptyProcessListIsAConfigError) {

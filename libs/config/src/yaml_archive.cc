@@ -56,9 +56,7 @@ void YamlReader::checkUnknownKeys(const std::vector<std::string>& extra) const {
 }
 
 Node YamlReader::child(const char* name, const FieldSpec& spec) {
-  if (std::find(visited_.begin(), visited_.end(), name) == visited_.end()) {
-    visited_.emplace_back(name);
-  }
+  declare(name);
   const Node result = node_[name];
   if (!result.isDefined() && spec.is_required) {
     // The keys present, so a typo of the missing one shows.
@@ -67,6 +65,12 @@ Node YamlReader::child(const char* name, const FieldSpec& spec) {
                (present.empty() ? std::string() : " (given: " + joined(present) + ")"));
   }
   return result;
+}
+
+void YamlReader::declare(const char* name) {
+  if (std::find(visited_.begin(), visited_.end(), name) == visited_.end()) {
+    visited_.emplace_back(name);
+  }
 }
 
 bool YamlReader::present(const char* name) const { return node_.has(name); }
@@ -164,6 +168,26 @@ void YamlReader::visitStrings(const char* name, std::vector<std::string>* value,
   }
   if (spec.is_non_empty && parsed.empty()) node.fail("expected a non-empty list");
   *value = std::move(parsed);
+}
+
+void YamlReader::visitStringMap(const char* name, std::map<std::string, std::string>* map,
+                                const FieldSpec& spec) {
+  const Node node = child(name, spec);
+  if (!node.isDefined()) return;
+  if (!node.isMap()) node.fail("expected a map {NAME: value}, got " + describe(node.yaml()));
+  std::map<std::string, std::string> parsed;
+  for (const std::string& key : node.keys()) {
+    const Node value = node[key];
+    if (!value.yaml().IsScalar()) value.fail("expected a string, got " + describe(value.yaml()));
+    const std::string text = value.as<std::string>();
+    if (spec.is_non_empty && text.empty()) value.fail("expected a non-empty string");
+    if (!spec.choices.empty() &&
+        std::find(spec.choices.begin(), spec.choices.end(), text) == spec.choices.end()) {
+      value.fail("expected one of {" + joined(spec.choices) + "}, got '" + text + "'");
+    }
+    parsed[key] = text;
+  }
+  *map = std::move(parsed);
 }
 
 void YamlReader::visitStruct(const char* name, const FieldSpec& spec,

@@ -1,5 +1,6 @@
 #include "jolt/lcmio/channels.h"
 
+#include "jolt/config/yaml_archive.h"
 #include "jolt/lcmio/bus.h"
 
 namespace jolt::lcmio {
@@ -12,18 +13,16 @@ std::string channel(const config::Node& root, const std::string& logical) {
   return name;
 }
 
-bool allowRemoteFromConfig(const config::Node& root) {
-  const config::Node lcm = root["lcm"];
-  return lcm.isDefined() ? lcm.get<bool>("allow_remote", false) : false;
-}
+LcmConfig lcmConfig(const config::Node& root) { return config::load<LcmConfig>(root["lcm"]); }
+
+bool allowRemoteFromConfig(const config::Node& root) { return lcmConfig(root).allow_remote; }
 
 std::string urlFromConfig(const config::Node& root) {
-  const config::Node lcm = root["lcm"];
-  const std::string configured = lcm.isDefined() ? lcm.get<std::string>("url", "") : "";
+  const LcmConfig lcm = lcmConfig(root);
   try {
-    return resolveUrl(configured, allowRemoteFromConfig(root));
+    return resolveUrl(lcm.url, lcm.allow_remote);
   } catch (const std::invalid_argument& error) {
-    lcm.fail(error.what());
+    root["lcm"]["url"].fail(error.what());
   }
 }
 

@@ -1,6 +1,8 @@
 #include "jolt/procman/group_config.h"
 
+#include <jolt/config/yaml_archive.h>
 #include <jolt/lcmio/bus.h>
+#include <jolt/lcmio/channels.h>
 
 #include <algorithm>
 #include <cctype>
@@ -23,61 +25,77 @@ constexpr SignalEntry kSignals[] = {
     {"SIGINT", SIGINT},   {"SIGTERM", SIGTERM}, {"SIGKILL", SIGKILL}, {"SIGHUP", SIGHUP},
     {"SIGQUIT", SIGQUIT}, {"SIGUSR1", SIGUSR1}, {"SIGUSR2", SIGUSR2}, {"SIGABRT", SIGABRT}};
 
-ReadySpec parseReady(const config::Node& process, const GroupConfig& group,
-                     const std::string& name) {
+// `ready: {heartbeat: NAME, state: any|ready}` or `{channel: NAME}` as written.
+struct ReadyEntry {
+  std::optional<std::string> heartbeat;  // "": the process's own name
+  std::optional<std::string> channel;
+  std::optional<std::string> state;
+  void Serialize(config::Archive* a) {
+    a->Visit("heartbeat", &heartbeat);
+    a->Visit("channel", &channel, config::NonEmpty());
+    a->Visit("state", &state, config::OneOf({"any", "ready"}));
+  }
+};
+
+ReadySpec parseReady(const config::Node& node, const GroupConfig& group, const std::string& name) {
   ReadySpec ready;
-  const config::Node node = process["ready"];
   if (!node.isDefined()) return ready;
   if (!node.isMap()) {
     const std::string text = node.as<std::string>();
     if (text == "none") return ready;
     node.fail("expected 'none', {heartbeat: NAME} or {channel: NAME}, got '" + text + "'");
   }
-  node.checkKeys({"heartbeat", "channel", "state"});
-  const bool has_heartbeat = node.has("heartbeat");
-  const bool has_channel = node.has("channel");
-  if (has_heartbeat == has_channel) {
+  const ReadyEntry entry = config::load<ReadyEntry>(node);
+  if (entry.heartbeat.has_value() == entry.channel.has_value()) {
     node.fail("give exactly one of 'heartbeat' or 'channel'");
   }
-  if (has_heartbeat) {
+  if (entry.heartbeat) {
     ready.kind = ReadyKind::kHeartbeat;
-    ready.name = node.get<std::string>("heartbeat");
-    if (ready.name.empty()) ready.name = name;
-    ready.require_ready_state = node.getChoice("state", {"any", "ready"}, "any") == "ready";
+    ready.name = entry.heartbeat->empty() ? name : *entry.heartbeat;
+    ready.require_ready_state = entry.state.value_or("any") == "ready";
   } else {
-    if (node.has("state")) node.fail("'state' applies to heartbeat readiness only");
+    if (entry.state) node.fail("'state' applies to heartbeat readiness only");
     ready.kind = ReadyKind::kChannel;
-    ready.name = group.channel(node.get<std::string>("channel"));
+    ready.name = group.channel(*entry.channel);
   }
   return ready;
 }
 
 constexpr int kMaxFifoPriority = 99;  // sched_get_priority_max(SCHED_FIFO) on Linux
 constexpr int kMaxCpuIndex = 1023;    // CPU_SETSIZE - 1
+constexpr int kMaxStartOrder = 1000;
+constexpr int kMaxRestarts = 1'000'000;
+constexpr double kMaxSeconds = 3600;  // any timeout or backoff longer is a typo
+constexpr double kMinReadyTimeoutS = 0.01;
 
-RealtimeSpec parseRealtime(const config::Node& process) {
-  RealtimeSpec realtime;
-  const config::Node node = process["realtime"];
-  if (!node.isDefined()) return realtime;
-  if (!node.isMap()) node.fail("expected a map {priority: 1..99, lock_memory: bool, cpus: [..]}");
-  node.checkKeys({"priority", "lock_memory", "cpus"});
-  realtime.priority = static_cast<int>(node.getInRange("priority", 1, kMaxFifoPriority));
-  if (realtime.priority != node.get<double>("priority")) {
-    node["priority"].fail("expected an integer priority 1.." + std::to_string(kMaxFifoPriority));
+// ${VAR} in command, args and env values (`node` is the process entry, for errors).
+void substituteAll(ProcessSpec* spec, const Substitutions& subs, const config::Node& node) {
+  spec->command = substitute(spec->command, subs, node["command"]);
+  if (spec->command.empty()) node["command"].fail("empty command");
+  for (size_t a = 0; a < spec->args.size(); ++a) {
+    spec->args[a] = substitute(spec->args[a], subs, node["args"][a]);
   }
-  realtime.lock_memory = node.get<bool>("lock_memory", true);
-  if (node.has("cpus")) {
-    const config::Node cpus = node["cpus"];
-    for (const double cpu : node.getVector("cpus")) {
-      if (cpu != static_cast<int>(cpu) || cpu < 0 || cpu > kMaxCpuIndex) {
-        cpus.fail("expected CPU numbers 0.." + std::to_string(kMaxCpuIndex) + ", got " +
-                  std::to_string(cpu));
-      }
-      realtime.cpus.push_back(static_cast<int>(cpu));
-    }
-    if (realtime.cpus.empty()) cpus.fail("an empty CPU list (leave 'cpus' out for every CPU)");
+  for (auto& [key, value] : spec->env) value = substitute(value, subs, node["env"][key]);
+}
+
+// One `processes:` entry: typed keys, then the parts that depend on other keys.
+ProcessSpec parseProcess(const config::Node& node, const GroupConfig& group,
+                         const ProcmanSection& defaults, const Substitutions& base_subs) {
+  if (!node.isMap()) node.fail("expected a map describing one process");
+  ProcessSpec spec;
+  spec.heartbeat_timeout_s = defaults.heartbeat_timeout_s;
+  config::load(node, &spec, {}, {"ready"});
+  if (spec.name.find_first_of(" /\t") != std::string::npos) {
+    node["name"].fail("expected a name without spaces or '/', got '" + spec.name + "'");
   }
-  return realtime;
+  Substitutions subs = base_subs;
+  subs.vars["NAME"] = spec.name;
+  substituteAll(&spec, subs, node);
+  spec.ready = parseReady(node["ready"], group, spec.name);
+  if (spec.heartbeat_name.empty()) {
+    spec.heartbeat_name = spec.ready.kind == ReadyKind::kHeartbeat ? spec.ready.name : spec.name;
+  }
+  return spec;
 }
 
 // Orders processes so that every process comes after its effective dependencies; throws on
@@ -119,6 +137,54 @@ std::string ProcessSpec::commandLine() const {
   std::string line = command;
   for (const std::string& arg : args) line += " " + arg;
   return line;
+}
+
+void RestartPolicy::Serialize(config::Archive* a) {
+  a->Visit("max", &max_restarts, config::Range(0, kMaxRestarts));
+  a->Visit("backoff_initial_s", &backoff_initial_s, config::Range(0, kMaxSeconds));
+  a->Visit("backoff_max_s", &backoff_max_s, config::Range(0, kMaxSeconds));
+  if (backoff_max_s < backoff_initial_s) {
+    a->fail("backoff_max_s",
+            "must be >= backoff_initial_s (" + std::to_string(backoff_initial_s) + ")");
+  }
+}
+
+void RealtimeSpec::Serialize(config::Archive* a) {
+  a->Visit("priority", &priority, config::Range(1, kMaxFifoPriority).required());
+  a->Visit("lock_memory", &lock_memory);
+  // Leave `cpus` out for every CPU: an empty list is a mistake, not a setting.
+  a->Visit("cpus", &cpus, config::Range(0, kMaxCpuIndex).nonEmpty());
+}
+
+void ProcessSpec::Serialize(config::Archive* a) {
+  a->Visit("name", &name, config::Required().nonEmpty());
+  a->Visit("command", &command, config::Required().nonEmpty());
+  a->Visit("args", &args);
+  a->Visit("env", &env);
+  a->Visit("group", &group);
+  a->Visit("host", &host, config::NonEmpty());
+  a->Visit("start_order", &start_order, config::Range(-kMaxStartOrder, kMaxStartOrder));
+  a->Visit("depends", &depends);
+  a->Visit("ready_timeout_s", &ready_timeout_s, config::Range(kMinReadyTimeoutS, kMaxSeconds));
+  a->Visit("restart", &restart);
+  std::string signal = signalName(stop_signal);
+  a->Visit("stop_signal", &signal, config::NonEmpty());
+  stop_signal = parseSignal(signal);
+  if (stop_signal <= 0) {
+    a->fail("stop_signal",
+            "unknown signal '" + signal +
+                "' (use SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1, ... or a number)");
+  }
+  a->Visit("stop_timeout_s", &stop_timeout_s, config::Range(0, kMaxSeconds));
+  a->Visit("heartbeat_name", &heartbeat_name, config::NonEmpty());
+  a->Visit("heartbeat_timeout_s", &heartbeat_timeout_s, config::Range(0, kMaxSeconds));
+  if (a->present("realtime")) a->Visit("realtime", &realtime);
+  a->Visit("ends_run", &ends_run);
+  a->Visit("autostart", &autostart);
+}
+
+void ProcmanSection::Serialize(config::Archive* a) {
+  a->Visit("heartbeat_timeout_s", &heartbeat_timeout_s, config::Range(0, kMaxSeconds));
 }
 
 const ProcessSpec* GroupConfig::find(const std::string& name) const {
@@ -204,32 +270,14 @@ GroupConfig parseGroupConfig(const config::Node& root, const Substitutions& base
   if (root["scenario"].isDefined()) {
     group.scenario_name = root["scenario"].get<std::string>("name", group.scenario_name);
   }
-  if (root["lcm"].isDefined()) {
-    group.lcm_url = root["lcm"].get<std::string>("url", "");
-    group.lcm_allow_remote = root["lcm"].get<bool>("allow_remote", false);
-    if (!group.lcm_url.empty()) {
-      try {
-        lcmio::resolveUrl(group.lcm_url, group.lcm_allow_remote);
-      } catch (const std::invalid_argument& error) {
-        root["lcm"]["url"].fail(error.what());
-      }
-    }
-  }
-  // Group-wide defaults of the process entries.
-  double default_heartbeat_timeout_s = kDefaultHeartbeatTimeoutS;
-  if (const config::Node procman = root["procman"]; procman.isDefined()) {
-    if (!procman.isMap()) procman.fail("expected a map {heartbeat_timeout_s: S}");
-    procman.checkKeys({"heartbeat_timeout_s"});
-    default_heartbeat_timeout_s =
-        procman.getInRange("heartbeat_timeout_s", 0, 3600, kDefaultHeartbeatTimeoutS);
-  }
-  const config::Node channels = root["channels"];
-  if (channels.isDefined()) {
-    if (!channels.isMap()) channels.fail("expected a map {LOGICAL: CHANNEL}");
-    for (const std::string& key : channels.keys()) {
-      group.channels[key] = channels.get<std::string>(key);
-    }
-  }
+  const lcmio::LcmConfig lcm = lcmio::lcmConfig(root);
+  group.lcm_url = lcm.url;
+  group.lcm_allow_remote = lcm.allow_remote;
+  if (!group.lcm_url.empty()) lcmio::urlFromConfig(root);  // throws naming lcm.url
+  const ProcmanSection defaults = config::load<ProcmanSection>(root["procman"]);
+  // The `channels:` map (logical -> actual), read like every other section; the rest of the
+  // file belongs to the processes, so no unknown-key check at the top level here.
+  config::YamlReader(root, {}).Visit("channels", &group.channels, config::NonEmpty());
   group.procman_channels.status = group.channel("PROCMAN_STATUS");
   group.procman_channels.orders = group.channel("PROCMAN_ORDERS");
   group.procman_channels.output = group.channel("PROCMAN_OUTPUT");
@@ -241,69 +289,10 @@ GroupConfig parseGroupConfig(const config::Node& root, const Substitutions& base
   if (list.size() == 0) list.fail("empty list: a group needs at least one process");
   std::set<std::string> names;
   for (size_t i = 0; i < list.size(); ++i) {
-    const config::Node node = list[i];
-    if (!node.isMap()) node.fail("expected a map describing one process");
-    node.checkKeys({"name", "command", "args", "env", "group", "host", "start_order", "depends",
-                    "ready", "ready_timeout_s", "restart", "stop_signal", "stop_timeout_s",
-                    "heartbeat_name", "heartbeat_timeout_s", "realtime", "ends_run", "autostart"});
-    ProcessSpec spec;
-    spec.name = node.get<std::string>("name");
-    if (spec.name.empty() || spec.name.find_first_of(" /\t") != std::string::npos) {
-      node["name"].fail("expected a non-empty name without spaces or '/', got '" + spec.name + "'");
-    }
+    ProcessSpec spec = parseProcess(list[i], group, defaults, base_subs);
     if (!names.insert(spec.name).second) {
-      node["name"].fail("duplicate process name '" + spec.name + "'");
+      list[i]["name"].fail("duplicate process name '" + spec.name + "'");
     }
-    Substitutions subs = base_subs;
-    subs.vars["NAME"] = spec.name;
-    spec.command = substitute(node.get<std::string>("command"), subs, node["command"]);
-    if (spec.command.empty()) node["command"].fail("empty command");
-    if (node.has("args")) {
-      const config::Node args = node["args"];
-      if (!args.isSequence()) args.fail("expected a list of strings");
-      for (size_t a = 0; a < args.size(); ++a) {
-        spec.args.push_back(substitute(args[a].as<std::string>(), subs, args[a]));
-      }
-    }
-    if (node.has("env")) {
-      const config::Node env = node["env"];
-      if (!env.isMap()) env.fail("expected a map {VAR: value}");
-      for (const std::string& key : env.keys()) {
-        spec.env[key] = substitute(env.get<std::string>(key), subs, env[key]);
-      }
-    }
-    spec.group = node.get<std::string>("group", "");
-    spec.host = node.get<std::string>("host", "localhost");
-    spec.start_order = static_cast<int>(node.getInRange("start_order", -1000, 1000, 0));
-    if (node.has("depends")) spec.depends = node.getStrings("depends");
-    spec.ready = parseReady(node, group, spec.name);
-    spec.ready_timeout_s = node.getInRange("ready_timeout_s", 0.01, 3600, 10.0);
-    if (node.has("restart")) {
-      const config::Node restart = node["restart"];
-      restart.checkKeys({"max", "backoff_initial_s", "backoff_max_s"});
-      spec.restart.max_restarts = static_cast<int>(restart.getInRange("max", 0, 1000000, 0));
-      spec.restart.backoff_initial_s = restart.getInRange("backoff_initial_s", 0, 3600, 0.5);
-      spec.restart.backoff_max_s = restart.getInRange("backoff_max_s", 0, 3600, 8.0);
-      if (spec.restart.backoff_max_s < spec.restart.backoff_initial_s) {
-        restart["backoff_max_s"].fail("must be >= backoff_initial_s (" +
-                                      std::to_string(spec.restart.backoff_initial_s) + ")");
-      }
-    }
-    const std::string stop_signal = node.get<std::string>("stop_signal", "SIGINT");
-    spec.stop_signal = parseSignal(stop_signal);
-    if (spec.stop_signal <= 0) {
-      node["stop_signal"].fail(
-          "unknown signal '" + stop_signal +
-          "' (use SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1, ... or a number)");
-    }
-    spec.stop_timeout_s = node.getInRange("stop_timeout_s", 0, 3600, 5.0);
-    spec.heartbeat_name = node.get<std::string>(
-        "heartbeat_name", spec.ready.kind == ReadyKind::kHeartbeat ? spec.ready.name : spec.name);
-    spec.heartbeat_timeout_s =
-        node.getInRange("heartbeat_timeout_s", 0, 3600, default_heartbeat_timeout_s);
-    spec.realtime = parseRealtime(node);
-    spec.ends_run = node.get<bool>("ends_run", false);
-    spec.autostart = node.get<bool>("autostart", true);
     group.processes.push_back(std::move(spec));
   }
 

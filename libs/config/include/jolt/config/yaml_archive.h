@@ -54,6 +54,9 @@ class YamlReader final : public Archive {
                 const std::function<void(size_t, Archive&)>& element) override;
   void visitPairs(const char* name, std::vector<std::pair<std::string, std::string>>* pairs,
                   const FieldSpec& spec) override;
+  void visitStringMap(const char* name, std::map<std::string, std::string>* map,
+                      const FieldSpec& spec) override;
+  void declare(const char* name) override;
   [[noreturn]] void fail(const char* name, const std::string& what) const override;
 
  private:

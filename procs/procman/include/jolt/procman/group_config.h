@@ -17,8 +17,10 @@
 // See docs/procman.md for every key.
 #pragma once
 
+#include <jolt/config/archive.h>
 #include <jolt/config/config.h>
 
+#include <csignal>
 #include <map>
 #include <string>
 #include <vector>
@@ -42,6 +44,7 @@ struct RestartPolicy {
   int max_restarts = 0;  // restarts after crashes; 0 = never restart
   double backoff_initial_s = 0.5;
   double backoff_max_s = 8.0;
+  void Serialize(config::Archive* a);  // `restart: {max, backoff_initial_s, backoff_max_s}`
 };
 
 // Heartbeat silence after which a heartbeating process counts as hung, unless the group
@@ -55,6 +58,7 @@ struct RealtimeSpec {
   bool lock_memory = true;  // ask the process to mlockall (jolt processes, JOLT_LOCK_MEMORY)
   std::vector<int> cpus;    // CPU affinity; empty = every CPU
   bool enabled() const { return priority > 0; }
+  void Serialize(config::Archive* a);  // `realtime: {priority, lock_memory, cpus}`
 };
 
 struct ProcessSpec {
@@ -72,7 +76,7 @@ struct ProcessSpec {
   ReadySpec ready;
   double ready_timeout_s = 10.0;
   RestartPolicy restart;
-  int stop_signal = 2;  // SIGINT
+  int stop_signal = SIGINT;
   double stop_timeout_s = 5.0;
   // The `process` field of its heartbeats: ready.heartbeat's name, else the process name
   // (heartbeats carrying the child's pid count too).
@@ -86,6 +90,15 @@ struct ProcessSpec {
 
   // "command arg1 arg2" for status displays.
   std::string commandLine() const;
+  // The keys of one `processes:` entry as written (before ${VAR} substitution; `ready` is read
+  // apart, it is a word or a map). Defaults: the member initialisers above.
+  void Serialize(config::Archive* a);
+};
+
+// The group-wide `procman:` section: defaults of the process entries.
+struct ProcmanSection {
+  double heartbeat_timeout_s = kDefaultHeartbeatTimeoutS;
+  void Serialize(config::Archive* a);
 };
 
 // Channel names the process manager uses, after the `channels:` map.

@@ -25,6 +25,7 @@
 #include <functional>
 #include <initializer_list>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <type_traits>
@@ -146,6 +147,11 @@ class Archive {
   // A list of [a, b] string pairs.
   virtual void visitPairs(const char* name, std::vector<std::pair<std::string, std::string>>* pairs,
                           const FieldSpec& spec) = 0;
+  // A map of name -> string ({VAR: value}); spec.choices/non_empty apply to the values.
+  virtual void visitStringMap(const char* name, std::map<std::string, std::string>* map,
+                              const FieldSpec& spec) = 0;
+  // A field that is not visited this time (an absent optional) but is an allowed key.
+  virtual void declare(const char* name) = 0;
   // Fails with this archive's location (file, key path) and `what`; never returns.
   [[noreturn]] virtual void fail(const char* name, const std::string& what) const = 0;
 
@@ -182,6 +188,23 @@ class Archive {
   }
   void Visit(const char* name, std::vector<std::string>* v, const FieldSpec& spec = {}) {
     visitStrings(name, v, spec);
+  }
+  // Integers (each in the spec's range): a fractional number is an error naming the field.
+  void Visit(const char* name, std::vector<int>* v, const FieldSpec& spec = {}) {
+    Eigen::VectorXd dynamic(static_cast<Eigen::Index>(v->size()));
+    for (size_t i = 0; i < v->size(); ++i) dynamic[static_cast<Eigen::Index>(i)] = (*v)[i];
+    visitNumbers(name, &dynamic, -1, spec);
+    std::vector<int> parsed;
+    for (const double number : dynamic) {
+      if (number != static_cast<double>(static_cast<int>(number))) {
+        fail(name, "expected integers, got " + std::to_string(number));
+      }
+      parsed.push_back(static_cast<int>(number));
+    }
+    *v = std::move(parsed);
+  }
+  void Visit(const char* name, std::map<std::string, std::string>* v, const FieldSpec& spec = {}) {
+    visitStringMap(name, v, spec);
   }
   void Visit(const char* name, std::vector<std::pair<std::string, std::string>>* v,
              const FieldSpec& spec = {}) {
@@ -225,7 +248,10 @@ class Archive {
   // Optional: nullopt when absent; otherwise a T visited from a default-constructed one.
   template <class T>
   void Visit(const char* name, std::optional<T>* v, const FieldSpec& spec = {}) {
-    if (!v->has_value() && !present(name)) return;
+    if (!v->has_value() && !present(name)) {
+      declare(name);
+      return;
+    }
     T value{};
     if constexpr (std::is_base_of_v<Eigen::MatrixBase<T>, T>) value.setZero();
     if (v->has_value()) value = **v;
