@@ -23,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "jolt/config/archive.h"
 #include "jolt/config/config.h"
 #include "jolt/lcmio/bus.h"
 #include "jolt/lcmio/heartbeat.h"
@@ -41,12 +42,20 @@ struct CameraConfig {
   std::string channel;  // default CAMERA_<name> (through the channels map)
   int width = 640;
   int height = 480;
-  double rate_hz = 10.0;       // in sim time
-  sim::RenderSettings render;  // `render:` (docs/sim.md "Rendering speed")
+  double rate_hz = 10.0;               // in sim time
+  sim::RenderSettings render;          // `render:` (docs/sim.md "Rendering speed")
+  void Serialize(config::Archive* a);  // one `sim.cameras` entry (sim_config.cc)
 };
 
+// sim.timestep when the config leaves it out: the 1 kHz control rate of the seeds.
+inline constexpr double kDefaultTimestep = 0.001;  // [s]
+
 struct SimNodeConfig {
-  sim::SimOptions sim;
+  sim::SimOptions sim = [] {
+    sim::SimOptions options;
+    options.timestep = kDefaultTimestep;
+    return options;
+  }();
   Mode mode = Mode::kRealtime;
   double duration = 0.0;                // [s] of sim time; 0: until SHUTDOWN / SIGINT
   double command_timeout_ms = 5.0;      // real time / fast: oldest command that may drive

@@ -427,6 +427,38 @@ TEST(SimNode, SessionIdIsNewPerStartAndDeterministicInLockstep) {
   EXPECT_NE(sessionId(other), sessionId(pandaConfig(Mode::kLockstep, 0.0)));
 }
 
+// Issue 14: sim_node.h's initialisers are the defaults of the `sim:` keys (the parser repeated
+// them), and a typo lists the allowed keys.
+TEST(SimNode, ConfigDefaultsAreTheStructsAndTyposListTheKeys) {
+  const SimNodeConfig parsed =
+      parseConfig(config::loadString("sim:\n  scene: x.xml\n  cameras: [{name: c}]\n", "d.yaml"));
+  const SimNodeConfig defaults;
+  const CameraConfig camera;
+  EXPECT_EQ(parsed.mode, defaults.mode);
+  EXPECT_EQ(parsed.sim.timestep, kDefaultTimestep);
+  EXPECT_EQ(parsed.command_timeout_ms, defaults.command_timeout_ms);
+  EXPECT_EQ(parsed.lockstep_timeout_ms, defaults.lockstep_timeout_ms);
+  EXPECT_EQ(parsed.lockstep_republish_ms, defaults.lockstep_republish_ms);
+  EXPECT_EQ(parsed.max_stiffness, defaults.max_stiffness);
+  EXPECT_EQ(parsed.heartbeat_period_ms, defaults.heartbeat_period_ms);
+  EXPECT_EQ(parsed.sim.brake_damping, defaults.sim.brake_damping);
+  EXPECT_EQ(parsed.sim.impact.max_duration, defaults.sim.impact.max_duration);
+  EXPECT_EQ(parsed.sim.impact_loads.peak_load_factor, defaults.sim.impact_loads.peak_load_factor);
+  ASSERT_EQ(parsed.cameras.size(), 1u);
+  EXPECT_EQ(parsed.cameras[0].width, camera.width);
+  EXPECT_EQ(parsed.cameras[0].rate_hz, camera.rate_hz);
+  EXPECT_EQ(parsed.cameras[0].channel, "CAMERA_c");
+  std::string typo;
+  try {
+    parseConfig(config::loadString("sim:\n  scene: x.xml\n  impact: {max_duraton: 1}\n", "t.yaml"));
+  } catch (const config::ConfigError& e) {
+    typo = e.what();
+  }
+  EXPECT_NE(typo.find("t.yaml: sim.impact"), std::string::npos) << typo;
+  EXPECT_NE(typo.find("max_duraton"), std::string::npos) << typo;
+  EXPECT_NE(typo.find("max_duration"), std::string::npos) << "allowed keys listed: " << typo;
+}
+
 TEST(SimNode, BadConfigsNameTheKey) {
   auto error = [](const std::string& sim_section) -> std::string {
     try {

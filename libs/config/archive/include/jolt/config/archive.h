@@ -254,6 +254,7 @@ class Archive {
     }
     T value{};
     if constexpr (std::is_base_of_v<Eigen::MatrixBase<T>, T>) value.setZero();
+    if constexpr (std::is_same_v<T, Eigen::Quaterniond>) value.setIdentity();
     if (v->has_value()) value = **v;
     Visit(name, &value, spec);
     *v = std::move(value);
