@@ -13,12 +13,12 @@ set(JOLT_PANDA_DAMPING 0.2)
 set(JOLT_PANDA_FRICTIONLOSS 0.1)
 
 add_executable(jolt_urdf_to_mjcf tools/urdf_to_mjcf.cc)
-target_link_libraries(jolt_urdf_to_mjcf PRIVATE PkgConfig::JOLT_ASSETS_URDFDOM Eigen3::Eigen)
+target_link_libraries(jolt_urdf_to_mjcf PRIVATE PkgConfig::JOLT_ASSETS_URDFDOM Eigen3::Eigen jolt::cli)
 
 add_executable(jolt_make_tag_textures tools/make_tag_textures.cc)
 # image_u8_destroy lives in libapriltag-utils, which apriltag.pc does not list.
 find_library(JOLT_APRILTAG_UTILS_LIBRARY apriltag-utils REQUIRED)
-target_link_libraries(jolt_make_tag_textures PRIVATE PkgConfig::JOLT_ASSETS_APRILTAG
+target_link_libraries(jolt_make_tag_textures PRIVATE jolt::cli PkgConfig::JOLT_ASSETS_APRILTAG
                                                      ${JOLT_APRILTAG_UTILS_LIBRARY} ${OpenCV_LIBS})
 target_include_directories(jolt_make_tag_textures PRIVATE ${OpenCV_INCLUDE_DIRS})
 

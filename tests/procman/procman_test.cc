@@ -178,7 +178,7 @@ TEST(GroupConfig, DefaultsAreTheSpecsAndTyposListTheAllowedKeys) {
   const GroupConfig group = parse("processes:\n  - {name: a, command: x}\n");
   const ProcessSpec defaults;
   const ProcessSpec& a = group.processes.at(0);
-  EXPECT_EQ(a.host, defaults.host);
+  EXPECT_EQ(a.host, "localhost") << "the default deputy (the parser used to supply it)";
   EXPECT_EQ(a.ready_timeout_s, defaults.ready_timeout_s);
   EXPECT_EQ(a.stop_signal, defaults.stop_signal);
   EXPECT_EQ(a.stop_timeout_s, defaults.stop_timeout_s);

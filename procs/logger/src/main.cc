@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
     if (!config_file.empty()) {
       const jolt::config::Node root = jolt::config::loadFile(config_file);
       config = jolt::config::load<LoggerConfig>(root["logger"]);
-      if (url.empty() && root["lcm"].isDefined()) url = root["lcm"].get<std::string>("url", "");
+      if (url.empty()) url = jolt::lcmio::lcmConfig(root).url;
       allow_remote = jolt::lcmio::allowRemoteFromConfig(root);
       heartbeat_channel = jolt::lcmio::channel(root, "HEARTBEAT");
     }

@@ -17,6 +17,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
+#include "jolt/cli/arg_parser.h"
+
 namespace {
 
 constexpr int kTextureSide = 512;
@@ -47,12 +49,25 @@ cv::Mat RenderTag(apriltag_family_t* family, int id) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::cerr << "usage: make_tag_textures OUT_DIR BOX_SIDE_METRES\n";
-    return 2;
+  std::string out_dir;
+  std::string box_side_text;
+  jolt::cli::ArgParser parser("jolt_make_tag_textures",
+                              "writes the AprilTag textures of the box and their tags.yaml");
+  parser.positional("OUT_DIR", &out_dir, "folder for the PNGs and tags.yaml");
+  parser.positional("BOX_SIDE_METRES", &box_side_text, "edge length of the cube [m]");
+  if (const int exit_code = parser.parseOrExitCode(argc, argv); exit_code >= 0) return exit_code;
+  size_t used = 0;
+  double box_side = 0.0;
+  try {
+    box_side = std::stod(box_side_text, &used);
+  } catch (const std::exception&) {
   }
-  const std::string out_dir = argv[1];
-  const double box_side = std::stod(argv[2]);
+  if (used != box_side_text.size() || !(box_side > 0.0)) {
+    std::cerr << "jolt_make_tag_textures: BOX_SIDE_METRES: expected a positive length, got '"
+              << box_side_text << "'\n"
+              << parser.usage();
+    return jolt::cli::kExitUsageError;
+  }
   apriltag_family_t* family = tag36h11_create();
   if (family->total_width != 10 || family->width_at_border != 8) {
     std::cerr << "make_tag_textures: unexpected tag36h11 layout\n";

@@ -28,7 +28,10 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include "jolt/cli/arg_parser.h"
 
 namespace {
 
@@ -246,56 +249,58 @@ class Writer {
   std::set<std::string> used_geom_classes_;
 };
 
-Options ParseArguments(int argc, char** argv) {
-  Options options;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::runtime_error("missing value after " + arg);
-      return argv[++i];
-    };
-    if (arg == "--urdf") {
-      options.urdf_path = value();
-    } else if (arg == "--out") {
-      options.out_path = value();
-    } else if (arg == "--damping") {
-      options.damping = std::stod(value());
-    } else if (arg == "--frictionloss") {
-      options.frictionloss = std::stod(value());
-    } else if (arg == "--motors") {
-      options.motors = true;
-    } else if (arg == "--site") {
-      const std::string spec = value();
-      const auto colon = spec.find(':');
-      if (colon == std::string::npos)
-        throw std::runtime_error("--site wants LINK:SITE, got " + spec);
-      options.sites[spec.substr(0, colon)] = spec.substr(colon + 1);
-    } else if (arg == "--geom-class") {
-      const std::string spec = value();
-      const auto colon = spec.find(':');
-      if (colon == std::string::npos) {
-        throw std::runtime_error("--geom-class wants GEOM:CLASS, got " + spec);
-      }
-      options.geom_classes[spec.substr(0, colon)] = spec.substr(colon + 1);
-    } else if (arg == "--base-pos") {
-      std::istringstream in(value());
-      in >> options.base_pos.x() >> options.base_pos.y() >> options.base_pos.z();
-      if (!in) throw std::runtime_error("--base-pos wants \"x y z\"");
-    } else {
-      throw std::runtime_error("unknown argument " + arg);
+// "A:B" -> (A, B); `option` names the flag in the error.
+std::pair<std::string, std::string> SplitPair(const std::string& spec, const char* option,
+                                              const char* shape) {
+  const auto colon = spec.find(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == spec.size()) {
+    throw jolt::cli::UsageError(std::string(option) + " wants " + shape + ", got '" + spec + "'");
+  }
+  return {spec.substr(0, colon), spec.substr(colon + 1)};
+}
+
+// Returns -1 to go on, else the exit code (usage printed).
+int ParseArguments(int argc, char** argv, Options* options) {
+  std::vector<std::string> sites, geom_classes;
+  std::string base_pos;
+  jolt::cli::ArgParser parser("jolt_urdf_to_mjcf",
+                              "writes a MuJoCo MJCF of a URDF (the build's robot assets)");
+  parser.option("--urdf", &options->urdf_path, "FILE", "the URDF to convert").required();
+  parser.option("--out", &options->out_path, "FILE", "the MJCF to write").required();
+  parser.option("--damping", &options->damping, "D", "joint damping [Nm s/rad]",
+                jolt::cli::AtLeast(0));
+  parser.option("--frictionloss", &options->frictionloss, "F", "joint friction loss [Nm]",
+                jolt::cli::AtLeast(0));
+  parser.flag("--motors", &options->motors, "one torque motor per actuated joint");
+  parser.repeated("--site", &sites, "LINK:SITE", "a site at the origin of LINK");
+  parser.repeated("--geom-class", &geom_classes, "GEOM:CLASS",
+                  "the scene default class of a collision geom");
+  parser.option("--base-pos", &base_pos, "\"X Y Z\"", "position of the base [m]");
+  if (const int exit_code = parser.parseOrExitCode(argc, argv); exit_code >= 0) return exit_code;
+  try {
+    for (const std::string& spec : sites)
+      options->sites.insert(SplitPair(spec, "--site", "LINK:SITE"));
+    for (const std::string& spec : geom_classes) {
+      options->geom_classes.insert(SplitPair(spec, "--geom-class", "GEOM:CLASS"));
     }
+    if (!base_pos.empty()) {
+      std::istringstream in(base_pos);
+      in >> options->base_pos.x() >> options->base_pos.y() >> options->base_pos.z();
+      if (!in) throw jolt::cli::UsageError("--base-pos wants \"x y z\", got '" + base_pos + "'");
+    }
+  } catch (const jolt::cli::UsageError& e) {
+    std::cerr << "jolt_urdf_to_mjcf: " << e.what() << "\n" << parser.usage();
+    return jolt::cli::kExitUsageError;
   }
-  if (options.urdf_path.empty() || options.out_path.empty()) {
-    throw std::runtime_error("usage: urdf_to_mjcf --urdf FILE --out FILE [options]");
-  }
-  return options;
+  return -1;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  Options options;
+  if (const int exit_code = ParseArguments(argc, argv, &options); exit_code >= 0) return exit_code;
   try {
-    const Options options = ParseArguments(argc, argv);
     const urdf::ModelInterfaceSharedPtr model = urdf::parseURDFFile(options.urdf_path);
     if (!model) throw std::runtime_error("cannot parse URDF " + options.urdf_path);
     for (const auto& [link, site] : options.sites) {
