@@ -47,8 +47,12 @@ logger:
 lcm:
   url: ""
 
+# The Panda on its table (configs/scenes/panda_scene.yaml): jolt-sim generates the MuJoCo model
+# from it, the controller avoids the obstacles it names from it.
+scene:
+  include: scenes/panda_scene.yaml
+
 sim:
-  scene: panda_scene.xml
   mode: lockstep
   timestep: 0.001
   duration: 0
@@ -100,10 +104,8 @@ controller:
         gain_distance: 100
         gain_velocity: 20
         # The robot profile's capsules.
-        # The scene (sim/models/scene/panda_scene.xml).
-        obstacles:
-          - {name: obstacle, type: sphere, center: [0.45, -0.1, 0.45], radius: 0.08}
-          - {name: table, type: half_space, normal: [0, 0, 1], offset: 0.0}
+        # Scene objects (geometry from scene.objects), in this row order.
+        obstacles: [{name: obstacle}, {name: table}]
         # The base link sits on the table.
         ignore: [[panda_link1, table]]
       # CoM half-plane of seed 000 Fig. 3 (x_com <= offset), inserted within `margin`.

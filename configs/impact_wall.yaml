@@ -39,8 +39,12 @@ logger:
 lcm:
   url: ""            # empty: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0
 
+# The Panda on its table (configs/scenes/panda_scene.yaml): jolt-sim generates the MuJoCo model
+# from it, the controller avoids the obstacles it names from it.
+scene:
+  include: scenes/panda_scene.yaml
+
 sim:
-  scene: panda_scene.xml
   mode: lockstep
   timestep: 0.001
   duration: 0
@@ -112,10 +116,9 @@ controller:
         # The links that keep off the obstacles (of the robot profile's capsules; the pad is the
         # impact tool).
         capsule_names: [panda_link5, panda_link6, panda_link7, panda_hand]
-        # The wall is the impact target: not an obstacle.
-        obstacles:
-          - {name: obstacle, type: sphere, center: [0.45, -0.1, 0.45], radius: 0.08}
-          - {name: table, type: half_space, normal: [0, 0, 1], offset: 0.0}
+        # Scene objects (geometry from scene.objects), in this row order. The wall is the
+        # impact target: not an obstacle.
+        obstacles: [{name: obstacle}, {name: table}]
       # Impact-aware constraints (docs/impact.md), one-step-ahead prediction inside the zone.
       impact:
         # 0.9 x the datasheet velocity limits (the SIM_TRUTH bounds): margin for the one-step lag.

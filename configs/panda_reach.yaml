@@ -40,8 +40,12 @@ logger:
 lcm:
   url: ""            # empty: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0
 
+# The Panda on its table (configs/scenes/panda_scene.yaml): jolt-sim generates the MuJoCo model
+# from it, the controller avoids the obstacles it names from it.
+scene:
+  include: scenes/panda_scene.yaml
+
 sim:
-  scene: panda_scene.xml
   mode: lockstep
   timestep: 0.001
   duration: 0
@@ -99,11 +103,8 @@ controller:
         gain_distance: 100
         gain_velocity: 20
         # The robot profile's capsules.
-        # The scene (sim/models/scene/panda_scene.xml).
-        obstacles:
-          - {name: obstacle, type: sphere, center: [0.45, -0.1, 0.45], radius: 0.08}
-          - {name: wall, type: box, position: [0.75, 0.35, 0.25], half_extents: [0.02, 0.25, 0.25]}
-          - {name: table, type: half_space, normal: [0, 0, 1], offset: 0.0}
+        # Scene objects (geometry from scene.objects), in this row order.
+        obstacles: [{name: obstacle}, {name: wall}, {name: table}]
         # The base link sits on the table.
         ignore: [[panda_link1, table]]
       # Robot capsule pairs (the robot profile's capsules and pairs), same CBF with both capsules

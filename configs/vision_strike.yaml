@@ -46,8 +46,16 @@ logger:
 lcm:
   url: ""            # empty: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0
 
+# The Panda on its table (configs/scenes/panda_scene.yaml), the tagged box at its nominal pose
+# (sim.object_poses draws the real one around it): jolt-sim generates the MuJoCo model from
+# it, the controller avoids the obstacles it names from it, jolt-vision takes the box's tags
+# (family, size, layout) from it.
+scene:
+  include: scenes/panda_scene.yaml
+  objects:
+    box: {position: [0.69, -0.10, 0.06]}
+
 sim:
-  scene: panda_scene.xml
   mode: lockstep
   timestep: 0.001
   duration: 0
@@ -137,10 +145,7 @@ controller:
         # The box is an obstacle for the arm links (its pose follows OBJECT_POSE; the nominal
         # pose until vision sees it) but not for the hand, which carries the pad: the impact
         # target.
-        obstacles:
-          - {name: table, type: half_space, normal: [0, 0, 1], offset: 0.0}
-          - {name: box, type: box, position: [0.69, -0.10, 0.06], orientation: [1, 0, 0, 0],
-             half_extents: [0.06, 0.06, 0.06]}
+        obstacles: [{name: table}, {name: box}]
         ignore: [[panda_hand, box]]
       # Impact-aware constraints (docs/impact.md), one-step-ahead prediction inside the zone.
       impact:
@@ -255,19 +260,5 @@ vision:
     ambiguity_margin_px: 0.5
     consistency_window_s: 1.0
     max_view_angle_deg: 60        # more oblique tags are left out when others are seen
-  objects:
-    # 0.12 m cube: tag36h11 ids 0..5, 0.09375 m between the outer border corners, centred on
-    # each face. x_axis: the object axis along the tag frame's x (apriltag frame: x right, y down
-    # as the tag is read, z into the face), measured on the MuJoCo rendering (test_vision
-    # FaceLayout).
-    - name: box
-      family: tag36h11
-      size: 0.09375
-      face_distance: 0.06
-      tags:
-        - {id: 0, face: "+x", x_axis: "-z"}   # tag top edge towards +y
-        - {id: 1, face: "-x", x_axis: "+z"}   # top towards +y
-        - {id: 2, face: "+y", x_axis: "+x"}   # top towards -z (upside down on the table)
-        - {id: 3, face: "-y", x_axis: "+x"}   # top towards +z
-        - {id: 4, face: "+z", x_axis: "+x"}   # top towards +y
-        - {id: 5, face: "-z", x_axis: "-x"}   # top towards +y
+  # objects: the tagged box of the scene declaration (tag36h11 ids 0..5, 0.78125 x its edge
+  # between the outer border corners, the cube texture's layout: jolt/scene/scene.h).

@@ -22,7 +22,7 @@ add_library(jolt_control
   src/validation.cc)
 add_library(jolt::control ALIAS jolt_control)
 target_include_directories(jolt_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(jolt_control PUBLIC jolt::model jolt::qp jolt::collision
+target_link_libraries(jolt_control PUBLIC jolt::model jolt::qp jolt::collision jolt::scene
                                           jolt::config_archive Eigen3::Eigen)
 
 file(GLOB JOLT_CONTROL_KIND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/kinds/*.cc)
@@ -36,7 +36,8 @@ add_library(jolt::control_kinds ALIAS jolt_control_kinds)
 target_link_libraries(jolt_control_kinds
                       INTERFACE "$<LINK_LIBRARY:WHOLE_ARCHIVE,jolt_control_kinds_objects>")
 
-add_library(jolt_control_yaml yaml/src/controller_config.cc)
+add_library(jolt_control_yaml yaml/src/controller_config.cc yaml/src/clearance_monitor.cc)
 add_library(jolt::control_yaml ALIAS jolt_control_yaml)
 target_include_directories(jolt_control_yaml PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/yaml/include)
-target_link_libraries(jolt_control_yaml PUBLIC jolt::control jolt::control_kinds jolt::config)
+target_link_libraries(jolt_control_yaml PUBLIC jolt::control jolt::control_kinds jolt::config
+                                               jolt::scene_yaml)

@@ -10,6 +10,7 @@
 #include "jolt/config/yaml_archive.h"
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/lcmio/channels.h"
+#include "jolt/scene/scene_config.h"
 
 namespace jolt::controller {
 
@@ -101,7 +102,9 @@ ControllerNode::ControllerNode(const config::Node& root, lcmio::Bus& bus)
         config_.impact_detection->threshold);
   }
   if (config_.law == "qp") {
-    qp_ = control::buildQpController(*model_, section["qp"], config_.hold_gains, robot_);
+    scene_ = scene::sceneFromConfig(root);
+    qp_ = control::buildQpController(*model_, section["qp"], config_.hold_gains, robot_,
+                                     scene_ ? &*scene_ : nullptr);
     const config::Node sequence = section["sequence"];
     if (sequence.isDefined()) {
       sequencer_ = std::make_unique<control::Sequencer>(control::sequencerFromConfig(
@@ -131,6 +134,11 @@ void ControllerNode::checkRequiredObjects(const config::Node& root) const {
   }
   for (const auto& constraint : qp_->constraints()) {
     for (const std::string& object : constraint->trackedObjects()) known.push_back(object);
+  }
+  if (scene_) {
+    for (const scene::TaggedObject& tagged : scene::taggedObjects(*scene_)) {
+      known.push_back(tagged.name);  // vision's objects when `vision.objects` is absent
+    }
   }
   for (const auto& constraint : qp_->constraints()) {
     for (const control::ObjectNeed& need : constraint->requiredObjects()) {

@@ -28,6 +28,7 @@
 #include "jolt/lcmio/heartbeat.h"
 #include "jolt/model/model.h"
 #include "jolt/model/robot_profile.h"
+#include "jolt/scene/scene.h"
 
 namespace jolt::controller {
 
@@ -124,6 +125,7 @@ class ControllerNode {
       impact_channel_;
   ControllerConfig config_;
   model::RobotProfile robot_;
+  std::optional<scene::Scene> scene_;  // the scenario's declaration (obstacles), if any
   std::unique_ptr<model::Model> model_;
   std::unique_ptr<control::JointHold> hold_;
   std::unique_ptr<control::QpController> qp_;

@@ -12,6 +12,7 @@
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/lcmio/channels.h"
 #include "jolt/model/algorithms.h"
+#include "jolt/scene/scene_config.h"
 
 namespace jolt::planner {
 namespace {
@@ -168,7 +169,8 @@ mpc::ControllerTaskGains gainsFrom(const config::Node& tasks, const config::Node
 
 // The capsules and sphere obstacles of the controller's `collision` constraint the governor
 // models (all, or those planner.distance names).
-void collisionShapesFrom(const config::Node& collision, const config::Node& distance_node,
+void collisionShapesFrom(const config::Node& root, const config::Node& collision,
+                         const config::Node& distance_node,
                          const PlannerSection::Distance& distance, const model::Model& model,
                          const model::RobotProfile& robot, PlannerConfig* config) {
   if (!collision.isDefined()) return;
@@ -188,7 +190,14 @@ void collisionShapesFrom(const config::Node& collision, const config::Node& dist
     if (!wanted(distance.capsules, capsule.name)) continue;
     config->capsules.push_back({capsule.name, capsule.frame, capsule.a, capsule.b, capsule.radius});
   }
-  for (const control::ObstacleConfig& obstacle : constraint.obstacles) {
+  const std::optional<scene::Scene> scene = scene::sceneFromConfig(root);
+  std::vector<control::ObstacleConfig> obstacles;
+  try {
+    obstacles = constraint.resolvedObstacles(scene ? &*scene : nullptr);
+  } catch (const control::FieldError& error) {
+    control::nodeAtField(collision, error.field()).fail(error.what());
+  }
+  for (const control::ObstacleConfig& obstacle : obstacles) {
     // The governor models spheres.
     if (obstacle.kind != control::Obstacle::Kind::kSphere) continue;
     if (!wanted(distance.obstacles, obstacle.name)) continue;
@@ -245,8 +254,8 @@ PlannerConfig PlannerConfig::fromConfig(const config::Node& root, const model::M
     pose_task["frame"].fail(std::string("unknown frame: ") + error.what());
   }
   if (section.distance && section.distance->enabled) {
-    collisionShapesFrom(qp["constraints"]["collision"], planner["distance"], *section.distance,
-                        model, robot, &config);
+    collisionShapesFrom(root, qp["constraints"]["collision"], planner["distance"],
+                        *section.distance, model, robot, &config);
   }
   const config::Node workspace = controller["workspace"];
   if (workspace.isDefined()) {

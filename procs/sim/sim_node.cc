@@ -12,11 +12,14 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <fstream>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 
 #include "jolt/lcmio/channels.h"
+#include "jolt/sim/scene_mjcf.h"
 
 namespace jolt::sim_node {
 namespace {
@@ -140,6 +143,20 @@ sim::RenderSettings parseRenderSettings(const config::Node& node) {
   return settings;
 }
 
+// `sim.scene`: a relative path next to the config file first (a scene of one's own loads from
+// any folder), else in the assets (config::resolveAssetPath).
+std::string sceneFile(const config::Node& node) {
+  const std::string scene = node.get<std::string>("scene");
+  if (!scene.empty() && scene.front() != '/') {
+    const std::string source = node.source();
+    const size_t slash = source.find_last_of('/');
+    const std::string local =
+        (slash == std::string::npos ? std::string(".") : source.substr(0, slash)) + "/" + scene;
+    if (std::ifstream(local).good()) return local;
+  }
+  return config::resolveAssetPath(scene);
+}
+
 }  // namespace
 
 Mode parseMode(const std::string& text) {
@@ -188,7 +205,16 @@ SimNodeConfig parseConfig(const config::Node& root) {
                   "cameras",
                   "object_poses"});
   SimNodeConfig c;
-  c.sim.scene_path = config::resolveAssetPath(node.get<std::string>("scene"));
+  // The scene: the scenario's declaration (top-level `scene:`; sim/scene generates its MJCF),
+  // else an MJCF file (sim.scene: next to the config, else an asset path).
+  if (std::optional<std::string> mjcf = sim::mjcfFromConfig(root)) {
+    if (node.has("scene")) node["scene"].fail("the scenario declares `scene:`; drop sim.scene");
+    c.sim.scene_xml = std::move(*mjcf);
+    c.sim.scene_path =
+        "scene '" + root["scene"].get<std::string>("name", "scene") + "' of " + root.source();
+  } else {
+    c.sim.scene_path = sceneFile(node);
+  }
   c.mode = parseMode(node.getChoice("mode", {"realtime", "lockstep", "fast"}, "realtime"));
   c.sim.timestep = node.getInRange("timestep", 1e-5, 0.01, 0.001);
   c.duration = node.getInRange("duration", 0.0, 1e7, 0.0);

@@ -6,7 +6,6 @@ find_library(JOLT_VIEWER_OSMESA_LIBRARY OSMesa REQUIRED)
 find_path(JOLT_VIEWER_OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
 
 add_library(jolt_viewer
-  src/clearance.cc
   src/offscreen.cc
   src/scene_view.cc
   src/timeline.cc

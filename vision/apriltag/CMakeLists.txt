@@ -13,7 +13,7 @@ add_library(jolt_vision
 add_library(jolt::vision ALIAS jolt_vision)
 target_include_directories(jolt_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                        PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(jolt_vision PUBLIC Eigen3::Eigen jolt::config
+target_link_libraries(jolt_vision PUBLIC Eigen3::Eigen jolt::config jolt::scene_yaml
                                   PRIVATE PkgConfig::JOLT_VISION_APRILTAG ${OpenCV_LIBS}
                                           Threads::Threads)
 

@@ -2,8 +2,12 @@
 
 #include <mujoco/mujoco.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 
@@ -25,11 +29,30 @@ void checkSize(const char* option, const std::vector<double>& values, int expect
 
 int64_t toUtime(double seconds) { return static_cast<int64_t>(std::llround(seconds * 1e6)); }
 
+// MuJoCo 2.2 compiles MJCF from a file: `xml` goes through a private temporary one.
+mjModel* loadXmlText(const std::string& xml, char* error, int error_size) {
+  const char* tmp = std::getenv("TMPDIR");
+  std::string path = std::string(tmp && tmp[0] ? tmp : "/tmp") + "/jolt-scene-XXXXXX.xml";
+  const int fd = mkstemps(path.data(), 4);
+  if (fd < 0) {
+    std::snprintf(error, error_size, "cannot create a temporary file %s", path.c_str());
+    return nullptr;
+  }
+  const bool written = write(fd, xml.data(), xml.size()) == static_cast<ssize_t>(xml.size());
+  close(fd);
+  mjModel* model = written ? mj_loadXML(path.c_str(), nullptr, error, error_size) : nullptr;
+  if (!written) std::snprintf(error, error_size, "cannot write %s", path.c_str());
+  unlink(path.c_str());
+  return model;
+}
+
 }  // namespace
 
 Simulator::Simulator(const SimOptions& options) : options_(options), impacts_(options.impact) {
   char error[1024] = "";
-  model_ = mj_loadXML(options.scene_path.c_str(), nullptr, error, sizeof(error));
+  model_ = options.scene_xml.empty()
+               ? mj_loadXML(options.scene_path.c_str(), nullptr, error, sizeof(error))
+               : loadXmlText(options.scene_xml, error, sizeof(error));
   if (!model_) {
     throw std::runtime_error("cannot load scene '" + options.scene_path + "': " + error);
   }

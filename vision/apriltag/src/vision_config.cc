@@ -1,6 +1,9 @@
 #include "jolt/vision/vision_config.h"
 
+#include <optional>
 #include <stdexcept>
+
+#include "jolt/scene/scene_config.h"
 
 namespace jolt::vision {
 namespace {
@@ -98,7 +101,26 @@ VisionConfig parseVisionConfig(const config::Node& root) {
   config.pipeline.detector = parseDetector(node["detector"]);
   config.pipeline.estimator = parseEstimator(node["estimator"]);
   const config::Node objects = node["objects"];
-  if (!objects.isSequence() || objects.size() == 0) objects.fail("expected a list of objects");
+  // Without `objects`, the tagged boxes of the scenario's scene declaration (its tag family,
+  // size and layout: jolt/scene/scene.h).
+  const std::optional<scene::Scene> scene =
+      objects.isDefined() ? std::nullopt : scene::sceneFromConfig(root);
+  if (scene) {
+    for (const scene::TaggedObject& tagged : scene::taggedObjects(*scene)) {
+      ObjectModel object;
+      object.name = tagged.name;
+      for (const scene::TagOnFace& tag : tagged.tags) {
+        object.tags.push_back(placeOnFace(tagged.family, tag.id, tagged.tag_size, tag.face,
+                                          tag.x_axis, tagged.face_distance));
+      }
+      config.pipeline.objects.push_back(object);
+    }
+    if (config.pipeline.objects.empty()) {
+      node.fail("no `objects` and no tagged object in the scene declaration");
+    }
+  } else if (!objects.isSequence() || objects.size() == 0) {
+    objects.fail("expected a list of objects");
+  }
   for (size_t i = 0; i < objects.size(); ++i) {
     config.pipeline.objects.push_back(parseObject(objects[i]));
     const ObjectModel& object = config.pipeline.objects.back();

@@ -47,6 +47,9 @@ std::vector<model::CapsuleSpec> CollisionAvoidanceConfig::capsuleSpecs(
 
 void ObstacleConfig::Serialize(config::Archive* ar) {
   ar->Visit("name", &name, config::Required().nonEmpty());
+  // {name} alone: the scene object of that name (CollisionAvoidanceConfig::resolvedObstacles).
+  from_scene = !ar->present("type");
+  if (from_scene) return;
   ar->VisitChoice("type", &kind,
                   {{"sphere", Obstacle::Kind::kSphere},
                    {"capsule", Obstacle::Kind::kCapsule},
@@ -87,6 +90,68 @@ Obstacle ObstacleConfig::obstacle() const {
   result.box.half_extents = half_extents;
   result.half_space.normal = normal;
   result.half_space.offset = offset;
+  return result;
+}
+
+ObstacleConfig ObstacleConfig::fromScene(const scene::ObstacleShape& shape) {
+  ObstacleConfig config;
+  config.name = shape.name;
+  switch (shape.kind) {
+    case scene::ObstacleShape::Kind::kSphere:
+      config.kind = Obstacle::Kind::kSphere;
+      config.center = shape.position;
+      config.radius = shape.radius;
+      break;
+    case scene::ObstacleShape::Kind::kBox:
+      config.kind = Obstacle::Kind::kBox;
+      config.position = shape.position;
+      config.orientation = shape.orientation;
+      config.half_extents = shape.half_extents;
+      break;
+    case scene::ObstacleShape::Kind::kHalfSpace:
+      config.kind = Obstacle::Kind::kHalfSpace;
+      config.normal = shape.normal;
+      config.offset = shape.offset;
+      break;
+  }
+  return config;
+}
+
+std::vector<ObstacleConfig> CollisionAvoidanceConfig::resolvedObstacles(
+    const scene::Scene* scene) const {
+  std::vector<ObstacleConfig> result;
+  if (!obstacles) {
+    if (scene) {
+      for (const scene::ObstacleShape& shape : scene::defaultObstacles(*scene)) {
+        result.push_back(ObstacleConfig::fromScene(shape));
+      }
+    }
+    return result;
+  }
+  for (size_t i = 0; i < obstacles->size(); ++i) {
+    const ObstacleConfig& entry = (*obstacles)[i];
+    const std::string field = "obstacles[" + std::to_string(i) + "]";
+    const bool in_scene = scene && scene->object(entry.name) != nullptr;
+    if (!entry.from_scene) {
+      if (in_scene) {
+        throw FieldError(field + ".type", "'" + entry.name +
+                                              "' is declared in scene.objects: give its name "
+                                              "alone, its geometry comes from the scene");
+      }
+      result.push_back(entry);
+      continue;
+    }
+    if (!scene) {
+      throw FieldError(field + ".name", "{name: " + entry.name +
+                                            "} takes its geometry from the scene, but the "
+                                            "scenario declares no `scene:`; give its type");
+    }
+    try {
+      result.push_back(ObstacleConfig::fromScene(scene::obstacleShape(*scene, entry.name)));
+    } catch (const std::invalid_argument& error) {
+      throw FieldError(field + ".name", error.what());
+    }
+  }
   return result;
 }
 
@@ -240,7 +305,9 @@ std::vector<std::unique_ptr<Constraint>> buildCollisionAvoidance(
     const CollisionAvoidanceConfig& config, const KindBuildContext& context) {
   const model::Model& model = *context.model;
   std::vector<Obstacle> obstacles;
-  for (const ObstacleConfig& obstacle : config.obstacles) obstacles.push_back(obstacle.obstacle());
+  for (const ObstacleConfig& obstacle : config.resolvedObstacles(context.scene)) {
+    obstacles.push_back(obstacle.obstacle());
+  }
   return single(std::make_unique<CollisionAvoidance>(
       model, robotCapsules(model, config.capsuleSpecs(*context.robot), config.capsuleField()),
       std::move(obstacles), config.gains.gains(), config.ignore));

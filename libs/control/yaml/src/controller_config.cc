@@ -134,7 +134,8 @@ model::RobotProfile effectiveRobot(const config::Node& constraints,
 }
 
 void addConstraints(const model::Model& model, const model::RobotProfile& profile,
-                    const config::Node& constraints, QpController& controller) {
+                    const scene::Scene* scene, const config::Node& constraints,
+                    QpController& controller) {
   if (!constraints.isMap()) constraints.fail("expected a map of constraint name -> settings");
   const model::RobotProfile robot = effectiveRobot(constraints, profile, model.nv());
   const Eigen::VectorXd acceleration = accelerationLimits(constraints, robot, model.nv());
@@ -144,7 +145,8 @@ void addConstraints(const model::Model& model, const model::RobotProfile& profil
     std::unique_ptr<KindConfig> kind_config = kind.make_config();
     readKindConfig(node, kind_config.get(), model.nv(), {kTypeKey, kEnabledKey, kRelaxableKey});
     const bool enabled = node.get<bool>(kEnabledKey, true);
-    const KindBuildContext context = contextFor(model, robot, controller, name, node, acceleration);
+    KindBuildContext context = contextFor(model, robot, controller, name, node, acceleration);
+    context.scene = scene;
     std::vector<std::unique_ptr<Constraint>> built =
         buildAt(node, [&] { return kind.build(*kind_config, context); });
     for (std::unique_ptr<Constraint>& constraint : built) {
@@ -304,7 +306,8 @@ ScenarioRobot scenarioRobotFromConfig(const config::Node& root) {
 
 std::unique_ptr<QpController> buildQpController(const model::Model& model, const config::Node& qp,
                                                 const JointHoldGains& fallback_gains,
-                                                const model::RobotProfile& robot) {
+                                                const model::RobotProfile& robot,
+                                                const scene::Scene* scene) {
   QpControllerOptions options;
   config::load(qp, &options, config::Dimensions{model.nv()},
                {"tasks", "constraints", "sequencer_limits"});
@@ -315,7 +318,7 @@ std::unique_ptr<QpController> buildQpController(const model::Model& model, const
   if (!tasks.isDefined()) qp.fail("missing required key 'tasks'");
   addTasks(model, robot, tasks, *controller);
   const config::Node constraints = qp["constraints"];
-  if (constraints.isDefined()) addConstraints(model, robot, constraints, *controller);
+  if (constraints.isDefined()) addConstraints(model, robot, scene, constraints, *controller);
   return controller;
 }
 

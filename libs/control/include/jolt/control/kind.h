@@ -26,6 +26,7 @@
 #include "jolt/control/task.h"
 #include "jolt/model/model.h"
 #include "jolt/model/robot_profile.h"
+#include "jolt/scene/scene.h"
 
 namespace jolt::control {
 
@@ -55,6 +56,9 @@ struct KindBuildContext {
   // The joint acceleration limits the QP enforces [rad/s^2] (the braking of the position and
   // velocity limits respects them).
   Eigen::VectorXd acceleration_limits;
+  // The scenario's scene declaration (objects a kind may default from, e.g. the obstacles of
+  // `collision`); null when the scenario declares none.
+  const scene::Scene* scene = nullptr;
 };
 
 using TaskFactory =

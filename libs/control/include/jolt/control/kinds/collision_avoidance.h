@@ -10,9 +10,12 @@
 //
 // YAML (controller.qp.constraints): collision: {influence [m] (0.1), safety [m] (0.02),
 // gain_distance k2 [1/s^2] (100), gain_velocity k1 [1/s] (2 sqrt(k2)), capsules: [...]
-// (default: the robot profile's), obstacles: [{name, type: sphere|capsule|box|half_space, ...}],
-// ignore: [[capsule, obstacle], ...]}.
-
+// (default: the robot profile's), obstacles: [...], ignore: [[capsule, obstacle], ...]}.
+// Obstacles come from the scenario's scene declaration (jolt/scene/scene.h), written once:
+// without `obstacles:` every scene object marked `obstacle: true` (scene order); an entry
+// {name: <object>} alone takes that scene object's geometry (the rows follow the list's
+// order); a full entry {name, type: sphere|capsule|box|half_space, ...} is an obstacle the
+// scene does not hold (a scenario without a scene declaration).
 #pragma once
 
 #include <Eigen/Core>
@@ -27,6 +30,7 @@
 #include "jolt/config/archive.h"
 #include "jolt/control/constraint.h"
 #include "jolt/model/robot_profile.h"
+#include "jolt/scene/scene.h"
 
 namespace jolt::control {
 
@@ -59,6 +63,7 @@ struct Obstacle {
 struct ObstacleConfig {
   static constexpr double kMaxRadius = 100.0;  // [m]
   std::string name;
+  bool from_scene = false;  // {name} alone: the geometry of scene object `name`
   Obstacle::Kind kind = Obstacle::Kind::kSphere;
   Eigen::Vector3d center = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::Zero(),
                   b = Eigen::Vector3d::Zero(), position = Eigen::Vector3d::Zero(),
@@ -68,6 +73,8 @@ struct ObstacleConfig {
 
   void Serialize(config::Archive* ar);
   Obstacle obstacle() const;
+  // The obstacle of a scene object's shape.
+  static ObstacleConfig fromScene(const scene::ObstacleShape& shape);
 };
 
 struct CollisionGains {
@@ -103,8 +110,13 @@ struct CollisionAvoidanceConfig {
   // Or a subset of the robot profile's capsules by name, in this order (e.g. the links that
   // must keep off obstacles while the hand strikes).
   std::optional<std::vector<std::string>> capsule_names;
-  std::vector<ObstacleConfig> obstacles;
+  std::optional<std::vector<ObstacleConfig>> obstacles;  // default: the scene's
   std::vector<std::pair<std::string, std::string>> ignore;  // [capsule, obstacle]
+
+  // Every obstacle with its geometry (see the YAML above): `scene` may be null (no
+  // declaration). FieldError("obstacles[i].name") when an entry names no scene object or
+  // repeats the geometry of one.
+  std::vector<ObstacleConfig> resolvedObstacles(const scene::Scene* scene) const;
 
   void Serialize(config::Archive* a) {
     gains.Serialize(a);

@@ -24,6 +24,7 @@
 #include "jolt/control/qp_controller.h"
 #include "jolt/control/sequencer.h"
 #include "jolt/model/robot_profile.h"
+#include "jolt/scene/scene.h"
 
 namespace jolt::control {
 
@@ -43,11 +44,13 @@ struct ScenarioRobot {
 ScenarioRobot scenarioRobotFromConfig(const config::Node& root);
 
 // `robot` defaults the kinds that read robot data (capsules, self-collision pairs, acceleration
-// and torque-rate limits); it is validated against `model` here.
+// and torque-rate limits); it is validated against `model` here. `scene` (the scenario's
+// declaration, may be null) defaults the kinds that read scene data (the obstacles).
 std::unique_ptr<QpController> buildQpController(const model::Model& model,
                                                 const config::Node& qp_section,
                                                 const JointHoldGains& fallback_gains,
-                                                const model::RobotProfile& robot = {});
+                                                const model::RobotProfile& robot = {},
+                                                const scene::Scene* scene = nullptr);
 
 // `controller.qp.constraints.impact` (schema in docs/impact.md): every contact with the joint
 // velocity bounds (default: the URDF velocity limits) and the impact-resilience torque bounds.

@@ -1,4 +1,4 @@
-#include "jolt/viewer/clearance.h"
+#include "jolt/control/yaml/clearance_monitor.h"
 
 #include <cmath>
 
@@ -6,34 +6,39 @@
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
+#include "jolt/scene/scene_config.h"
 
-namespace jolt::viewer {
+namespace jolt::control {
 
 std::unique_ptr<ClearanceMonitor> ClearanceMonitor::fromConfig(const config::Node& root) {
   const config::Node controller = root["controller"];
   const config::Node collision = controller["qp"]["constraints"]["collision"];
   if (!collision.isDefined()) return nullptr;
   std::unique_ptr<ClearanceMonitor> monitor(new ClearanceMonitor());
-  control::ScenarioRobot robot = control::scenarioRobotFromConfig(root);
+  ScenarioRobot robot = scenarioRobotFromConfig(root);
   monitor->model_ = std::move(robot.model);
   monitor->data_ = std::make_unique<model::Data>(*monitor->model_);
   // The controller's own constraint kind and config: the obstacles and capsules it avoids.
-  const auto config = config::load<control::CollisionAvoidanceConfig>(
+  const auto config = config::load<CollisionAvoidanceConfig>(
       collision, config::Dimensions{monitor->model_->nv()}, {"type", "enabled", "relaxable"});
-  std::vector<control::Obstacle> obstacles;
-  for (const control::ObstacleConfig& obstacle : config.obstacles) {
-    obstacles.push_back(obstacle.obstacle());
+  const std::optional<scene::Scene> scene = scene::sceneFromConfig(root);
+  std::vector<Obstacle> obstacles;
+  try {
+    for (const ObstacleConfig& obstacle : config.resolvedObstacles(scene ? &*scene : nullptr)) {
+      obstacles.push_back(obstacle.obstacle());
+    }
+  } catch (const FieldError& error) {
+    nodeAtField(collision, error.field()).fail(error.what());
   }
-  const control::CollisionGains gains = config.gains.gains();
-  monitor->avoidance_ = std::make_unique<control::CollisionAvoidance>(
+  const CollisionGains gains = config.gains.gains();
+  monitor->avoidance_ = std::make_unique<CollisionAvoidance>(
       *monitor->model_,
-      control::robotCapsules(*monitor->model_, config.capsuleSpecs(robot.profile),
-                             config.capsuleField()),
+      robotCapsules(*monitor->model_, config.capsuleSpecs(robot.profile), config.capsuleField()),
       std::move(obstacles), gains, config.ignore);
   monitor->capsules_ = monitor->avoidance_->capsules();
   monitor->safety_ = gains.safety;
   monitor->influence_ = gains.influence;
-  const std::vector<control::Obstacle>& placed = monitor->avoidance_->obstacles();
+  const std::vector<Obstacle>& placed = monitor->avoidance_->obstacles();
   for (size_t c = 0; c < monitor->capsules_.size(); ++c) {
     for (size_t o = 0; o < placed.size(); ++o) {
       const std::string& a = monitor->capsules_[c].name;
@@ -59,11 +64,10 @@ bool ClearanceMonitor::update(const std::vector<double>& q) {
   model::forwardKinematics(*model_, *data_, Eigen::Map<const Eigen::VectorXd>(q.data(), q.size()));
   Clearance best;
   for (const auto& [c, o] : pairs_) {
-    const control::RobotCapsule& capsule = capsules_[c];
+    const RobotCapsule& capsule = capsules_[c];
     const Eigen::Isometry3d pose = model::framePose(*model_, *data_, capsule.frame);
     const collision::Capsule world{pose * capsule.a, pose * capsule.b, capsule.radius};
-    const collision::DistanceResult result =
-        control::obstacleDistance(world, obstacles()[o], kReach);
+    const collision::DistanceResult result = obstacleDistance(world, obstacles()[o], kReach);
     if (!result.within_influence || !(result.distance < best.distance)) continue;
     best.distance = result.distance;
     best.capsule = capsule.name;
@@ -79,8 +83,6 @@ bool ClearanceMonitor::setObstaclePose(const std::string& name, const Eigen::Iso
   return avoidance_->setObstaclePose(name, pose);  // the controller's own rule
 }
 
-const std::vector<control::Obstacle>& ClearanceMonitor::obstacles() const {
-  return avoidance_->obstacles();
-}
+const std::vector<Obstacle>& ClearanceMonitor::obstacles() const { return avoidance_->obstacles(); }
 
-}  // namespace jolt::viewer
+}  // namespace jolt::control

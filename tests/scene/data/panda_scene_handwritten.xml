@@ -1,4 +1,6 @@
-<!-- Panda impact scene (MuJoCo 2.2). Hand-written; the robot comes from panda_robot.xml, which
+<!-- FROZEN reference (tests/scene): the hand-written Panda scene as it was before scenes were
+     declared (configs/scenes/panda_scene.yaml); the generated one must compile to the same
+     mjModel bit for bit. Do not edit. Panda impact scene (MuJoCo 2.2). Hand-written; the robot comes from panda_robot.xml, which
      the build generates from urdf/panda.urdf (one source of truth for kinematics/inertias).
      World frame = robot base frame (panda_link0); the table top is the plane z = 0.
      Contact model (see docs/model.md): every geom defaults to solref "0.004 1" (time constant

@@ -1,0 +1,63 @@
+// jolt-scene: prints (or writes) the MuJoCo MJCF of a scene declaration (jolt/scene/scene.h).
+//   jolt-scene FILE [--out OUT.xml]
+// FILE is a scenario config (its `scene:` section) or a scene fragment (configs/scenes/*.yaml,
+// whose top level is the declaration). The build generates build/assets/panda_scene.xml from
+// configs/scenes/panda_table.yaml this way. Exit 78 on a config or usage error.
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include "jolt/config/yaml_archive.h"
+#include "jolt/scene/scene_config.h"
+#include "jolt/sim/scene_mjcf.h"
+
+namespace {
+constexpr int kExitConfigError = 78;  // lcmio::kExitConfigError (EX_CONFIG)
+}
+
+int main(int argc, char** argv) {
+  std::string file, out;
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word == "--out" && i + 1 < argc) {
+      out = argv[++i];
+    } else if (word == "-h" || word == "--help") {
+      std::cout << "usage: jolt-scene FILE [--out OUT.xml]\n";
+      return 0;
+    } else if (file.empty() && word.rfind("--", 0) != 0) {
+      file = word;
+    } else {
+      std::cerr << "jolt-scene: unexpected argument '" << word
+                << "'\nusage: jolt-scene FILE [--out OUT.xml]\n";
+      return kExitConfigError;
+    }
+  }
+  if (file.empty()) {
+    std::cerr << "usage: jolt-scene FILE [--out OUT.xml]\n";
+    return kExitConfigError;
+  }
+  try {
+    const jolt::config::Node root = jolt::config::loadFile(file);
+    jolt::scene::Scene scene;
+    if (root.has("scene")) {
+      scene = *jolt::scene::sceneFromConfig(root);
+    } else {
+      scene = jolt::config::load<jolt::scene::Scene>(root);
+      jolt::scene::validate(scene);
+    }
+    const std::string mjcf = jolt::sim::sceneToMjcf(scene, jolt::sim::installedAssets(scene));
+    if (out.empty()) {
+      std::cout << mjcf;
+    } else {
+      std::ofstream(out) << mjcf;
+    }
+  } catch (const jolt::config::ConfigError& error) {
+    std::cerr << "jolt-scene: config error: " << error.what() << "\n";
+    return kExitConfigError;
+  } catch (const std::exception& error) {
+    std::cerr << "jolt-scene: " << file << ": " << error.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
