@@ -230,6 +230,35 @@ void ControllerNode::fillQpStatus(const control::ControlResult& result) {
   fillPoseTargets();
 }
 
+void ControllerNode::reportTimeouts(double time) {
+  const std::vector<std::string>& timed_out = sequencer_->timedOut();
+  for (size_t i = status_.phase_timeouts; i < timed_out.size(); ++i) {
+    // Not silent: a phase that ends on its timeout did not do what it was for.
+    std::fprintf(stderr, "jolt-controller: phase %s timed out at t = %.3f s (now: %s)\n",
+                 timed_out[i].c_str(), time, sequencer_->phaseName().c_str());
+    heartbeat_.count("phase_timeouts");
+    heartbeat_.setState(jolt_msgs::heartbeat_t::STATE_DEGRADED,
+                        "phase " + timed_out[i] + " timed out");
+  }
+  status_.phase_timeouts = static_cast<int32_t>(timed_out.size());
+}
+
+void ControllerNode::warnOutsideWorkspace(const std::string& task,
+                                          const Eigen::Vector3d& position) {
+  const control::TargetLimits& limits = config_.target_limits;
+  const bool inside = (position.array() >= limits.workspace_min.array()).all() &&
+                      (position.array() <= limits.workspace_max.array()).all();
+  const std::string key = status_.phase + "/" + task;
+  if (inside || !warned_outside_.insert(key).second) return;
+  char text[256];
+  std::snprintf(text, sizeof(text),
+                "phase %s: %s reference (%.3f, %.3f, %.3f) m is outside the workspace",
+                status_.phase.c_str(), task.c_str(), position.x(), position.y(), position.z());
+  std::fprintf(stderr, "jolt-controller: %s\n", text);
+  heartbeat_.count("references_outside_workspace");
+  heartbeat_.setState(jolt_msgs::heartbeat_t::STATE_DEGRADED, text);
+}
+
 void ControllerNode::fillPoseTargets() {
   status_.pose_targets.clear();
   Eigen::Isometry3d reference = Eigen::Isometry3d::Identity();
@@ -245,6 +274,7 @@ void ControllerNode::fillPoseTargets() {
     target.orientation[2] = q.y();
     target.orientation[3] = q.z();
     target.active = task->active();
+    if (target.active) warnOutsideWorkspace(task->name(), reference.translation());
     status_.pose_targets.push_back(target);
   }
   status_.num_pose_targets = static_cast<int32_t>(status_.pose_targets.size());
@@ -312,6 +342,7 @@ bool ControllerNode::computeQp(const jolt_msgs::robot_state_t& state, Eigen::Vec
         std::fprintf(stderr, "jolt-controller: sequence %s at t = %.3f s: %s\n",
                      sequencer_->phaseName().c_str(), time, sequencer_->failureReason().c_str());
       }
+      reportTimeouts(time);
     }
     applyTargets(state.utime);
     static const Eigen::VectorXd kNoPreviousTorque;

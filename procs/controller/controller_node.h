@@ -15,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "jolt/config/archive.h"
@@ -116,6 +117,12 @@ class ControllerNode {
   void fillQpStatus(const control::ControlResult& result);
   // CONTROL_STATUS pose_targets: the reference of every task with a pose (Task::referencePose).
   void fillPoseTargets();
+  // Phases that ended on their timeout: a stderr line and a heartbeat counter each, and
+  // CONTROL_STATUS phase_timeouts.
+  void reportTimeouts(double time);
+  // A pose reference outside `workspace` (TASK_TARGETS there are rejected; a sequence's own
+  // target is not, but it is said, once per phase and task, on stderr and the heartbeat).
+  void warnOutsideWorkspace(const std::string& task, const Eigen::Vector3d& position);
   // Feeds the observer with `state`; on a new detection publishes IMPACT_EVENT and tells the
   // sequencer. Runs before the QP cycle of the same state.
   void detectImpact(const jolt_msgs::robot_state_t& state);
@@ -143,6 +150,7 @@ class ControllerNode {
   int64_t last_utime_ = -1;
   int64_t first_utime_ = -1;
   bool reported_sequence_failure_ = false;
+  std::set<std::string> warned_outside_;  // "<phase>/<task>" warned about the workspace
   int64_t rejected_ = 0;
   int64_t deadline_misses_ = 0;
   Eigen::VectorXd q_, qd_, tau_previous_;

@@ -169,6 +169,7 @@ void Sequencer::enter(int index, double time, const Eigen::Ref<const Eigen::Vect
   index_ = index;
   phase_start_ = time;
   criteria_since_ = -1.0;
+  timeout_counted_ = false;
   impact_in_phase_ = false;
   if (finished()) return;  // the last references stay
   const Phase& phase = phases_[index_];
@@ -261,6 +262,8 @@ void Sequencer::update(double time, const Eigen::Ref<const Eigen::VectorXd>& q,
     } else if (complete(time, controller)) {
       enter(index_ + 1, time, q, controller);
     } else if (time - phase_start_ >= phases_[index_].until.timeout_s) {
+      if (!timeout_counted_) timed_out_.push_back(phases_[index_].name);
+      timeout_counted_ = true;
       switch (phases_[index_].on_timeout) {
         case Phase::OnTimeout::kNext:
           enter(index_ + 1, time, q, controller);

@@ -130,6 +130,9 @@ class Sequencer {
   const std::vector<Phase>& phases() const { return phases_; }
   // Every phase entered so far with its start time [s].
   const std::vector<std::pair<std::string, double>>& history() const { return history_; }
+  // Phases that reached their timeout_s without their criteria (whatever on_timeout then did:
+  // next, stay or fail), in order; the run report's verdict counts them.
+  const std::vector<std::string>& timedOut() const { return timed_out_; }
 
  private:
   struct TrackedObject {
@@ -168,6 +171,8 @@ class Sequencer {
   model::Data data_;
   Eigen::VectorXd q_;  // the q of the last phase entry (goal context)
   std::vector<std::pair<std::string, double>> history_;
+  std::vector<std::string> timed_out_;
+  bool timeout_counted_ = false;  // the running phase's timeout is in timed_out_ (on_timeout: stay)
   std::string done_name_ = "done", failed_name_, failure_reason_;
   std::vector<std::pair<std::string, TrackedObject>> objects_;  // the objects phases refer to
 };
