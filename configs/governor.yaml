@@ -41,6 +41,17 @@ processes:
     start_order: 2
     ends_run: true
 
+# What the run must show (tools/launch prints each check PASS/FAIL with the measured value and
+# exits 3 when one fails; the checks: procs/logtool/include/jolt/logtool/verdicts.h, README
+# "Read the verdicts").
+expect:
+  final_errors:
+    - {error: ee_pose.position_m, max: 0.01}   # the goal behind the sphere, reached
+  clearance: {min: 0.0}                        # capsules to the sphere and the table
+  com: {min_margin: 0.0}                       # the controller's com_half_plane (x_com <= 0.22)
+  bounds: {requested: 0, carried: 0}
+  max_fallbacks: 0
+
 logger:
   max_file_mb: 256
 

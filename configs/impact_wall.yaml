@@ -33,6 +33,18 @@ processes:
     start_order: 2
     ends_run: true
 
+# What the run must show (tools/launch prints each check PASS/FAIL with the measured value and
+# exits 3 when one fails; the checks: procs/logtool/include/jolt/logtool/verdicts.h, README
+# "Read the verdicts").
+expect:
+  phases: [pre_position, approach, retreat]   # approach ends on the detected impact
+  max_phase_timeouts: 0
+  final_errors:
+    - {error: ee_pose.position_m, max: 0.005}  # retreat's criterion
+  clearance: {min: 0.0}                        # sphere and table (the wall is the target)
+  bounds: {requested: 0, carried: 0}           # the impact-aware QP keeps them through the hit
+  max_fallbacks: 0
+
 logger:
   max_file_mb: 256
 

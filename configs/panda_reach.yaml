@@ -28,11 +28,24 @@ processes:
     restart: {max: 2, backoff_initial_s: 0.5, backoff_max_s: 2}
   - name: sim
     command: ${JOLT_BUILD_DIR}/bin/jolt-sim
-    args: [--config, '${CONFIG}', '--${JOLT_MODE:-lockstep}', --duration, '${JOLT_DURATION:-12}']
+    args: [--config, '${CONFIG}', '--${JOLT_MODE:-lockstep}', --duration, '${JOLT_DURATION:-15}']
     ready: {heartbeat: sim}
     realtime: {priority: 80, cpus: [1]}   # --realtime runs; the controller's CPU
     start_order: 2
     ends_run: true
+
+# What the run must show (tools/launch prints each check PASS/FAIL with the measured value and
+# exits 3 when one fails; the checks: procs/logtool/include/jolt/logtool/verdicts.h, README
+# "Read the verdicts").
+expect:
+  phases: [reach_left, through_obstacle, dash_beyond_limits, reach_rotated]
+  max_phase_timeouts: 0
+  final_errors:
+    - {error: ee_pose.position_m, max: 0.002}
+    - {error: ee_pose.orientation_deg, max: 1.0}
+  clearance: {min: 0.0}            # the CBF keeps the capsules 20 mm off (collision.safety)
+  bounds: {requested: 0, carried: 0}
+  max_fallbacks: 0
 
 logger:
   max_file_mb: 256

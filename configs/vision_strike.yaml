@@ -40,6 +40,19 @@ processes:
     start_order: 2
     ends_run: true
 
+# What the run must show (tools/launch prints each check PASS/FAIL with the measured value and
+# exits 3 when one fails; the checks: procs/logtool/include/jolt/logtool/verdicts.h, README
+# "Read the verdicts").
+expect:
+  phases: [look, get_ready, aim, strike, push, retreat]
+  max_phase_timeouts: 0
+  # OBJECT_POSE against the box's SIM_TRUTH pose at the image time, static and while pushed
+  # (docs/vision.md "Closed loop").
+  vision: {objects: [box], max_position_error: 0.005, max_orientation_error_deg: 2,
+           min_estimates: 20}
+  bounds: {requested: 0, carried: 0}
+  max_fallbacks: 0
+
 logger:
   max_file_mb: 256
 

@@ -224,7 +224,9 @@ TEST(FuzzCampaign, RealTimeGroupSurvivesCountsAndAppliesNothingBad) {
   const std::vector<double> tau_max = configVector("tau_max");
   ASSERT_EQ(tau_max.size(), static_cast<size_t>(kJoints));
   const test_assets::StartedScenario started =
-      test_assets::startScenario(seededConfig(), "fuzz_campaign", kRunSeconds, "realtime");
+      // --no-judge: the campaign stops the run early; the fuzz checks below judge it.
+      test_assets::startScenario(seededConfig(), "fuzz_campaign", kRunSeconds, "realtime",
+                                 "--no-judge");
   ASSERT_GT(started.pid, 0);
 
   lcmio::Bus bus;

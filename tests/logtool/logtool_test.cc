@@ -8,6 +8,7 @@
 #include <jolt/logtool/messages.h>
 #include <jolt/logtool/replay.h>
 #include <jolt/logtool/report.h>
+#include <jolt/logtool/verdicts.h>
 #include <jolt_msgs/control_status_t.hpp>
 #include <jolt_msgs/heartbeat_t.hpp>
 #include <jolt_msgs/procman_status_t.hpp>
@@ -338,19 +339,139 @@ TEST(LogtoolReport, RealtimeSectionCountsBrakedStepsOverrunsAndDeadlineMisses) {
   EXPECT_NE(strict.str().find("overruns        3 (0.30%)"), std::string::npos);
   EXPECT_NE(strict.str().find("deadline misses 4 of 1000 controller cycles (0.40%)"),
             std::string::npos);
-  EXPECT_NE(strict.str().find("verdict         FAIL (braked steps 2.00% > 1.00%)"),
-            std::string::npos);
 
-  const std::string config = tmp.path() + "/limits.yaml";
-  std::ofstream(config) << "report: {realtime: {max_braked_percent: 5}}\n";
-  const RealtimeLimits limits = realtimeLimitsFromConfig(config);
-  EXPECT_DOUBLE_EQ(limits.max_braked_percent, 5.0);
-  EXPECT_DOUBLE_EQ(limits.max_overrun_percent, 1.0);
-  std::ostringstream loose;
-  Report::standard(Bounds{}, limits).run(resolveLogFiles(base), loose);
-  EXPECT_NE(loose.str().find("verdict         PASS"), std::string::npos) << loose.str();
-  std::ofstream(config) << "report: {realtime: {max_braked_percent: -1}}\n";
-  EXPECT_THROW(realtimeLimitsFromConfig(config), config::ConfigError);
+  // The verdicts judge the counts: 1 % by default (braked 2 % FAILs), expect.realtime loosens.
+  auto judged = [&](const std::string& yaml) {
+    Report report = Report::standard(Bounds{});
+    std::unique_ptr<VerdictSection> verdicts = makeVerdictSection(config::loadString(yaml));
+    const VerdictSection* section = verdicts.get();
+    report.add(std::move(verdicts));
+    std::ostringstream out;
+    report.run(resolveLogFiles(base), out);
+    return std::make_pair(section->passed(), out.str());
+  };
+  const auto [strict_passed, strict_text] = judged("{}");
+  EXPECT_FALSE(strict_passed);
+  EXPECT_NE(
+      strict_text.find("FAIL  braked steps                   20 of 1000 (2.00%)  [expected <= "
+                       "1.00%]"),
+      std::string::npos)
+      << strict_text;
+  // The simulator's heartbeat says realtime: wall-clock timing is judged too.
+  EXPECT_NE(strict_text.find("PASS  overruns                       3 (0.30%)"), std::string::npos)
+      << strict_text;
+  EXPECT_NE(strict_text.find("PASS  deadline misses                4 of 1000 cycles (0.40%)"),
+            std::string::npos)
+      << strict_text;
+  const auto [loose_passed, loose_text] = judged("expect: {realtime: {max_braked_percent: 5}}");
+  EXPECT_TRUE(loose_passed) << loose_text;
+  EXPECT_NE(loose_text.find("verdict: PASS"), std::string::npos) << loose_text;
+  EXPECT_THROW(
+      makeVerdictSection(config::loadString("expect: {realtime: {max_braked_percent: -1}}")),
+      config::ConfigError);
+}
+
+// The verdicts of a scenario's expect: section over a synthetic run: a sequence reach -> lift
+// -> done (lift timed out once), final task errors, truth bound flags, fallbacks. Each check
+// prints its measured value, and a wrong expectation FAILs it.
+TEST(LogtoolVerdicts, JudgePhasesFinalErrorsBoundsAndFallbacksWithTheMeasuredValues) {
+  TempDir tmp;
+  const std::string base = tmp.path() + "/verdicts";
+  {
+    logger::EventLogWriter writer(base, 0);
+    for (int k = 0; k < 300; ++k) {
+      const int64_t utime = 1000 * k;
+      jolt_msgs::control_status_t status{};
+      status.utime = utime;
+      status.state_seq = k;
+      status.phase = k < 10 ? "idle" : k < 100 ? "reach" : k < 200 ? "lift" : "done";
+      status.phase_timeouts = k >= 200 ? 1 : 0;  // lift ended on its timeout
+      status.fallback_active = k == 50 || k == 51;
+      status.task_names = {"ee_pose.position_m", "ee_pose.orientation_deg"};
+      status.task_errors = {k == 299 ? 0.0015 : 0.1, 0.5};
+      status.num_tasks = 2;
+      put(writer, "CONTROL_STATUS", status, utime + 100);
+      jolt_msgs::sim_truth_t truth{};
+      truth.utime = utime;
+      truth.seq = k;
+      truth.num_joints = kJoints;
+      truth.tau_actuator = truth.tau_contact = {0.0, 0.0};
+      truth.velocity_bound_exceeded = {k == 120, 0};
+      truth.torque_bound_exceeded = {0, k >= 130 && k < 133};
+      truth.position_bound_exceeded = {0, 0};
+      put(writer, "SIM_TRUTH", truth, utime + 200);
+    }
+  }
+  auto judge = [&](const std::string& expect) {
+    std::unique_ptr<VerdictSection> section =
+        makeVerdictSection(config::loadString("expect: " + expect));
+    Report report;
+    VerdictSection* verdicts = section.get();
+    report.add(std::move(section));
+    std::ostringstream out;
+    report.run(resolveLogFiles(base), out);
+    return std::make_pair(verdicts->passed(), out.str());
+  };
+  auto line = [](const char* outcome, const char* check) {
+    char text[64];
+    std::snprintf(text, sizeof(text), "  %-4s  %-30s ", outcome, check);
+    return std::string(text);
+  };
+  const auto [pass, pass_text] = judge(
+      "{phases: [reach, lift], max_phase_timeouts: 1, final_errors: [{error: "
+      "ee_pose.position_m, max: 0.002}], bounds: {requested: 3, carried: 1}, max_fallbacks: 2}");
+  EXPECT_TRUE(pass) << pass_text;
+  EXPECT_NE(
+      pass_text.find(line("PASS", "phases") + "reach @0.01 s -> lift @0.10 s -> done @0.20 s"),
+      std::string::npos)
+      << pass_text;
+  EXPECT_NE(pass_text.find(line("PASS", "phase timeouts") + "1 (lift)"), std::string::npos)
+      << pass_text;
+  EXPECT_NE(pass_text.find(line("PASS", "final ee_pose.position_m") + "0.0015 (t = 0.299 s)"),
+            std::string::npos)
+      << pass_text;
+  EXPECT_NE(pass_text.find(line("PASS", "bounds requested") +
+                           "3 of 300 SIM_TRUTH samples, first at t = 0.130 s"),
+            std::string::npos)
+      << pass_text;
+  EXPECT_NE(pass_text.find(line("PASS", "bounds carried") +
+                           "1 of 300 SIM_TRUTH samples, first at t = 0.120 s"),
+            std::string::npos)
+      << pass_text;
+  EXPECT_NE(
+      pass_text.find(line("PASS", "fallbacks") + "2 QP fallback cycles, first at t = 0.050 s"),
+      std::string::npos)
+      << pass_text;
+  EXPECT_NE(pass_text.find("verdict: PASS"), std::string::npos) << pass_text;
+
+  const auto [fail, fail_text] = judge(
+      "{phases: [reach, place], final_errors: [{error: ee_pose.orientation_deg, max: 0.1}, "
+      "{error: nosuch, max: 1}], bounds: {requested: 0, carried: 0}, max_fallbacks: 0}");
+  EXPECT_FALSE(fail) << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "phases") + "reach @0.01 s -> lift @0.10 s -> done "
+                                                    "@0.20 s; never entered place"),
+            std::string::npos)
+      << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "phase timeouts") + "1 (lift)  [expected <= 0]"),
+            std::string::npos)
+      << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "final ee_pose.orientation_deg") + "0.5"),
+            std::string::npos)
+      << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "final nosuch") + "no such task error"), std::string::npos)
+      << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "bounds requested") + "3 of 300"), std::string::npos)
+      << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "fallbacks") + "2 QP"), std::string::npos) << fail_text;
+  EXPECT_NE(fail_text.find("verdict: FAIL (7 of 7 checks failed"), std::string::npos) << fail_text;
+
+  // A bad expect: names the key.
+  try {
+    makeVerdictSection(config::loadString("expect: {phases: [reach], max_fallback: 0}"));
+    ADD_FAILURE() << "an unknown key was accepted";
+  } catch (const config::ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("max_fallback"), std::string::npos) << error.what();
+  }
 }
 
 TEST_F(LogtoolTest, ReportShowsPeaksViolationsLatencyHeartbeatsAndRestarts) {

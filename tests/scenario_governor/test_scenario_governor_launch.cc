@@ -12,7 +12,9 @@
 #include <jolt_msgs/robot_state_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -141,7 +143,9 @@ LogMetrics readLog(const fs::path& folder) {
 
 TEST(ScenarioGovernorLaunch, GovernedGroupIsSafeReachesTheGoalAndIsDeterministic) {
   const LaunchResult first = launch("governor_a");
-  ASSERT_EQ(first.exit_status, 0) << "see " << first.folder.string() << ".out";
+  // 0: the run ended and every verdict of the scenario's expect: section passed.
+  ASSERT_EQ(first.exitCode(), 0) << "see " << first.folder.string() << ".out";
+  EXPECT_NE(first.report.find("verdict: PASS"), std::string::npos) << first.report;
   EXPECT_NE(first.report.find("states never answered 0, states missing from the log 0"),
             std::string::npos)
       << first.report;
@@ -166,10 +170,31 @@ TEST(ScenarioGovernorLaunch, GovernedGroupIsSafeReachesTheGoalAndIsDeterministic
   EXPECT_EQ(a.planner_failures, 0);
 
   const LaunchResult second = launch("governor_b");
-  ASSERT_EQ(second.exit_status, 0) << "see " << second.folder.string() << ".out";
+  ASSERT_EQ(second.exitCode(), 0) << "see " << second.folder.string() << ".out";
   const LogMetrics b = readLog(second.folder);
   EXPECT_EQ(a.states, b.states);
   EXPECT_EQ(a.state_hash, b.state_hash) << "two lock-step launches logged different ROBOT_STATE";
+}
+
+// The broken variant (tests/scenarios/data/governor_obstacle_in_the_way.yaml): the sphere moved
+// onto the goal, declared once in the scene, so simulator, controller and planner all see it
+// there. The goal is never reached: the final ee_pose error FAILs with its measured value and
+// tools/launch exits 3 (logtool::kExitVerdictFail).
+TEST(ScenarioGovernorLaunch, ObstacleOnTheGoalFailsTheFinalErrorVerdict) {
+  const LaunchResult run = test_assets::launchScenario(
+      std::string(JOLT_SOURCE_DIR) + "/tests/scenarios/data/governor_obstacle_in_the_way.yaml",
+      "governor_obstacle_in_the_way", kDuration);
+  EXPECT_EQ(run.exitCode(), 3) << "see " << run.folder.string() << ".out";
+  char line[64];
+  std::snprintf(line, sizeof(line), "  %-4s  %-30s ", "FAIL", "final ee_pose.position_m");
+  const size_t at = run.report.find(line);
+  ASSERT_NE(at, std::string::npos) << run.report;
+  double measured = 0.0;
+  ASSERT_EQ(std::sscanf(run.report.c_str() + at + std::strlen(line), "%lf", &measured), 1)
+      << run.report.substr(at, 120);
+  // Held off the sphere (radius 0.08 m + safety) around the goal.
+  EXPECT_GT(measured, 0.05) << run.report.substr(at, 120);
+  EXPECT_NE(run.report.find("verdict: FAIL"), std::string::npos) << run.report;
 }
 
 }  // namespace

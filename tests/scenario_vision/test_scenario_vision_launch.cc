@@ -15,6 +15,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -54,7 +56,9 @@ std::string seededConfig() {
 TEST(ScenarioVisionLaunch, ProcessGroupFindsStrikesAndPushesTheBox) {
   const test_assets::LaunchResult run =
       test_assets::launchScenario(seededConfig(), "vision_strike", kDuration);
-  ASSERT_EQ(run.exit_status, 0) << "tools/launch failed; see " << run.folder << ".out";
+  // 0: the run ended and every verdict of the scenario's expect: section passed.
+  ASSERT_EQ(run.exitCode(), 0) << "tools/launch failed; see " << run.folder << ".out";
+  EXPECT_NE(run.report.find("verdict: PASS"), std::string::npos) << run.report;
 
   std::map<int64_t, Eigen::Isometry3d> box_by_utime;
   int poses_ok = 0, poses_judged = 0, impact_events = 0, box_impacts = 0, other_impacts = 0;
@@ -125,6 +129,26 @@ TEST(ScenarioVisionLaunch, ProcessGroupFindsStrikesAndPushesTheBox) {
   EXPECT_TRUE(done) << "the controller's sequence did not finish; see " << run.folder;
   EXPECT_EQ(last_violations, 0);
   EXPECT_GT(travel, 0.04);
+}
+
+// The broken variant (tests/scenarios/data/vision_strike_wrong_tag_size.yaml): vision told the
+// tags are 0.08 m instead of 0.09375 m. The vision error against SIM_TRUTH FAILs with its
+// measured value and tools/launch exits 3 (logtool::kExitVerdictFail).
+TEST(ScenarioVisionLaunch, WrongTagSizeFailsTheVisionVerdictWithTheMeasuredError) {
+  const test_assets::LaunchResult run = test_assets::launchScenario(
+      std::string(JOLT_SOURCE_DIR) + "/tests/scenarios/data/vision_strike_wrong_tag_size.yaml",
+      "vision_strike_wrong_tag_size", kDuration);
+  EXPECT_EQ(run.exitCode(), 3) << "see " << run.folder << ".out";
+  char line[64];
+  std::snprintf(line, sizeof(line), "  %-4s  %-30s ", "FAIL", "vision position error");
+  const size_t at = run.report.find(line);
+  ASSERT_NE(at, std::string::npos) << run.report;
+  // ~15 % of the ~1 m camera distance: far beyond the 5 mm limit, and said in mm.
+  double measured_mm = 0.0;
+  ASSERT_EQ(std::sscanf(run.report.c_str() + at + std::strlen(line), "%lf mm", &measured_mm), 1)
+      << run.report.substr(at, 120);
+  EXPECT_GT(measured_mm, 50.0) << run.report.substr(at, 120);
+  EXPECT_NE(run.report.find("verdict: FAIL"), std::string::npos) << run.report;
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 // The default scenario (configs/panda_reach.yaml, what tools/demo runs) end to end: tools/launch
-// starts logger, QP controller and simulator through jolt-procman in lock-step; the run must answer
+// starts logger, QP controller and simulator through jolt-procman in lock-step; the run of its
+// default duration must finish its sequence and pass every verdict of its expect: section, answer
 // every state, violate no bound, and two runs must log identical ROBOT_STATE streams (the design's
-// lock-step determinism).
+// lock-step determinism). A target outside the workspace FAILs the verdicts with the measured
+// values and tools/launch exits 3.
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 #include <jolt_msgs/robot_state_t.hpp>
@@ -9,6 +11,7 @@
 
 #include "jolt/test_assets/launch.h"
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -52,23 +55,62 @@ std::pair<size_t, int> robotStateStream(const fs::path& folder) {
   return {hash, count};
 }
 
-TEST(ScenarioDemo, LockStepRunIsCompleteSafeAndDeterministic) {
-  const LaunchResult first = launchDemo("demo_a", 3.0);
-  ASSERT_EQ(first.exit_status, 0) << "see " << first.folder.string() << ".out";
+TEST(ScenarioDemo, LockStepRunOfTheDefaultDurationPassesItsVerdictsSafeAndDeterministic) {
+  const LaunchResult first = launchDemo("demo_a", jolt::test_assets::kScenarioDuration);
+  ASSERT_EQ(first.exitCode(), 0) << "see " << first.folder.string() << ".out";
   EXPECT_NE(first.report.find("states never answered 0, states missing from the log 0"),
             std::string::npos)
       << first.report;
   EXPECT_NE(first.report.find("no bound violated"), std::string::npos) << first.report;
   EXPECT_NE(first.report.find("fallback cycles 0"), std::string::npos) << first.report;
+  // The sequence finished inside the default duration, and every check passed.
+  EXPECT_NE(first.report.find("-> reach_rotated @"), std::string::npos) << first.report;
+  EXPECT_NE(first.report.find("-> done @"), std::string::npos) << first.report;
+  EXPECT_NE(first.report.find("verdict: PASS"), std::string::npos) << first.report;
+  EXPECT_EQ(first.report.find("  FAIL  "), std::string::npos) << first.report;
 
-  const LaunchResult second = launchDemo("demo_b", 3.0);
-  ASSERT_EQ(second.exit_status, 0) << "see " << second.folder.string() << ".out";
+  const LaunchResult second = launchDemo("demo_b", jolt::test_assets::kScenarioDuration);
+  ASSERT_EQ(second.exitCode(), 0) << "see " << second.folder.string() << ".out";
   const auto [hash_a, count_a] = robotStateStream(first.folder);
   const auto [hash_b, count_b] = robotStateStream(second.folder);
-  // 3 s at 1 kHz: states 0..3000.
-  EXPECT_GE(count_a, 3000);
+  // The default 15 s at 1 kHz: states 0..15000.
+  EXPECT_GE(count_a, 15000);
   EXPECT_EQ(count_a, count_b);
   EXPECT_EQ(hash_a, hash_b) << "two lock-step runs logged different ROBOT_STATE streams";
+}
+
+// The report line of a check: "  FAIL  <check padded> <measured>".
+std::string verdictLine(const std::string& outcome, const std::string& check) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "  %-4s  %-30s ", outcome.c_str(), check.c_str());
+  return text;
+}
+
+TEST(ScenarioDemo, TargetOutsideTheWorkspaceFailsItsVerdictsWithTheMeasuredValues) {
+  const LaunchResult run = jolt::test_assets::launchScenario(
+      std::string(JOLT_SOURCE_DIR) +
+          "/tests/scenarios/data/panda_reach_target_outside_workspace.yaml",
+      "demo_outside_workspace", jolt::test_assets::kScenarioDuration);
+  EXPECT_EQ(run.exitCode(), 3) << "see " << run.folder.string() << ".out";
+  // reach_left cannot reach z = 1.4 m: it ends on its 8 s timeout, said by the controller.
+  EXPECT_NE(run.report.find(verdictLine("FAIL", "phase timeouts") + "1 (reach_left)"),
+            std::string::npos)
+      << run.report;
+  EXPECT_NE(run.report.find("verdict: FAIL"), std::string::npos) << run.report;
+  std::ifstream controller_log(run.folder / "output" / "controller.log");
+  std::stringstream controller;
+  controller << controller_log.rdbuf();
+  // Said once, when the moving reference leaves the workspace (z > 1.2 m) on its way up.
+  const size_t said = controller.str().find("phase reach_left: ee_pose reference (");
+  ASSERT_NE(said, std::string::npos) << controller.str();
+  EXPECT_NE(controller.str().find(") m is outside the workspace", said), std::string::npos)
+      << controller.str();
+  EXPECT_NE(controller.str().find("phase reach_left timed out at t = "), std::string::npos)
+      << controller.str();
+  std::ifstream out(run.folder.string() + ".out");
+  std::stringstream launch;
+  launch << out.rdbuf();
+  EXPECT_NE(launch.str().find("(verdict FAIL, exit status 3)"), std::string::npos) << launch.str();
 }
 
 // Replays the logged ROBOT_STATE stream of `run` into a fresh jolt-controller started with
@@ -93,7 +135,10 @@ constexpr double kChangedGainFactor = 1.05;
 
 TEST(ScenarioDemo, ReplayRegressionPassesUnchangedAndFailsOnAChangedGain) {
   const LaunchResult run = launchDemo("demo_replay", 1.0);
-  ASSERT_EQ(run.exit_status, 0) << "see " << run.folder.string() << ".out";
+  // Cut at 1 s, before the sequence ends: the verdicts say so (exit 3), the log is whole.
+  ASSERT_EQ(run.exitCode(), 3) << "see " << run.folder.string() << ".out";
+  EXPECT_NE(run.report.find("; the run ended before the sequence did"), std::string::npos)
+      << run.report;
   const fs::path config = run.folder / "config.yaml";  // the launch's snapshot
   EXPECT_EQ(replayInto(run, config, "unchanged"), 0)
       << "see " << run.folder.string() << ".unchanged.replay.out";

@@ -46,7 +46,7 @@ class ViewerWindow : public ::testing::Test {
   static void SetUpTestSuite() {
     launch_ = new test_assets::LaunchResult(
         test_assets::launchScenario(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml",
-                                    "viewer_demo", kDurationS, "--video"));
+                                    "viewer_demo", kDurationS, "--video --no-judge"));
   }
   static void TearDownTestSuite() {
     delete launch_;
@@ -192,8 +192,9 @@ TEST(ViewerLive, FollowsARunningGroupToItsLastState) {
         "/configs/panda_reach.yaml --frames 300 > " + log.string() + " 2>&1");
   });
   std::this_thread::sleep_for(std::chrono::seconds(1));
-  const test_assets::LaunchResult group = test_assets::launchScenario(
-      std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml", "viewer_live_group", kRunS);
+  const test_assets::LaunchResult group =
+      test_assets::launchScenario(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml",
+                                  "viewer_live_group", kRunS, "--no-judge");
   viewer.join();
   ASSERT_EQ(group.exit_status, 0);
   std::ifstream in(log);

@@ -15,12 +15,15 @@
 #include "jolt/logtool/log_files.h"
 #include "jolt/logtool/replay.h"
 #include "jolt/logtool/report.h"
+#include "jolt/logtool/verdicts.h"
 
 namespace {
 
 constexpr const char* kUsage = R"(commands:
   LOG is a log file, a rotation base (BASE for BASE.00, BASE.01, ...) or a run folder.
   list   LOG                              channels, types, counts, rates
+  config SCENARIO.yaml                    the scenario with its include: fragments merged
+                                          (what tools/launch snapshots as config.yaml)
   export LOG CHANNEL OUT.csv              flattened numeric fields, one row per message
   plot   LOG [--out DIR]                  PNGs: joint velocity/torque vs bounds, solve time,
                                           contact velocity (default DIR: LOG's folder/plots)
@@ -31,9 +34,9 @@ constexpr const char* kUsage = R"(commands:
                                           its commands with the logged ones (exit 1 if differ)
   bounds for report/plot: --config SCENARIO.yaml (report.bounds or sim.qd_max/tau_max; a run
   folder's config.yaml is used by default), or --qd-max a,b,... --tau-max a,b,...; the
-  report's real-time limits: report.realtime in the same file.
+  report's verdicts: the same file's expect: section (docs/procman.md "Verdicts").
   Malformed events (corrupt records, undecodable messages) are skipped and counted.
-  Exit status 78 on a usage or config error.
+  Exit status 78 on a usage or config error; report: 3 when a verdict FAILs.
 )";
 
 [[noreturn]] void usageError(const std::string& message) {
@@ -122,8 +125,16 @@ void printHealth(const jolt::logtool::LogHealth& health) {
 }
 
 int run(const Args& args) {
-  const std::vector<std::string> files = jolt::logtool::resolveLogFiles(args.log);
   jolt::logtool::LogHealth health;
+  if (args.command == "config") {
+    // LOG is the scenario file here: printed with every include: fragment merged in.
+    YAML::Emitter yaml;
+    yaml << jolt::config::resolvedFile(args.log);
+    std::cout << "# " << args.log << " with its include: fragments merged (jolt-log config)\n"
+              << yaml.c_str() << "\n";
+    return 0;
+  }
+  const std::vector<std::string> files = jolt::logtool::resolveLogFiles(args.log);
   if (args.command == "list") {
     jolt::logtool::Report report;
     report.add(jolt::logtool::makeChannelSection());
@@ -156,17 +167,19 @@ int run(const Args& args) {
   if (args.command == "report") {
     const jolt::logtool::Bounds run_bounds = bounds(args);
     const std::string config = configFile(args);
-    const jolt::logtool::RealtimeLimits limits =
-        config.empty() ? jolt::logtool::RealtimeLimits{}
-                       : jolt::logtool::realtimeLimitsFromConfig(config);
-    jolt::logtool::Report report = jolt::logtool::Report::standard(run_bounds, limits);
+    jolt::logtool::Report report = jolt::logtool::Report::standard(run_bounds);
     for (const std::string& name : args.sections) {
       report.add(jolt::logtool::makeReportSection(name, run_bounds));
     }
+    // The verdicts last: the scenario's expect: (without a config, the real-time checks only).
+    std::unique_ptr<jolt::logtool::VerdictSection> verdicts = jolt::logtool::makeVerdictSection(
+        config.empty() ? jolt::config::loadString("{}") : jolt::config::loadFile(config));
+    const jolt::logtool::VerdictSection* judged = verdicts.get();
+    report.add(std::move(verdicts));
     std::cout << "jolt run report: " << args.log << " (" << files.size() << " file"
               << (files.size() == 1 ? "" : "s") << ")\n";
     report.run(files, std::cout);
-    return 0;
+    return judged->passed() ? 0 : jolt::logtool::kExitVerdictFail;
   }
   if (args.command == "replay") {
     jolt::logtool::ReplayOptions options;

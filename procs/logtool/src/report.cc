@@ -17,6 +17,7 @@
 #include <stdexcept>
 
 #include "jolt/logtool/messages.h"
+#include "jolt/logtool/realtime_counts.h"
 
 namespace jolt::logtool {
 namespace {
@@ -350,107 +351,49 @@ class Controller : public ReportSection {
   std::string last_phase_;
 };
 
-// The loop's real-time health (issue 22, defect 8): simulator steps the drives braked for want of
-// a fresh command (ROBOT_STATE command_state, and the simulator's own braking counter in case the
-// log lost states), step-period overruns of the simulator, cycle-budget misses of the
-// controller; PASS or FAIL against the limits.
+// The loop's real-time health (issue 22, defect 8; realtime_counts.h): the numbers. Whether
+// they pass is the verdicts' (expect.realtime, verdicts.h).
 class RealTime : public ReportSection {
  public:
-  explicit RealTime(RealtimeLimits limits) : limits_(limits) {}
   std::string title() const override { return "Real time"; }
   void consume(const Event& event, const std::string& type) override {
-    if (type == "robot_state_t") {
-      jolt_msgs::robot_state_t m;
-      if (!decodeAs(event.data, event.size, m)) return;
-      seqs_.insert(m.seq);
-      if (m.command_state == jolt_msgs::robot_state_t::COMMAND_BRAKING) braked_.insert(m.seq);
-    } else if (type == "control_status_t") {
-      jolt_msgs::control_status_t m;
-      if (!decodeAs(event.data, event.size, m)) return;
-      ++cycles_;
-      deadline_misses_ = std::max(deadline_misses_, m.deadline_misses);
-    } else if (type == "heartbeat_t") {
-      jolt_msgs::heartbeat_t m;
-      if (!decodeAs(event.data, event.size, m)) return;
-      for (const auto& counter : m.counters) {
-        if (counter.name == kBrakingCounter) braking_counter_[m.process] = counter.value;
-        if (counter.name == kOverrunCounter) overruns_[m.process] = counter.value;
-        if (counter.name == kResyncCounter) resyncs_[m.process] = counter.value;
-      }
-    }
+    counts_.consume(event, type);
   }
   void print(std::ostream& out) const override {
-    if (seqs_.empty()) return;
-    const int64_t first = *seqs_.begin();
-    const int64_t last = *seqs_.rbegin();
-    const int64_t steps = last - first + 1;
-    const int64_t braked = std::max(static_cast<int64_t>(braked_.size()), sum(braking_counter_));
-    const int64_t overruns = sum(overruns_);
-    auto percent = [](int64_t part, int64_t whole) {
-      return whole > 0 ? 100.0 * static_cast<double>(part) / static_cast<double>(whole) : 0.0;
-    };
+    if (counts_.empty()) return;
+    const int64_t steps = counts_.steps();
     char line[256];
     std::snprintf(
         line, sizeof(line),
+        "  mode            %s\n"
         "  steps           %lld (ROBOT_STATE seq %lld..%lld, %lld missing from the log)\n",
-        static_cast<long long>(steps), static_cast<long long>(first), static_cast<long long>(last),
-        static_cast<long long>(steps - static_cast<int64_t>(seqs_.size())));
+        counts_.mode().empty() ? "unknown (no simulator heartbeat)" : counts_.mode().c_str(),
+        static_cast<long long>(steps), static_cast<long long>(counts_.firstSeq()),
+        static_cast<long long>(counts_.lastSeq()), static_cast<long long>(counts_.missingStates()));
     out << line;
     std::snprintf(line, sizeof(line), "  braked steps    %lld (%.2f%%)\n",
-                  static_cast<long long>(braked), percent(braked, steps));
+                  static_cast<long long>(counts_.braked()),
+                  RealtimeCounts::percent(counts_.braked(), steps));
     out << line;
     std::snprintf(line, sizeof(line), "  overruns        %lld (%.2f%%), resyncs %lld\n",
-                  static_cast<long long>(overruns), percent(overruns, steps),
-                  static_cast<long long>(sum(resyncs_)));
+                  static_cast<long long>(counts_.overruns()),
+                  RealtimeCounts::percent(counts_.overruns(), steps),
+                  static_cast<long long>(counts_.resyncs()));
     out << line;
-    std::vector<std::string> failures;
-    auto check = [&](const char* what, double value, double limit) {
-      if (value > limit) {
-        failures.push_back(std::string(what) + " " + format("%.2f%%", value) + " > " +
-                           format("%.2f%%", limit));
-      }
-    };
-    check("braked steps", percent(braked, steps), limits_.max_braked_percent);
-    check("overruns", percent(overruns, steps), limits_.max_overrun_percent);
-    if (cycles_ > 0) {
+    if (counts_.controllerCycles() > 0) {
       std::snprintf(line, sizeof(line),
                     "  deadline misses %lld of %lld controller cycles (%.2f%%)\n",
-                    static_cast<long long>(deadline_misses_), static_cast<long long>(cycles_),
-                    percent(deadline_misses_, cycles_));
+                    static_cast<long long>(counts_.deadlineMisses()),
+                    static_cast<long long>(counts_.controllerCycles()),
+                    RealtimeCounts::percent(counts_.deadlineMisses(), counts_.controllerCycles()));
       out << line;
-      check("deadline misses", percent(deadline_misses_, cycles_),
-            limits_.max_deadline_miss_percent);
     } else {
       out << "  deadline misses n/a (no CONTROL_STATUS in the log)\n";
-    }
-    if (failures.empty()) {
-      out << "  verdict         PASS (limits: braked steps " +
-                 format("%.2f%%", limits_.max_braked_percent) + ", overruns " +
-                 format("%.2f%%", limits_.max_overrun_percent) + ", deadline misses " +
-                 format("%.2f%%", limits_.max_deadline_miss_percent) + ")\n";
-    } else {
-      out << "  verdict         FAIL (";
-      for (size_t i = 0; i < failures.size(); ++i) out << (i ? "; " : "") << failures[i];
-      out << ")\n";
     }
   }
 
  private:
-  // Heartbeat counters of jolt-sim (sim/engine command_gate.h, procs/sim).
-  static constexpr const char* kBrakingCounter = "braking_no_valid_command";
-  static constexpr const char* kOverrunCounter = "realtime_overruns";
-  static constexpr const char* kResyncCounter = "realtime_resyncs";
-  static int64_t sum(const std::map<std::string, int64_t>& by_process) {
-    int64_t total = 0;
-    for (const auto& [process, value] : by_process) total += value;
-    return total;
-  }
-  RealtimeLimits limits_;
-  std::set<int64_t> seqs_;
-  std::set<int64_t> braked_;
-  int64_t cycles_ = 0;
-  int64_t deadline_misses_ = 0;  // CONTROL_STATUS carries the running count
-  std::map<std::string, int64_t> braking_counter_, overruns_, resyncs_;  // latest, by process
+  RealtimeCounts counts_;
 };
 
 class Heartbeats : public ReportSection {
@@ -573,23 +516,7 @@ Bounds boundsFromConfig(const std::string& config_file) {
   return bounds;
 }
 
-RealtimeLimits realtimeLimitsFromConfig(const std::string& config_file) {
-  const config::Node root = config::loadFile(config_file);
-  RealtimeLimits limits;
-  const config::Node section = root["report"]["realtime"];
-  if (!section.isDefined()) return limits;
-  if (!section.isMap()) section.fail("expected a map of limits in percent");
-  section.checkKeys({"max_braked_percent", "max_overrun_percent", "max_deadline_miss_percent"});
-  limits.max_braked_percent =
-      section.getInRange("max_braked_percent", 0, 100, limits.max_braked_percent);
-  limits.max_overrun_percent =
-      section.getInRange("max_overrun_percent", 0, 100, limits.max_overrun_percent);
-  limits.max_deadline_miss_percent =
-      section.getInRange("max_deadline_miss_percent", 0, 100, limits.max_deadline_miss_percent);
-  return limits;
-}
-
-Report Report::standard(const Bounds& bounds, const RealtimeLimits& limits) {
+Report Report::standard(const Bounds& bounds) {
   Report report;
   report.add(std::make_unique<RunSummary>(report.health_));
   report.add(std::make_unique<ChannelSection>());
@@ -598,7 +525,7 @@ Report Report::standard(const Bounds& bounds, const RealtimeLimits& limits) {
   report.add(std::make_unique<Impacts>());
   report.add(std::make_unique<CommandLatency>());
   report.add(std::make_unique<Controller>());
-  report.add(std::make_unique<RealTime>(limits));
+  report.add(std::make_unique<RealTime>());
   report.add(std::make_unique<Heartbeats>());
   report.add(std::make_unique<Processes>());
   return report;

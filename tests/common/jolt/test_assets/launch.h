@@ -21,10 +21,18 @@
 namespace jolt::test_assets {
 
 struct LaunchResult {
-  int exit_status = -1;          // std::system's status of tools/launch
+  int exit_status = -1;  // std::system's status of tools/launch
+  // tools/launch's exit code (-1 when it did not exit normally): 0 ran and every verdict
+  // PASSed, 3 a verdict FAILed (logtool::kExitVerdictFail), 78 a config error, ...
+  int exitCode() const { return WIFEXITED(exit_status) ? WEXITSTATUS(exit_status) : -1; }
   std::string report;            // the run's report.txt
   std::filesystem::path folder;  // build/test-runs/<name>; tools/launch's output in <folder>.out
 };
+
+// Pass as duration_s: the scenario's own default duration (no --duration). A run cut shorter
+// than its scenario's sequence FAILs its verdicts (exit 3): tests that cut runs short on purpose
+// pass "--no-judge".
+inline constexpr double kScenarioDuration = 0.0;
 
 // tools/launch <config> --lockstep --headless --duration <s> [extra options] into
 // build/test-runs/<name>.
@@ -36,11 +44,11 @@ inline LaunchResult launchScenario(const std::string& config, const std::string&
   fs::remove_all(run.folder);
   fs::create_directories(run.folder.parent_path());
   std::ostringstream duration;
-  duration << duration_s;
+  if (duration_s > kScenarioDuration) duration << " --duration " << duration_s;
   const std::string command =
       std::string("JOLT_BUILD_DIR=") + JOLT_BINARY_DIR + " " + JOLT_SOURCE_DIR + "/tools/launch " +
-      config + " --lockstep --headless --duration " + duration.str() + " --run-dir " +
-      run.folder.string() + " " + extra_options + " > " + run.folder.string() + ".out 2>&1";
+      config + " --lockstep --headless" + duration.str() + " --run-dir " + run.folder.string() +
+      " " + extra_options + " > " + run.folder.string() + ".out 2>&1";
   run.exit_status = std::system(command.c_str());
   std::ifstream report(run.folder / "report.txt");
   std::stringstream text;
@@ -56,10 +64,11 @@ struct StartedScenario {
   std::filesystem::path folder;
 };
 
-// tools/launch <config> --<mode> --headless --duration <s> into build/test-runs/<name>, started
-// in the background; finishScenario() waits for it.
+// tools/launch <config> --<mode> --headless --duration <s> [extra options] into
+// build/test-runs/<name>, started in the background; finishScenario() waits for it.
 inline StartedScenario startScenario(const std::string& config, const std::string& name,
-                                     double duration_s, const std::string& mode) {
+                                     double duration_s, const std::string& mode,
+                                     const std::string& extra_options = "") {
   namespace fs = std::filesystem;
   StartedScenario started;
   started.folder = fs::path(JOLT_BINARY_DIR) / "test-runs" / name;
@@ -67,10 +76,11 @@ inline StartedScenario startScenario(const std::string& config, const std::strin
   fs::create_directories(started.folder.parent_path());
   std::ostringstream duration;
   duration << duration_s;
-  const std::string command =
-      std::string("JOLT_BUILD_DIR=") + JOLT_BINARY_DIR + " exec " + JOLT_SOURCE_DIR +
-      "/tools/launch " + config + " --" + mode + " --headless --duration " + duration.str() +
-      " --run-dir " + started.folder.string() + " > " + started.folder.string() + ".out 2>&1";
+  const std::string command = std::string("JOLT_BUILD_DIR=") + JOLT_BINARY_DIR + " exec " +
+                              JOLT_SOURCE_DIR + "/tools/launch " + config + " --" + mode +
+                              " --headless --duration " + duration.str() + " --run-dir " +
+                              started.folder.string() + " " + extra_options + " > " +
+                              started.folder.string() + ".out 2>&1";
   started.pid = fork();
   if (started.pid == 0) {
     execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));

@@ -24,17 +24,6 @@ struct Bounds {
 // keys leave the vectors empty; malformed ones throw config::ConfigError naming the key.
 Bounds boundsFromConfig(const std::string& config_file);
 
-// Limits of the report's real-time verdict, in percent (issue 22, defect 8): braked steps of
-// all simulator steps (ROBOT_STATE seq span), simulator overruns of all steps, controller
-// deadline misses of all controller cycles (CONTROL_STATUS). PASS when each is <= its limit.
-struct RealtimeLimits {
-  double max_braked_percent = 1.0;
-  double max_overrun_percent = 1.0;
-  double max_deadline_miss_percent = 1.0;
-};
-// From a scenario file's `report.realtime: {max_braked_percent, max_overrun_percent,
-// max_deadline_miss_percent}` (each 0..100, default 1); ConfigError naming a bad key or value.
-RealtimeLimits realtimeLimitsFromConfig(const std::string& config_file);
 // "2.175,2.175,..." to numbers; throws std::invalid_argument naming `flag` and the bad value.
 std::vector<double> parseList(const std::string& flag, const std::string& text);
 
@@ -52,8 +41,9 @@ class Report {
  public:
   // The built-in sections: run summary (with the malformed events skipped), channels, joint
   // bounds, bound violations, impacts, command latency, controller, real time (braked steps,
-  // overruns, deadline misses, verdict), heartbeats, processes.
-  static Report standard(const Bounds& bounds, const RealtimeLimits& limits = {});
+  // overruns, deadline misses), heartbeats, processes. The verdicts (verdicts.h) come after
+  // them when the caller adds makeVerdictSection.
+  static Report standard(const Bounds& bounds);
 
   void add(std::unique_ptr<ReportSection> section) { sections_.push_back(std::move(section)); }
   void consume(const Event& event);

@@ -1,0 +1,56 @@
+// The verdicts of configs/impact_wall.yaml launched as processes (tools/launch, lock-step, in a
+// private network namespace): the scenario passes its own expect: section at its default
+// duration, and the broken variant (the obstacle sphere moved onto the approach line,
+// tests/scenarios/data/impact_wall_obstacle_in_the_way.yaml) FAILs with the measured values and
+// makes tools/launch exit 3. The other scenarios' verdicts: test_scenario_demo (panda_reach),
+// test_scenario_governor_launch, test_scenario_vision_launch.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <string>
+
+#include "jolt/test_assets/launch.h"
+
+namespace {
+
+using jolt::test_assets::kScenarioDuration;
+using jolt::test_assets::LaunchResult;
+
+// The report line of a check: "  PASS  <check padded> <measured>".
+std::string verdictLine(const std::string& outcome, const std::string& check) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "  %-4s  %-30s ", outcome.c_str(), check.c_str());
+  return text;
+}
+
+TEST(ScenarioVerdicts, ImpactWallPassesItsOwnVerdicts) {
+  const LaunchResult run =
+      jolt::test_assets::launchScenario(std::string(JOLT_SOURCE_DIR) + "/configs/impact_wall.yaml",
+                                        "verdicts_impact_wall", kScenarioDuration);
+  EXPECT_EQ(run.exitCode(), 0) << "see " << run.folder.string() << ".out";
+  EXPECT_NE(run.report.find(verdictLine("PASS", "phases") + "pre_position @"), std::string::npos)
+      << run.report;
+  EXPECT_NE(run.report.find("-> retreat @"), std::string::npos) << run.report;
+  EXPECT_NE(run.report.find(verdictLine("PASS", "bounds carried") + "0 of "), std::string::npos)
+      << run.report;
+  EXPECT_NE(run.report.find("verdict: PASS"), std::string::npos) << run.report;
+}
+
+TEST(ScenarioVerdicts, ImpactWallWithTheObstacleInTheWayFailsWithTheMeasuredValues) {
+  const LaunchResult run = jolt::test_assets::launchScenario(
+      std::string(JOLT_SOURCE_DIR) + "/tests/scenarios/data/impact_wall_obstacle_in_the_way.yaml",
+      "verdicts_impact_wall_obstacle", kScenarioDuration);
+  EXPECT_EQ(run.exitCode(), 3) << "see " << run.folder.string() << ".out";
+  // The CBF holds the pad off the sphere: no impact, approach times out, the sequence fails.
+  EXPECT_NE(run.report.find("-> failed:approach @"), std::string::npos) << run.report;
+  EXPECT_NE(run.report.find("; never entered retreat"), std::string::npos) << run.report;
+  EXPECT_NE(run.report.find(verdictLine("FAIL", "phase timeouts") + "1 (approach)"),
+            std::string::npos)
+      << run.report;
+  // The closest approach to the moved sphere, measured and named.
+  EXPECT_NE(run.report.find(verdictLine("PASS", "clearance")), std::string::npos) << run.report;
+  EXPECT_NE(run.report.find(" - obstacle, t = "), std::string::npos) << run.report;
+  EXPECT_NE(run.report.find("verdict: FAIL"), std::string::npos) << run.report;
+}
+
+}  // namespace
