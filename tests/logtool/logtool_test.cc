@@ -20,10 +20,12 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <thread>
 
@@ -483,6 +485,9 @@ TEST_F(LogtoolTest, ReportShowsPeaksViolationsLatencyHeartbeatsAndRestarts) {
   const std::string report = out.str();
   SCOPED_TRACE(report);
   EXPECT_NE(report.find("ROBOT_STATE              robot_state_t"), std::string::npos);
+  // Issue 15: sim time (ROBOT_STATE stamps) and wall time (log stamps) are told apart.
+  EXPECT_NE(report.find("  sim time        0.199 s (ROBOT_STATE stamps)"), std::string::npos);
+  EXPECT_NE(report.find("  wall time       "), std::string::npos);
   EXPECT_NE(report.find("1000.0"), std::string::npos) << "1 kHz rate";
   EXPECT_NE(report.find("150.0%"), std::string::npos) << "joint 1 peak qd / bound";
   EXPECT_NE(report.find("50.0%"), std::string::npos) << "tau 3 of 6 and 4 of 8";
@@ -528,11 +533,18 @@ TEST_F(LogtoolTest, ExportsFlattenedCsv) {
   std::string header;
   std::getline(in, header);
   EXPECT_EQ(header,
-            "log_utime,utime,seq,q_0,q_1,qd_0,qd_1,tau_measured_0,tau_measured_1,"
+            "log_utime,phase,utime,seq,q_0,q_1,qd_0,qd_1,tau_measured_0,tau_measured_1,"
             "tau_commanded_0,tau_commanded_1,command_state");
   std::string first;
   std::getline(in, first);
-  EXPECT_EQ(first, "1000000,1000000,0,0,0.20000000000000001,0.5,-0.25,1,2,3,-4,0");
+  // The first state comes before the first CONTROL_STATUS: no phase yet.
+  EXPECT_EQ(first, "1000000,,1000000,0,0,0.20000000000000001,0.5,-0.25,1,2,3,-4,0");
+  // Then each row carries the phase of the last status (approach until k = 150, contact after).
+  std::vector<std::string> rows;
+  for (std::string row; std::getline(in, row);) rows.push_back(row);
+  ASSERT_EQ(rows.size(), static_cast<size_t>(kSteps - 1));
+  EXPECT_EQ(rows[0].rfind("1001000,approach,1001000,1,", 0), 0u) << rows[0];
+  EXPECT_EQ(rows.back().rfind("1199000,contact,1199000,199,", 0), 0u) << rows.back();
 
   const std::string truth_csv = tmp_.path() + "/truth.csv";
   EXPECT_EQ(exportCsv(files_, "SIM_TRUTH", truth_csv), kSteps);
@@ -565,6 +577,14 @@ TEST_F(LogtoolTest, DrawsPngPlots) {
     EXPECT_EQ(std::string(magic + 1, 3), "PNG") << png;
     EXPECT_GT(std::filesystem::file_size(png), 5000u) << png;
   }
+  // Phase entries are marked on every time plot, the bounds drawn thick and solid red.
+  std::ifstream script(tmp_.path() + "/plots/joint_velocity.gp");
+  const std::string gp((std::istreambuf_iterator<char>(script)), std::istreambuf_iterator<char>());
+  EXPECT_NE(gp.find("set label 'approach' at 0,"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("set label 'contact' at 0.15"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("1 with lines lw 3 lc rgb '#e00000'"), std::string::npos) << gp;
+  // No scenario config: no clearance plot (its obstacles come from the controller's config).
+  EXPECT_FALSE(std::filesystem::exists(tmp_.path() + "/plots/clearance.png"));
 }
 
 TEST_F(LogtoolTest, ReplayPassesOnTheSameControllerAndFailsOnAChangedGain) {
@@ -605,6 +625,27 @@ TEST_F(LogtoolTest, ReplayThroughAControllerProcessOnLcm) {
   controller_thread.join();
   EXPECT_TRUE(result.passed()) << result.compared << " compared, " << result.not_replayed
                                << " not replayed";
+}
+
+// Issue 15: `replay --lcm` without a controller on the bus used to wait out every state (1 s
+// each: hours for a log); now the first unanswered state ends it with one line saying so.
+TEST_F(LogtoolTest, ReplayWithoutAControllerSaysNoneAnswers) {
+  lcmio::Bus bus;
+  LcmReplayController nobody(bus, "REPLAY_STATE_NOBODY", "REPLAY_COMMAND_NOBODY",
+                             std::chrono::milliseconds(100));
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    replayLog(files_, nobody, ReplayOptions{});
+    ADD_FAILURE() << "replay without a controller did not say so";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what())
+                  .find("no controller answers: nothing on "
+                        "REPLAY_COMMAND_NOBODY within 100 ms"),
+              std::string::npos)
+        << error.what();
+  }
+  // One timeout, not one per logged state (200 here).
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
 }
 
 TEST_F(LogtoolTest, CommandLineToolAndTruncatedLogs) {

@@ -68,6 +68,12 @@ TEST(ScenarioDemo, LockStepRunOfTheDefaultDurationPassesItsVerdictsSafeAndDeterm
   EXPECT_NE(first.report.find("-> done @"), std::string::npos) << first.report;
   EXPECT_NE(first.report.find("verdict: PASS"), std::string::npos) << first.report;
   EXPECT_EQ(first.report.find("  FAIL  "), std::string::npos) << first.report;
+  // tools/launch plotted the run with its config: the clearance plot, phases marked.
+  EXPECT_TRUE(fs::exists(first.folder / "plots" / "clearance.png")) << first.folder;
+  std::ifstream clearance_script(first.folder / "plots" / "clearance.gp");
+  std::stringstream gp;
+  gp << clearance_script.rdbuf();
+  EXPECT_NE(gp.str().find("set label 'through_obstacle' at "), std::string::npos) << gp.str();
 
   const LaunchResult second = launchDemo("demo_b", jolt::test_assets::kScenarioDuration);
   ASSERT_EQ(second.exitCode(), 0) << "see " << second.folder.string() << ".out";

@@ -4,16 +4,19 @@
 #include <jolt_msgs/robot_state_t.hpp>
 #include <jolt_msgs/sim_truth_t.hpp>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
+#include "jolt/control/yaml/clearance_monitor.h"
 #include "jolt/logtool/messages.h"
 
 namespace jolt::logtool {
@@ -41,12 +44,17 @@ int64_t exportCsv(const std::vector<std::string>& files, const std::string& chan
   std::string unflattened_type;  // a type seen on the channel that export cannot flatten
   int64_t rows = 0;
   Columns columns;
+  std::string phase;  // the controller's sequencer phase at this point of the log
   forEachEvent(
       files,
       [&](const Event& event) {
         channels_seen.insert(event.channel);
-        if (event.channel != channel) return;
         const std::string event_type = typeName(event.data, event.size);
+        if (event_type == "control_status_t") {
+          jolt_msgs::control_status_t status;
+          if (decodeAs(event.data, event.size, status)) phase = status.phase;
+        }
+        if (event.channel != channel) return;
         // One type per channel: the first flattenable one; anything else on it is skipped.
         if (!type.empty() && event_type != type) {
           ++counts.undecodable[channel];
@@ -61,7 +69,7 @@ int64_t exportCsv(const std::vector<std::string>& files, const std::string& chan
         }
         if (type.empty()) {
           type = event_type;
-          csv << "log_utime";
+          csv << "log_utime,phase";
           for (const auto& [name, value] : columns) {
             column_of[name] = header.size();
             header.push_back(name);
@@ -74,7 +82,7 @@ int64_t exportCsv(const std::vector<std::string>& files, const std::string& chan
           const auto it = column_of.find(name);
           if (it != column_of.end()) row[it->second] = value;
         }
-        csv << event.utime;
+        csv << event.utime << "," << phase;
         for (double value : row) csv << "," << cell(value);
         csv << "\n";
         ++rows;
@@ -97,6 +105,8 @@ int64_t exportCsv(const std::vector<std::string>& files, const std::string& chan
 
 namespace {
 
+constexpr int64_t kClearancePeriodUs = 10000;  // clearance plot sampling [us of sim time]
+
 // Time series of per-joint values: t [s] then one column per joint.
 struct Series {
   std::vector<double> t;
@@ -113,17 +123,38 @@ struct Series {
     for (size_t r = 0; r < t.size(); ++r) {
       out << t[r];
       for (size_t j = 0; j < joints; ++j) {
-        out << " " << (j < rows[r].size() ? cell(rows[r][j]) : "NaN");
+        // NaN: gnuplot leaves a gap there.
+        out << " " << (j < rows[r].size() && !std::isnan(rows[r][j]) ? cell(rows[r][j]) : "NaN");
       }
       out << "\n";
     }
   }
 };
 
-// A multiplot with one panel per joint, the value and its +-bound.
+// Plot styles: the data in blue, bounds in a strong red (thick, solid), phase markers grey.
+constexpr const char* kDataStyle = "with lines lw 1.5 lc rgb '#1f77b4'";
+constexpr const char* kBoundStyle = "with lines lw 3 lc rgb '#e00000'";
+constexpr const char* kPhaseColour = "#606060";
+
+// gnuplot commands drawing a dotted vertical line at each phase entry [s] with the phase name
+// written up along it (per panel: arrows and labels belong to the plot that follows).
+std::string phaseMarkers(const std::vector<std::pair<double, std::string>>& phases) {
+  std::ostringstream s;
+  s << "unset arrow\nunset label\n";
+  for (const auto& [t, name] : phases) {
+    s << "set arrow from " << t << ", graph 0 to " << t << ", graph 1 nohead dt 3 lc rgb '"
+      << kPhaseColour << "'\n"
+      << "set label '" << name << "' at " << t << ", graph 0.97 rotate by 90 right offset 1,0 "
+      << "font ',8' tc rgb '" << kPhaseColour << "'\n";
+  }
+  return s.str();
+}
+
+// A multiplot with one panel per joint, the value and its +-bound, the phases marked.
 std::string jointPlotScript(const std::string& data, const std::string& png,
                             const std::string& title, const std::string& unit, size_t joints,
-                            const std::vector<double>& bounds) {
+                            const std::vector<double>& bounds,
+                            const std::vector<std::pair<double, std::string>>& phases) {
   const size_t columns = joints > 1 ? 2 : 1;
   const size_t panel_rows = (joints + columns - 1) / columns;
   std::ostringstream s;
@@ -132,11 +163,10 @@ std::string jointPlotScript(const std::string& data, const std::string& png,
     << "set multiplot layout " << panel_rows << "," << columns << " title '" << title << "'\n"
     << "set grid\nset xlabel 't [s]'\nset ylabel '" << unit << "'\nset key off\n";
   for (size_t j = 0; j < joints; ++j) {
-    s << "set title 'joint " << j + 1 << "'\n";
-    s << "plot '" << data << "' using 1:" << j + 2 << " with lines lw 1.5 lc rgb '#1f77b4'";
+    s << phaseMarkers(phases) << "set title 'joint " << j + 1 << "'\n";
+    s << "plot '" << data << "' using 1:" << j + 2 << " " << kDataStyle;
     if (j < bounds.size()) {
-      s << ", " << bounds[j] << " with lines dt 2 lc rgb '#d62728', " << -bounds[j]
-        << " with lines dt 2 lc rgb '#d62728'";
+      s << ", " << bounds[j] << " " << kBoundStyle << ", " << -bounds[j] << " " << kBoundStyle;
     }
     s << "\n";
   }
@@ -163,10 +193,17 @@ void runGnuplot(const std::string& script_path, const std::string& script) {
 }  // namespace
 
 std::vector<std::string> drawPlots(const std::vector<std::string>& files, const Bounds& bounds,
-                                   const std::string& out_dir, LogHealth* health) {
+                                   const std::string& out_dir, LogHealth* health,
+                                   const config::Node* scenario) {
   std::filesystem::create_directories(out_dir);
-  Series qd, tau, solve, contact;
+  Series qd, tau, solve, contact, clearance;
+  std::vector<std::pair<double, std::string>> phases;
+  std::unique_ptr<control::ClearanceMonitor> monitor =
+      scenario && (*scenario)["controller"].isDefined()
+          ? control::ClearanceMonitor::fromConfig(*scenario)
+          : nullptr;
   int64_t t0 = -1;
+  int64_t last_clearance_utime = -1;
   auto seconds = [&t0](int64_t utime) {
     if (t0 < 0) t0 = utime;
     return (utime - t0) * 1e-6;
@@ -181,13 +218,36 @@ std::vector<std::string> drawPlots(const std::vector<std::string>& files, const 
           const double t = seconds(m.utime);
           qd.add(t, m.qd);
           tau.add(t, m.tau_commanded);
+          // The clearance every kClearancePeriodUs of sim time (FK + distances per sample).
+          if (monitor &&
+              (last_clearance_utime < 0 || m.utime - last_clearance_utime >= kClearancePeriodUs)) {
+            last_clearance_utime = m.utime;
+            if (monitor->update(m.q)) {
+              const double d = monitor->minimum().distance;
+              clearance.add(t, {std::isfinite(d) ? d : NAN});
+            }
+          }
         } else if (type == "control_status_t") {
           jolt_msgs::control_status_t m;
           if (!decodeAs(event.data, event.size, m)) return;
-          solve.add(seconds(m.utime), {m.solve_time_us, m.cycle_time_us});
+          const double t = seconds(m.utime);
+          solve.add(t, {m.solve_time_us, m.cycle_time_us});
+          if (phases.empty() || phases.back().second != m.phase) phases.emplace_back(t, m.phase);
         } else if (type == "sim_truth_t") {
           jolt_msgs::sim_truth_t m;
           if (!decodeAs(event.data, event.size, m)) return;
+          if (monitor) {
+            for (const jolt_msgs::object_state_t& object : m.objects) {
+              Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+              pose.translation() =
+                  Eigen::Vector3d(object.position[0], object.position[1], object.position[2]);
+              pose.linear() = Eigen::Quaterniond(object.orientation[0], object.orientation[1],
+                                                 object.orientation[2], object.orientation[3])
+                                  .normalized()
+                                  .toRotationMatrix();
+              monitor->setObstaclePose(object.name, pose);
+            }
+          }
           for (const auto& impact : m.impacts) {
             contact.add(seconds(impact.utime_start),
                         {impact.normal_velocity_before, impact.normal_velocity_after});
@@ -199,16 +259,17 @@ std::vector<std::string> drawPlots(const std::vector<std::string>& files, const 
   const std::string dir = std::filesystem::absolute(out_dir).string();
   if (!qd.empty()) {
     qd.write(dir + "/joint_velocity.dat");
-    runGnuplot(
-        dir + "/joint_velocity.gp",
-        jointPlotScript(dir + "/joint_velocity.dat", dir + "/joint_velocity.png",
-                        "joint velocity (dashed: bounds)", "qd [rad/s]", qd.joints, bounds.qd_max));
+    runGnuplot(dir + "/joint_velocity.gp",
+               jointPlotScript(dir + "/joint_velocity.dat", dir + "/joint_velocity.png",
+                               "joint velocity (red: bounds; dotted: phases)", "qd [rad/s]",
+                               qd.joints, bounds.qd_max, phases));
     pngs.push_back(dir + "/joint_velocity.png");
     tau.write(dir + "/joint_torque.dat");
     runGnuplot(dir + "/joint_torque.gp",
                jointPlotScript(dir + "/joint_torque.dat", dir + "/joint_torque.png",
-                               "commanded joint torque after saturation (dashed: bounds)",
-                               "tau [Nm]", tau.joints, bounds.tau_max));
+                               "commanded joint torque after saturation (red: bounds; dotted: "
+                               "phases)",
+                               "tau [Nm]", tau.joints, bounds.tau_max, phases));
     pngs.push_back(dir + "/joint_torque.png");
   }
   if (!solve.empty()) {
@@ -216,7 +277,9 @@ std::vector<std::string> drawPlots(const std::vector<std::string>& files, const 
     std::ostringstream s;
     s << "set terminal pngcairo size 1200,500 noenhanced\nset output '" << dir
       << "/solve_time.png'\nset grid\nset xlabel 't [s]'\nset ylabel 'us'\n"
-      << "set title 'controller timing'\nplot '" << dir
+      << "set title 'controller timing (wall clock per cycle; dotted: phases)'\n"
+      << "set key outside right top\n"
+      << phaseMarkers(phases) << "plot '" << dir
       << "/solve_time.dat' using 1:2 with lines title 'QP solve', '' using 1:3 with lines "
          "title 'whole cycle'\n";
     runGnuplot(dir + "/solve_time.gp", s.str());
@@ -227,11 +290,28 @@ std::vector<std::string> drawPlots(const std::vector<std::string>& files, const 
     std::ostringstream s;
     s << "set terminal pngcairo size 1200,500 noenhanced\nset output '" << dir
       << "/contact_velocity.png'\nset grid\nset xlabel 't [s]'\nset ylabel 'm/s'\n"
-      << "set title 'contact normal velocity at impacts (SIM_TRUTH)'\nplot '" << dir
+      << "set title 'contact normal velocity at impacts (SIM_TRUTH; dotted: phases)'\n"
+      << "set key outside right top\n"
+      << phaseMarkers(phases) << "plot '" << dir
       << "/contact_velocity.dat' using 1:2 with points pt 7 ps 1.5 title 'before', '' using "
          "1:3 with points pt 5 ps 1.5 title 'after'\n";
     runGnuplot(dir + "/contact_velocity.gp", s.str());
     pngs.push_back(dir + "/contact_velocity.png");
+  }
+  if (!clearance.empty()) {
+    clearance.write(dir + "/clearance.dat");
+    std::ostringstream s;
+    s << "set terminal pngcairo size 1200,500 noenhanced\nset output '" << dir
+      << "/clearance.png'\nset grid\nset xlabel 't [s]'\nset ylabel 'm'\n"
+      << "set title 'minimum clearance, robot capsules to the controller obstacles (red: the "
+         "safety distance; dotted: phases; gaps: nothing within "
+      << control::ClearanceMonitor::kReach << " m)'\n"
+      << "set key outside right top\n"
+      << phaseMarkers(phases) << "plot '" << dir << "/clearance.dat' using 1:2 " << kDataStyle
+      << " title 'clearance', " << monitor->safetyDistance() << " " << kBoundStyle
+      << " title 'safety', 0 with lines lw 1 lc rgb 'black' notitle\n";
+    runGnuplot(dir + "/clearance.gp", s.str());
+    pngs.push_back(dir + "/clearance.png");
   }
   return pngs;
 }

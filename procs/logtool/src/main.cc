@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -26,7 +27,8 @@ constexpr const char* kUsage = R"(commands:
                                           (what tools/launch snapshots as config.yaml)
   export LOG CHANNEL OUT.csv              flattened numeric fields, one row per message
   plot   LOG [--out DIR]                  PNGs: joint velocity/torque vs bounds, solve time,
-                                          contact velocity (default DIR: LOG's folder/plots)
+                                          contact velocity, clearance (with the config), phases
+                                          marked (default DIR: LOG's folder/plots)
   report LOG [--section NAME]...          the run report
   replay LOG (--lcm | --controller NAME) [--tolerance T] [--timeout-ms MS]
              [--state-channel C] [--command-channel C] [--lcm-url URL]
@@ -157,8 +159,12 @@ int run(const Args& args) {
       out = (std::filesystem::is_directory(log) ? log : log.parent_path()).string();
       out = (out.empty() ? std::string(".") : out) + "/plots";
     }
-    const std::vector<std::string> pngs =
-        jolt::logtool::drawPlots(files, bounds(args), out, &health);
+    // The scenario (its controller's obstacles) for the clearance plot.
+    const std::string config = configFile(args);
+    const std::optional<jolt::config::Node> scenario =
+        config.empty() ? std::nullopt : std::optional(jolt::config::loadFile(config));
+    const std::vector<std::string> pngs = jolt::logtool::drawPlots(
+        files, bounds(args), out, &health, scenario ? &*scenario : nullptr);
     if (pngs.empty()) std::cout << "no plottable data (ROBOT_STATE, CONTROL_STATUS, SIM_TRUTH)\n";
     for (const std::string& png : pngs) std::cout << "wrote " << png << "\n";
     printHealth(health);

@@ -113,6 +113,7 @@ LcmReplayController::LcmReplayController(lcmio::Bus& bus, std::string state_chan
     : bus_(bus),
       state_channel_(std::move(state_channel)),
       timeout_(timeout),
+      command_channel_(command_channel),
       received_(std::make_shared<std::map<int64_t, jolt_msgs::robot_command_t>>()) {
   auto received = received_;
   bus_.subscribe<jolt_msgs::robot_command_t>(
@@ -131,9 +132,16 @@ std::optional<jolt_msgs::robot_command_t> LcmReplayController::step(
     if (it != received_->end()) {
       jolt_msgs::robot_command_t command = it->second;
       received_->erase(received_->begin(), std::next(it));
+      answered_ = true;
       return command;
     }
     bus_.handleOnce(std::chrono::milliseconds(5));
+  }
+  if (!answered_ && received_->empty()) {
+    throw std::runtime_error(
+        "no controller answers: nothing on " + command_channel_ + " within " +
+        std::to_string(timeout_.count()) + " ms of the first " + state_channel_ +
+        " (start one on this bus: jolt-controller --lockstep --config RUN/config.yaml)");
   }
   return std::nullopt;
 }

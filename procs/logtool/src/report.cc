@@ -45,14 +45,28 @@ class RunSummary : public ReportSection {
  public:
   explicit RunSummary(std::shared_ptr<const LogHealth> health) : health_(std::move(health)) {}
   std::string title() const override { return "Run"; }
-  void consume(const Event& event, const std::string&) override {
+  void consume(const Event& event, const std::string& type) override {
     if (events_ == 0) first_ = event.utime;
     last_ = event.utime;
     ++events_;
     bytes_ += event.size;
+    if (type == "robot_state_t") {
+      jolt_msgs::robot_state_t m;
+      if (!decodeAs(event.data, event.size, m)) return;
+      if (first_state_utime_ < 0) first_state_utime_ = m.utime;
+      last_state_utime_ = m.utime;
+    }
   }
   void print(std::ostream& out) const override {
-    out << "  duration        " << format("%.3f s", (last_ - first_) * 1e-6) << "\n"
+    // The log's stamps are the logger's wall clock at receipt; ROBOT_STATE carries sim time
+    // (lock-step runs race or wait: the two differ).
+    if (first_state_utime_ >= 0) {
+      out << "  sim time        "
+          << format("%.3f s", (last_state_utime_ - first_state_utime_) * 1e-6)
+          << " (ROBOT_STATE stamps)\n";
+    }
+    out << "  wall time       " << format("%.3f s", (last_ - first_) * 1e-6)
+        << " (log stamps: the logger's clock at receipt)\n"
         << "  events          " << events_ << " (" << format("%.1f", bytes_ / 1024.0)
         << " KiB of payload)\n";
     if (health_) out << "  malformed       " << health_->summary() << "\n";
@@ -64,6 +78,7 @@ class RunSummary : public ReportSection {
   int64_t bytes_ = 0;
   int64_t first_ = 0;
   int64_t last_ = 0;
+  int64_t first_state_utime_ = -1, last_state_utime_ = -1;
 };
 
 class ChannelSection : public ReportSection {
@@ -81,8 +96,9 @@ class ChannelSection : public ReportSection {
   }
   void print(std::ostream& out) const override {
     char line[256];
+    // Rates over the log stamps: wall clock (see Run).
     std::snprintf(line, sizeof(line), "  %-24s %-18s %10s %10s %12s\n", "channel", "type",
-                  "messages", "rate_hz", "bytes");
+                  "messages", "wall_hz", "bytes");
     out << line;
     for (const auto& [channel, stats] : channels_) {
       const double span = (stats.last_utime - stats.first_utime) * 1e-6;

@@ -64,7 +64,9 @@ ReplayResult replayLog(const std::vector<std::string>& files, ReplayController& 
 double compareCommands(const jolt_msgs::robot_command_t& replayed,
                        const jolt_msgs::robot_command_t& logged, std::string* worst_field);
 
-// A controller running as a process on `bus`: publish the state, wait for the command.
+// A controller running as a process on `bus`: publish the state, wait for the command. When
+// not one command has come back by the first state's timeout, no controller is listening:
+// step throws std::runtime_error saying so in one line (instead of waiting out every state).
 class LcmReplayController : public ReplayController {
  public:
   LcmReplayController(lcmio::Bus& bus, std::string state_channel, std::string command_channel,
@@ -75,6 +77,8 @@ class LcmReplayController : public ReplayController {
   lcmio::Bus& bus_;
   std::string state_channel_;
   std::chrono::milliseconds timeout_;
+  std::string command_channel_;
+  bool answered_ = false;  // a command came back at least once
   std::shared_ptr<std::map<int64_t, jolt_msgs::robot_command_t>> received_;
 };
 
