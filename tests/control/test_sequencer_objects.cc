@@ -123,6 +123,26 @@ TEST(SequencerObjects, UnseenObjectTimesOutWithAReason) {
       << sequencer.failureReason();
 }
 
+// Phase timeouts are recorded (the run report's verdicts count them): once per phase, whatever
+// on_timeout then does (next, stay, fail); a phase that meets its criteria is not recorded.
+TEST(SequencerObjects, TimedOutPhasesAreRecordedOnceEach) {
+  auto controller = strikeController();
+  Sequencer sequencer = sequenceFrom(R"(
+- name: quick
+  until: {elapsed_s: 0.002, timeout_s: 1}
+- name: look
+  until: {object_seen: box, timeout_s: 0.005}
+- name: wait
+  until: {object_seen: cup, timeout_s: 0.005}
+  on_timeout: stay
+)",
+                                     *controller);
+  const Eigen::VectorXd q = readyPosture();
+  for (int k = 0; k <= 30; ++k) sequencer.update(k * 1e-3, q, *controller);
+  EXPECT_EQ(sequencer.phaseName(), "wait");
+  EXPECT_EQ(sequencer.timedOut(), (std::vector<std::string>{"look", "wait"}));
+}
+
 TEST(SequencerObjects, TargetsAreResolvedInTheObjectFrameWhenThePhaseBegins) {
   auto controller = strikeController();
   Sequencer sequencer = sequenceFrom(R"(
