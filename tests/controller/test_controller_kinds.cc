@@ -18,7 +18,8 @@ const Eigen::Vector3d kPoint(0.4, 0.0, 0.3);
 
 // panda_reach.yaml with a point_distance task and a sequence driving it (edited by key).
 config::Node distanceScenario(double phase_distance) {
-  YAML::Node root = YAML::LoadFile(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml");
+  YAML::Node root =
+      config::resolvedFile(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml");
   YAML::Node qp = root["controller"]["qp"];
   qp["tasks"]["ee_pose"]["weight"] = 0.0;  // the distance task alone moves the hand
   qp["tasks"]["near_point"] = YAML::Load(
@@ -112,7 +113,8 @@ TEST(ExampleKind, FromYamlThroughThePhaseTargetAndTaskTargets) {
 }
 
 TEST(ExampleKind, ItsConfigErrorsNameTheKey) {
-  YAML::Node root = YAML::LoadFile(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml");
+  YAML::Node root =
+      config::resolvedFile(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml");
   root["controller"]["qp"]["tasks"]["near_point"] =
       YAML::Load("{type: point_distance, frame: panda_contact, pointt: [0, 0, 0]}");
   YAML::Emitter out;

@@ -172,7 +172,7 @@ TEST(ControllerNodeQp, AttachedImpactSurfacesFollowTheirObjectAndTyposAreConfigE
         impact->impactModel().contact().surface_point.isApprox(Eigen::Vector3d(0.64, 0, 0.06)));
     EXPECT_TRUE(node.sequencer()->tracksObject("box"));
   }
-  YAML::Node yaml = YAML::LoadFile(path);
+  YAML::Node yaml = config::resolvedFile(path);
   yaml["controller"]["qp"]["constraints"]["impact"]["contacts"][0]["object"] = "Box";
   YAML::Emitter out;
   out << yaml;

@@ -43,7 +43,7 @@ endif()
 if(TARGET jolt-sim AND TARGET jolt-procman)
 jolt_add_test(NAME test_fuzz_campaign
   SOURCES test_fuzz_campaign.cc
-  LIBS jolt::lcmio yaml-cpp
+  LIBS jolt::lcmio jolt::config yaml-cpp
   LABELS integration
   TIMEOUT 300
   NETNS)

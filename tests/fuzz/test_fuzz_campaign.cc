@@ -18,6 +18,7 @@
 //    (printed; bounded by kMinCountedFraction). Exact counting per channel is asserted on memq
 //    by tests/lcmio (test_lcmio_decode, test_lcmio_auth).
 #include <gtest/gtest.h>
+#include <jolt/config/config.h>
 #include <jolt/lcmio/auth.h>
 #include <jolt/lcmio/bus.h>
 #include <jolt/lcmio/decode.h>
@@ -70,7 +71,7 @@ const std::map<std::string, std::vector<std::string>> kSubscriptions = {
 };
 
 std::string seededConfig() {
-  YAML::Node yaml = YAML::LoadFile(kConfig);
+  YAML::Node yaml = config::resolvedFile(kConfig);
   yaml["sim"]["object_poses"][0]["random"]["seed"] = kPlacementSeed;
   const fs::path path = fs::path(JOLT_BINARY_DIR) / "test-runs" / "fuzz_campaign.yaml";
   fs::create_directories(path.parent_path());
@@ -80,7 +81,7 @@ std::string seededConfig() {
 }
 
 std::vector<double> configVector(const std::string& key) {
-  return YAML::LoadFile(kConfig)["sim"][key].as<std::vector<double>>();
+  return config::resolvedFile(kConfig)["sim"][key].as<std::vector<double>>();
 }
 
 template <class Msg>

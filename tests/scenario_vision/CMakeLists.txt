@@ -15,7 +15,7 @@ endif()
 # tools/launch inside a private network namespace; judged from the run's log.
 jolt_add_test(NAME test_scenario_vision_launch
   SOURCES test_scenario_vision_launch.cc
-  LIBS jolt::lcmtypes yaml-cpp Eigen3::Eigen
+  LIBS jolt::lcmtypes jolt::config yaml-cpp Eigen3::Eigen
   LABELS integration
   TIMEOUT 300
   NETNS)

@@ -22,6 +22,7 @@
 #include <map>
 #include <string>
 
+#include "jolt/config/config.h"
 #include "jolt/test_assets/launch.h"
 
 namespace jolt {
@@ -44,7 +45,7 @@ bool isRobotBody(const std::string& name) { return name.rfind("panda_", 0) == 0;
 
 // The scenario with a fixed placement seed, written next to the run folder.
 std::string seededConfig() {
-  YAML::Node yaml = YAML::LoadFile(kConfig);
+  YAML::Node yaml = config::resolvedFile(kConfig);
   yaml["sim"]["object_poses"][0]["random"]["seed"] = kSeed;
   const fs::path path = fs::path(JOLT_BINARY_DIR) / "test-runs" / "vision_strike_seeded.yaml";
   fs::create_directories(path.parent_path());
