@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <functional>
 #include <iomanip>
 #include <iostream>
@@ -18,6 +19,7 @@
 #include "controller_node.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/test_assets/clearance.h"
+#include "jolt/test_assets/experiment.h"
 #include "planner_node.h"
 #include "sim_node.h"
 
@@ -174,6 +176,9 @@ void printTable(const std::vector<RunMetrics>& runs) {
   }
   out << "(reach s = -1: target not reached within the run; 1st fail s = -1: no failure)\n";
   std::cout << out.str() << std::endl;
+  // The table in the experiment's folder too (tools/experiment governor).
+  std::ofstream(test_assets::experimentOutputDir("scenario_governor") + "/comparison.txt")
+      << out.str();
 }
 
 // Tuning aid: JOLT_GOVERNOR_PROBE=1 runs the governed loop without the CoM plane too.

@@ -29,13 +29,15 @@
 #include "jolt/control/impact_model.h"
 #include "jolt/control/kinds/impact_constraint.h"
 #include "jolt/lcmio/bus.h"
+#include "jolt/test_assets/experiment.h"
 #include "sim_node.h"
 
 namespace jolt {
 namespace {
 
 const std::string kConfigDir = std::string(JOLT_SOURCE_DIR) + "/configs/";
-const std::string kOutputDir = std::string(JOLT_BINARY_DIR) + "/scenario_impact";
+// tools/experiment's run folder, else build/scenario_impact (test_assets/experiment.h).
+const std::string kOutputDir = test_assets::experimentOutputDir("scenario_impact");
 constexpr double kPostImpactWindow = 0.15;  // [s] after the impact start: "post-impact" peaks
 
 enum class Kind { kImpactAware, kNoImpactConstraints, kConservative };

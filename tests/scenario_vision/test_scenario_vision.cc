@@ -29,6 +29,7 @@
 #include "jolt/lcmio/bus.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/sim/camera.h"
+#include "jolt/test_assets/experiment.h"
 #include "jolt/test_assets/golden.h"
 #include "jolt/test_assets/launch.h"
 #include "sim_node.h"
@@ -38,7 +39,8 @@ namespace jolt {
 namespace {
 
 const std::string kConfig = std::string(JOLT_SOURCE_DIR) + "/configs/vision_strike.yaml";
-const std::string kOutputDir = std::string(JOLT_BINARY_DIR) + "/scenario_vision";
+// tools/experiment's run folder, else build/scenario_vision (test_assets/experiment.h).
+const std::string kOutputDir = test_assets::experimentOutputDir("scenario_vision");
 constexpr int64_t kVisionLatencyUs = 50000;
 // The aim: the leading pad corner on the box's -x face, 3 cm above its centre (box frame).
 const Eigen::Vector3d kAimPoint(-0.06, 0.0, 0.03);
