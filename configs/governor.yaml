@@ -45,8 +45,10 @@ processes:
 # exits 3 when one fails; the checks: procs/logtool/include/jolt/logtool/verdicts.h, README
 # "Read the verdicts").
 expect:
+  final_positions:                             # the goal behind the sphere (planner.goal), reached
+    - {frame: panda_contact, target: [0.62, -0.10, 0.40], max: 0.01}
   final_errors:
-    - {error: ee_pose.position_m, max: 0.01}   # the goal behind the sphere, reached
+    - {error: ee_pose.position_m, max: 0.01}   # the QP tracks the governor's last reference
   clearance: {min: 0.0}                        # capsules to the sphere and the table
   com: {min_margin: 0.0}                       # the controller's com_half_plane (x_com <= 0.22)
   bounds: {requested: 0, carried: 0}

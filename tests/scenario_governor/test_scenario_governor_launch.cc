@@ -178,22 +178,23 @@ TEST(ScenarioGovernorLaunch, GovernedGroupIsSafeReachesTheGoalAndIsDeterministic
 
 // The broken variant (tests/scenarios/data/governor_obstacle_in_the_way.yaml): the sphere moved
 // onto the goal, declared once in the scene, so simulator, controller and planner all see it
-// there. The goal is never reached: the final ee_pose error FAILs with its measured value and
-// tools/launch exits 3 (logtool::kExitVerdictFail).
-TEST(ScenarioGovernorLaunch, ObstacleOnTheGoalFailsTheFinalErrorVerdict) {
+// there. The goal is never reached: the final panda_contact position FAILs with its measured
+// distance and tools/launch exits 3 (logtool::kExitVerdictFail).
+TEST(ScenarioGovernorLaunch, ObstacleOnTheGoalFailsTheGoalVerdict) {
   const LaunchResult run = test_assets::launchScenario(
       std::string(JOLT_SOURCE_DIR) + "/tests/scenarios/data/governor_obstacle_in_the_way.yaml",
       "governor_obstacle_in_the_way", kDuration);
   EXPECT_EQ(run.exitCode(), 3) << "see " << run.folder.string() << ".out";
   char line[64];
-  std::snprintf(line, sizeof(line), "  %-4s  %-30s ", "FAIL", "final ee_pose.position_m");
+  std::snprintf(line, sizeof(line), "  %-4s  %-30s ", "FAIL", "final panda_contact position");
   const size_t at = run.report.find(line);
   ASSERT_NE(at, std::string::npos) << run.report;
   double measured = 0.0;
   ASSERT_EQ(std::sscanf(run.report.c_str() + at + std::strlen(line), "%lf", &measured), 1)
       << run.report.substr(at, 120);
-  // Held off the sphere (radius 0.08 m + safety) around the goal.
-  EXPECT_GT(measured, 0.05) << run.report.substr(at, 120);
+  // [mm] held off the sphere (radius 0.08 m + safety) around the goal; the QP still tracks the
+  // governor's reference, so the task error alone would not tell.
+  EXPECT_GT(measured, 50.0) << run.report.substr(at, 120);
   EXPECT_NE(run.report.find("verdict: FAIL"), std::string::npos) << run.report;
 }
 

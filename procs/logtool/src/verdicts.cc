@@ -14,6 +14,7 @@
 #include <ostream>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include "jolt/config/yaml_archive.h"
 #include "jolt/control/kinds/com_half_plane.h"
@@ -111,6 +112,8 @@ struct VerdictSection::Measures {
   std::unique_ptr<model::Model> model;
   std::unique_ptr<model::Data> data;
   int64_t states = 0;
+  std::vector<double> last_q;  // of the last ROBOT_STATE (final positions)
+  double last_state_time = 0.0;
 
   // Clearance (the controller's obstacles, free objects at their true pose).
   std::unique_ptr<control::ClearanceMonitor> clearance;
@@ -142,12 +145,15 @@ struct VerdictSection::Measures {
 
   std::vector<Verdict> judge() const;
   void judgePhases(std::vector<Verdict>* out) const;
+  void judgeFinalPositions(std::vector<Verdict>* out) const;
   void judgeVision(std::vector<Verdict>* out) const;
   void judgeRealtime(std::vector<Verdict>* out) const;
 };
 
 void VerdictSection::Measures::onState(const jolt_msgs::robot_state_t& m) {
   ++states;
+  last_q = m.q;
+  last_state_time = 1e-6 * static_cast<double>(m.utime);
   const double time = 1e-6 * static_cast<double>(m.utime);
   if (clearance && clearance->update(m.q)) {
     const control::Clearance& now = clearance->minimum();
@@ -249,6 +255,41 @@ void VerdictSection::Measures::judgePhases(std::vector<Verdict>* out) const {
                            statuses > 0 ? std::to_string(phase_timeouts) + which
                                         : std::string("no CONTROL_STATUS in the log"),
                            "<= " + std::to_string(max_timeouts)));
+}
+
+void VerdictSection::Measures::judgeFinalPositions(std::vector<Verdict>* out) const {
+  for (const FinalPositionExpect& want : expect.final_positions) {
+    const std::string check = "final " + want.frame + " position";
+    const std::string limit = "<= " + format("%.1f mm", kMetresToMm * want.max) + " from [" +
+                              format("%.3f", want.target.x()) + ", " +
+                              format("%.3f", want.target.y()) + ", " +
+                              format("%.3f", want.target.z()) + "] m";
+    if (!model) {
+      out->push_back(verdictOf(check, false, clearance_missing, limit));
+      continue;
+    }
+    const Eigen::Map<const Eigen::VectorXd> q(last_q.data(),
+                                              static_cast<Eigen::Index>(last_q.size()));
+    if (states == 0 || q.size() != model->nv() || !q.allFinite()) {
+      out->push_back(verdictOf(check, false, "no usable ROBOT_STATE in the log", limit));
+      continue;
+    }
+    int frame = -1;
+    try {
+      frame = model->frameId(want.frame);
+    } catch (const std::out_of_range& error) {
+      out->push_back(verdictOf(check, false, error.what(), limit));
+      continue;
+    }
+    model::forwardKinematics(*model, *data, q);
+    const Eigen::Vector3d p = model::framePose(*model, *data, frame).translation();
+    const double distance = (p - want.target).norm();
+    out->push_back(verdictOf(check, distance <= want.max,
+                             format("%.1f mm", kMetresToMm * distance) + " (at [" +
+                                 format("%.3f", p.x()) + ", " + format("%.3f", p.y()) + ", " +
+                                 format("%.3f", p.z()) + "] m, " + seconds(last_state_time) + ")",
+                             limit));
+  }
 }
 
 void VerdictSection::Measures::judgeVision(std::vector<Verdict>* out) const {
@@ -375,6 +416,7 @@ std::vector<Verdict> VerdictSection::Measures::judge() const {
     out.push_back(verdictOf(check, value <= want.max,
                             format("%.4g", value) + " (" + seconds(last_status_time) + ")", limit));
   }
+  judgeFinalPositions(&out);
   if (expect.clearance) {
     const std::string limit = ">= " + format("%.1f mm", kMetresToMm * expect.clearance->min);
     if (!clearance) {
@@ -502,7 +544,7 @@ std::unique_ptr<VerdictSection> makeVerdictSection(const config::Node& root) {
   auto measures = std::make_unique<VerdictSection::Measures>();
   measures->expect = expectFromConfig(root);
   const ExpectConfig& expect = measures->expect;
-  const bool needs_model = expect.clearance || expect.com;
+  const bool needs_model = expect.clearance || expect.com || !expect.final_positions.empty();
   if (needs_model) {
     if (!root["controller"].isDefined()) {
       measures->clearance_missing = "no controller section: no robot model";

@@ -12,6 +12,10 @@
 //                                              # when `phases` is given)
 //     final_errors:                            # task errors of the last CONTROL_STATUS
 //       - {error: ee_pose.position_m, max: 0.002}   # (labels: Task::errorLabels)
+//     final_positions:                         # a frame's position at the last ROBOT_STATE
+//       - {frame: panda_contact, target: [0.62, -0.1, 0.4], max: 0.01}   # (FK of the logged q)
+//                                              # to a goal of the scenario's own (a planner
+//                                              # goal the task reference only approaches)
 //     clearance: {min: 0.0}                    # [m] robot capsules to the controller's
 //                                              # obstacles over the run: FK of the logged q,
 //                                              # free objects at their SIM_TRUTH pose
@@ -58,6 +62,18 @@ struct FinalErrorExpect {
   void Serialize(config::Archive* a) {
     a->Visit("error", &error, config::Required().nonEmpty());
     a->Visit("max", &max, config::NonNegative().required());
+  }
+};
+
+struct FinalPositionExpect {
+  static constexpr double kMaxDistance = 10.0;       // [m]
+  std::string frame;                                 // a frame of the controller's robot model
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();  // [m] world
+  double max = 0.0;                                  // [m]
+  void Serialize(config::Archive* a) {
+    a->Visit("frame", &frame, config::Required().nonEmpty());
+    a->Visit("target", &target, config::Range(-kMaxDistance, kMaxDistance).required());
+    a->Visit("max", &max, config::Range(0.0, kMaxDistance).required());
   }
 };
 
@@ -119,6 +135,7 @@ struct ExpectConfig {
   std::optional<std::vector<std::string>> phases;
   std::optional<int64_t> max_phase_timeouts;
   std::vector<FinalErrorExpect> final_errors;
+  std::vector<FinalPositionExpect> final_positions;
   std::optional<ClearanceExpect> clearance;
   std::optional<BoundsExpect> bounds;
   std::optional<int64_t> max_fallbacks;
@@ -130,6 +147,7 @@ struct ExpectConfig {
     a->Visit("phases", &phases, config::NonEmpty());
     a->Visit("max_phase_timeouts", &max_phase_timeouts, config::NonNegative());
     a->Visit("final_errors", &final_errors);
+    a->Visit("final_positions", &final_positions);
     a->Visit("clearance", &clearance);
     a->Visit("bounds", &bounds);
     a->Visit("max_fallbacks", &max_fallbacks, config::NonNegative());
