@@ -2,7 +2,7 @@
 //   jolt-scene FILE [--out OUT.xml]
 // FILE is a scenario config (its `scene:` section) or a scene fragment (configs/scenes/*.yaml,
 // whose top level is the declaration). The build generates build/assets/panda_scene.xml from
-// configs/scenes/panda_table.yaml this way. Exit 78 on a config or usage error.
+// configs/scenes/panda_scene.yaml this way. Exit 78 on a config or usage error.
 #include <cstdio>
 #include <fstream>
 #include <iostream>

@@ -24,7 +24,7 @@
 //     objects: {<name>: {type: table|wall|box|sphere, position, orientation, size, radius, mass,
 //                        free, friction, impact, collides, obstacle, rgba, tags, ...}}
 // Objects and cameras are maps keyed by name, in file order, so a scenario overrides one field
-// of an included scene by name: `scene: {include: scenes/panda_table.yaml,
+// of an included scene by name: `scene: {include: scenes/panda_scene.yaml,
 // objects: {wall: {obstacle: false}}}`.
 #pragma once
 

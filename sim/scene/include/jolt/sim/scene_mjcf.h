@@ -16,7 +16,7 @@
 // defaults to physics.contact. Each object without tags has a material named after it (rgba).
 // Emission order (bodies, geoms, materials) follows the declaration, so the same declaration
 // always gives the same mjModel bit for bit (tests/scene: the declaration of configs/scenes/
-// panda_table.yaml compiles to the mjModel of the former hand-written panda_scene.xml).
+// panda_scene.yaml compiles to the mjModel of the former hand-written panda_scene.xml).
 #pragma once
 
 #include <optional>
