@@ -4,7 +4,9 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "jolt/config/config.h"
@@ -12,9 +14,26 @@
 #include "jolt/control/sequencer.h"
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/model/algorithms.h"
+#include "jolt/scene/scene_config.h"
 #include "jolt/test_assets/panda.h"
 
 namespace jolt::control::test_fixtures {
+
+// The scene of a scenario file (its `scene:` declaration: the obstacles the `collision`
+// constraint takes by name), kept for the test binary's life; null when it declares none.
+inline const scene::Scene* sceneOf(const std::string& config_file) {
+  static std::map<std::string, std::optional<scene::Scene>> scenes;
+  auto it = scenes.find(config_file);
+  if (it == scenes.end()) {
+    it = scenes.emplace(config_file, scene::sceneFromConfig(config::loadFile(config_file))).first;
+  }
+  return it->second ? &*it->second : nullptr;
+}
+
+// configs/panda_reach.yaml's scene.
+inline const scene::Scene* reachScene() {
+  return sceneOf(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml");
+}
 
 using test_assets::panda;
 using test_assets::readyPosture;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "control_fixtures.h"
 #include "jolt/config/config.h"
 #include "jolt/control/kinds/collision_avoidance.h"
 #include "jolt/control/kinds/contact_constraint.h"
@@ -37,7 +38,8 @@ JointHoldGains holdGains() {
 }
 
 std::unique_ptr<QpController> makeController() {
-  return buildQpController(panda(), controllerSection()["qp"], holdGains(), pandaProfile());
+  return buildQpController(panda(), controllerSection()["qp"], holdGains(), pandaProfile(),
+                           test_fixtures::reachScene());
 }
 
 using Plant = test_assets::PandaPlant;
@@ -65,7 +67,8 @@ TEST(QpController, JointFrictionIsCompensatedFeedForward) {
   YAML::Emitter out;
   out << qp;
   const config::Node section = config::loadString(out.c_str(), "friction.yaml");
-  auto controller = buildQpController(panda(), section, holdGains(), pandaProfile());
+  auto controller = buildQpController(panda(), section, holdGains(), pandaProfile(),
+                                      test_fixtures::reachScene());
   Plant plant;
   plant.qd << 0.3, -0.2, 0.0, 0.1, 0.5, -0.005, 0.05;
   const ControlResult& result = controller->compute(0.0, plant.q, plant.qd, Eigen::VectorXd());

@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 
+#include "control_fixtures.h"
 #include "jolt/config/config.h"
 #include "jolt/control/kinds/ee_pose_task.h"
 #include "jolt/control/kinds/posture_task.h"
@@ -174,7 +175,8 @@ double closestLink1Link3(bool self_collision_enabled, double* final_q2) {
   robot.profile.self_collision_pairs.emplace_back("panda_link1", "panda_link3");
   auto controller = buildQpController(
       panda(), root["controller"]["qp"],
-      {Eigen::VectorXd::Zero(7), Eigen::VectorXd::Constant(7, 10.0)}, robot.profile);
+      {Eigen::VectorXd::Zero(7), Eigen::VectorXd::Constant(7, 10.0)}, robot.profile,
+      test_fixtures::reachScene());
   auto* self = controller->constraintAs<SelfCollisionAvoidance>("self_collision");
   EXPECT_NE(self, nullptr);
   if (!self) return 0.0;

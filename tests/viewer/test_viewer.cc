@@ -329,7 +329,11 @@ TEST(SceneView, LoadsEveryScenarioWithASimulator) {
        std::filesystem::directory_iterator(std::string(JOLT_SOURCE_DIR) + "/configs")) {
     if (entry.path().extension() != ".yaml") continue;
     const config::Node root = config::loadFile(entry.path().string());
-    if (!root["sim"].isDefined() || !root["sim"].has("scene")) continue;  // test_launch.yaml
+    // A simulator with a scene: a declaration (`scene:`) or an MJCF file (sim.scene); not
+    // test_launch.yaml.
+    if (!root["sim"].isDefined() || (!root["scene"].isDefined() && !root["sim"].has("scene"))) {
+      continue;
+    }
     SCOPED_TRACE(entry.path().string());
     SceneView view(root);
     EXPECT_EQ(view.numJoints(), 7);

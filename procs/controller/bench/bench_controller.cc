@@ -13,6 +13,7 @@
 #include <cstring>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,7 @@
 #include "jolt/control/kinds/ee_pose_task.h"
 #include "jolt/control/kinds/impact_constraint.h"
 #include "jolt/control/yaml/controller_config.h"
+#include "jolt/scene/scene_config.h"
 
 int main(int argc, char** argv) {
   std::string config_path = std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml";
@@ -44,7 +46,9 @@ int main(int argc, char** argv) {
   const control::ScenarioRobot robot = control::scenarioRobotFromConfig(root);
   const model::Model& model = *robot.model;
   control::JointHoldGains gains{Eigen::VectorXd::Zero(7), Eigen::VectorXd::Constant(7, 10.0)};
-  auto controller = control::buildQpController(model, section["qp"], gains, robot.profile);
+  const std::optional<scene::Scene> scene = scene::sceneFromConfig(root);  // the obstacles
+  auto controller = control::buildQpController(model, section["qp"], gains, robot.profile,
+                                               scene ? &*scene : nullptr);
   if (impact) {
     const config::Node impact_section = config::loadString(R"(
 contacts:
