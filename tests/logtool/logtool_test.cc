@@ -26,6 +26,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <sstream>
 #include <thread>
 
@@ -474,6 +475,34 @@ TEST(LogtoolVerdicts, JudgePhasesFinalErrorsBoundsAndFallbacksWithTheMeasuredVal
   } catch (const config::ConfigError& error) {
     EXPECT_NE(std::string(error.what()).find("max_fallback"), std::string::npos) << error.what();
   }
+}
+
+// Regression (found by test_fuzz_campaign): a CONTROL_STATUS carrying phase_timeouts near
+// INT32_MAX made the verdicts name one timed-out phase per count (jolt-log report: bad_alloc
+// after minutes). The count is taken, the names are capped.
+TEST(LogtoolVerdicts, HugePhaseTimeoutCountIsCountedNotExpanded) {
+  TempDir tmp;
+  const std::string base = tmp.path() + "/huge";
+  {
+    logger::EventLogWriter writer(base, 0);
+    for (int k = 0; k < 3; ++k) {
+      jolt_msgs::control_status_t status{};
+      status.utime = 1000 * k;
+      status.phase = k == 0 ? "reach" : "done";
+      status.phase_timeouts = k == 0 ? 0 : std::numeric_limits<int32_t>::max();
+      put(writer, "CONTROL_STATUS", status, 1000 * k);
+    }
+  }
+  std::unique_ptr<VerdictSection> section =
+      makeVerdictSection(config::loadString("expect: {phases: [reach]}"));
+  VerdictSection* verdicts = section.get();
+  Report report;
+  report.add(std::move(section));
+  std::ostringstream out;
+  report.run(resolveLogFiles(base), out);
+  EXPECT_FALSE(verdicts->passed());
+  EXPECT_NE(out.str().find("2147483647 (reach, reach"), std::string::npos) << out.str();
+  EXPECT_LT(out.str().size(), 4096u) << out.str();
 }
 
 TEST_F(LogtoolTest, ReportShowsPeaksViolationsLatencyHeartbeatsAndRestarts) {

@@ -141,10 +141,9 @@ constexpr double kChangedGainFactor = 1.05;
 
 TEST(ScenarioDemo, ReplayRegressionPassesUnchangedAndFailsOnAChangedGain) {
   const LaunchResult run = launchDemo("demo_replay", 1.0);
-  // Cut at 1 s, before the sequence ends: the verdicts say so (exit 3), the log is whole.
+  // Cut at 1 s, in the first phase: the verdicts say so (exit 3), the log is whole.
   ASSERT_EQ(run.exitCode(), 3) << "see " << run.folder.string() << ".out";
-  EXPECT_NE(run.report.find("; the run ended before the sequence did"), std::string::npos)
-      << run.report;
+  EXPECT_NE(run.report.find("; never entered through_obstacle"), std::string::npos) << run.report;
   const fs::path config = run.folder / "config.yaml";  // the launch's snapshot
   EXPECT_EQ(replayInto(run, config, "unchanged"), 0)
       << "see " << run.folder.string() << ".unchanged.replay.out";

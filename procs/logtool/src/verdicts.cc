@@ -35,6 +35,8 @@ constexpr double kMetresToMm = 1e3;
 const std::set<std::string> kNotSequencePhases = {"idle", "hold", "qp"};
 constexpr const char* kDonePhase = "done";
 constexpr const char* kFailedPrefix = "failed:";
+constexpr size_t kMaxNamedTimeouts = 16;  // timed-out phases named in the verdict
+constexpr size_t kMaxListedPhases = 24;   // phase entries listed in the verdict
 
 std::string format(const char* fmt, double value) {
   char text[64];
@@ -177,10 +179,15 @@ void VerdictSection::Measures::onState(const jolt_msgs::robot_state_t& m) {
 void VerdictSection::Measures::onStatus(const jolt_msgs::control_status_t& m) {
   ++statuses;
   const double time = 1e-6 * static_cast<double>(m.utime);
+  // The count only rises; the phase running then is named (at most kMaxNamedTimeouts: a
+  // forged or corrupt status may carry any count).
   if (m.phase_timeouts > phase_timeouts && !phases.empty()) {
-    for (int32_t i = phase_timeouts; i < m.phase_timeouts; ++i)
+    const int64_t rise = static_cast<int64_t>(m.phase_timeouts) - phase_timeouts;
+    for (int64_t i = 0; i < rise && timed_out.size() < kMaxNamedTimeouts; ++i) {
       timed_out.push_back(phases.back().first);
+    }
   }
+
   phase_timeouts = std::max(phase_timeouts, m.phase_timeouts);
   if (!kNotSequencePhases.count(m.phase) && (phases.empty() || phases.back().first != m.phase)) {
     phases.emplace_back(m.phase, time);
@@ -221,8 +228,12 @@ void VerdictSection::Measures::onTruth(const jolt_msgs::sim_truth_t& m) {
 void VerdictSection::Measures::judgePhases(std::vector<Verdict>* out) const {
   if (!expect.phases) return;
   std::string measured, limit;
-  for (const auto& [phase, time] : phases) {
-    measured += (measured.empty() ? "" : " -> ") + phase + format(" @%.2f s", time);
+  for (size_t i = 0; i < phases.size() && i < kMaxListedPhases; ++i) {
+    measured +=
+        (measured.empty() ? "" : " -> ") + phases[i].first + format(" @%.2f s", phases[i].second);
+  }
+  if (phases.size() > kMaxListedPhases) {
+    measured += " -> ... (" + std::to_string(phases.size() - kMaxListedPhases) + " more)";
   }
   for (const std::string& phase : *expect.phases) limit += phase + " -> ";
   limit += kDonePhase;
