@@ -332,11 +332,22 @@ TEST(LogtoolReport, RealtimeSectionCountsBrakedStepsOverrunsAndDeadlineMisses) {
                      jolt_msgs::counter_t{"realtime_overruns", 3}};
     beat.num_counters = 2;
     put(writer, "HEARTBEAT", beat, 1000 * kStates);
+    // A degraded controller says why; the report shows it (issue 15: "degraded" unexplained).
+    jolt_msgs::heartbeat_t degraded{};
+    degraded.process = "controller";
+    degraded.state = jolt_msgs::heartbeat_t::STATE_DEGRADED;
+    degraded.status = "phase lift timed out";
+    put(writer, "HEARTBEAT", degraded, 1000 * kStates + 1);
+    degraded.state = jolt_msgs::heartbeat_t::STATE_READY;
+    degraded.status = "ok";
+    put(writer, "HEARTBEAT", degraded, 1000 * kStates + 2);
   }
   std::ostringstream strict;
   Report::standard(Bounds{}).run(resolveLogFiles(base), strict);
   SCOPED_TRACE(strict.str());
   EXPECT_NE(strict.str().find("== Real time"), std::string::npos);
+  EXPECT_NE(strict.str().find("last status \"ok\"\n    degraded: phase lift timed out\n"),
+            std::string::npos);
   EXPECT_NE(strict.str().find("steps           1000"), std::string::npos);
   EXPECT_NE(strict.str().find("braked steps    20 (2.00%)"), std::string::npos);
   EXPECT_NE(strict.str().find("overruns        3 (0.30%)"), std::string::npos);

@@ -424,6 +424,15 @@ class Heartbeats : public ReportSection {
     static const char* kNames[] = {"starting", "ready", "degraded", "error", "stopping"};
     seen.states.insert(m.state >= 0 && m.state < 5 ? kNames[m.state] : std::to_string(m.state));
     if (!m.status.empty()) seen.last_status = m.status;
+    // Why a process was degraded or in error: each distinct status it gave in that state.
+    if (m.state == jolt_msgs::heartbeat_t::STATE_DEGRADED ||
+        m.state == jolt_msgs::heartbeat_t::STATE_ERROR) {
+      const std::string why = std::string(kNames[m.state]) + ": " + m.status;
+      if (seen.degraded.size() < kMaxReasons &&
+          std::find(seen.degraded.begin(), seen.degraded.end(), why) == seen.degraded.end()) {
+        seen.degraded.push_back(why);
+      }
+    }
     for (const auto& counter : m.counters) seen.counters[counter.name] = counter.value;
   }
   void print(std::ostream& out) const override {
@@ -437,6 +446,7 @@ class Heartbeats : public ReportSection {
       out << "}";
       if (!seen.last_status.empty()) out << ", last status \"" << seen.last_status << "\"";
       out << "\n";
+      for (const std::string& why : seen.degraded) out << "    " << why << "\n";
       if (!seen.counters.empty()) {
         out << "    counters:";
         for (const auto& [counter, value] : seen.counters) out << " " << counter << "=" << value;
@@ -446,10 +456,12 @@ class Heartbeats : public ReportSection {
   }
 
  private:
+  static constexpr size_t kMaxReasons = 5;  // distinct degraded/error statuses shown
   struct Seen {
     int64_t count = 0;
     std::set<std::string> states;
     std::string last_status;
+    std::vector<std::string> degraded;  // "degraded: <status>", first kMaxReasons distinct
     std::map<std::string, int64_t> counters;
   };
   std::map<std::string, Seen> processes_;
