@@ -6,4 +6,4 @@ target_include_directories(jolt_scene_mjcf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(jolt_scene_mjcf PUBLIC jolt::scene jolt::scene_yaml jolt::config)
 
 add_executable(jolt-scene tools/jolt_scene.cc)
-target_link_libraries(jolt-scene PRIVATE jolt::scene_mjcf)
+target_link_libraries(jolt-scene PRIVATE jolt::scene_mjcf jolt::cli)

@@ -75,7 +75,7 @@ struct Args {
 Args parseArgs(int argc, char** argv) {
   Args args;
   jolt::cli::ArgParser parser("jolt-log", "list, export, plot, report and replay jolt run logs");
-  parser.positional("COMMAND", &args.command, "list, export, plot, report, replay");
+  parser.positional("COMMAND", &args.command, "list, config, export, plot, report, replay");
   parser.positional("LOG", &args.log, "a log file, a rotation base or a run folder");
   parser.rest("ARG", &args.positional, "the command's own arguments (export: CHANNEL OUT.csv)");
   parser.option("--config", &args.config, "FILE", "the scenario (bounds, limits)");

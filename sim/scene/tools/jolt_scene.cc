@@ -8,6 +8,7 @@
 #include <iostream>
 #include <string>
 
+#include "jolt/cli/arg_parser.h"
 #include "jolt/config/yaml_archive.h"
 #include "jolt/scene/scene_config.h"
 #include "jolt/sim/scene_mjcf.h"
@@ -18,25 +19,10 @@ constexpr int kExitConfigError = 78;  // lcmio::kExitConfigError (EX_CONFIG)
 
 int main(int argc, char** argv) {
   std::string file, out;
-  for (int i = 1; i < argc; ++i) {
-    const std::string word = argv[i];
-    if (word == "--out" && i + 1 < argc) {
-      out = argv[++i];
-    } else if (word == "-h" || word == "--help") {
-      std::cout << "usage: jolt-scene FILE [--out OUT.xml]\n";
-      return 0;
-    } else if (file.empty() && word.rfind("--", 0) != 0) {
-      file = word;
-    } else {
-      std::cerr << "jolt-scene: unexpected argument '" << word
-                << "'\nusage: jolt-scene FILE [--out OUT.xml]\n";
-      return kExitConfigError;
-    }
-  }
-  if (file.empty()) {
-    std::cerr << "usage: jolt-scene FILE [--out OUT.xml]\n";
-    return kExitConfigError;
-  }
+  jolt::cli::ArgParser parser("jolt-scene", "prints the MuJoCo MJCF of a scene declaration");
+  parser.positional("FILE", &file, "a scenario (its scene:) or a scene fragment (configs/scenes/)");
+  parser.option("--out", &out, "OUT.xml", "write the MJCF there instead of stdout");
+  if (const int exit_code = parser.parseOrExitCode(argc, argv); exit_code >= 0) return exit_code;
   try {
     const jolt::config::Node root = jolt::config::loadFile(file);
     jolt::scene::Scene scene;
