@@ -41,14 +41,31 @@ processes:
     start_order: 2
     ends_run: true
 
+# What the run must show (tools/launch prints each check PASS/FAIL with the measured value and
+# exits 3 when one fails; the checks: procs/logtool/include/jolt/logtool/verdicts.h, README
+# "Read the verdicts").
+expect:
+  final_positions:                             # the goal behind the sphere (planner.goal), reached
+    - {frame: panda_contact, target: [0.62, -0.10, 0.40], max: 0.01}
+  final_errors:
+    - {error: ee_pose.position_m, max: 0.01}   # the QP tracks the governor's last reference
+  clearance: {min: 0.0}                        # capsules to the sphere and the table
+  com: {min_margin: 0.0}                       # the controller's com_half_plane (x_com <= 0.22)
+  bounds: {requested: 0, carried: 0}
+  max_fallbacks: 0
+
 logger:
   max_file_mb: 256
 
 lcm:
   url: ""
 
+# The Panda on its table (configs/scenes/panda_scene.yaml): jolt-sim generates the MuJoCo model
+# from it, the controller avoids the obstacles it names from it.
+scene:
+  include: scenes/panda_scene.yaml
+
 sim:
-  scene: panda_scene.xml
   mode: lockstep
   timestep: 0.001
   duration: 0
@@ -99,10 +116,8 @@ controller:
         gain_distance: 100
         gain_velocity: 20
         # The robot profile's capsules.
-        # The scene (sim/models/scene/panda_scene.xml).
-        obstacles:
-          - {name: obstacle, type: sphere, center: [0.45, -0.1, 0.45], radius: 0.08}
-          - {name: table, type: half_space, normal: [0, 0, 1], offset: 0.0}
+        # Scene objects (geometry from scene.objects), in this row order.
+        obstacles: [{name: obstacle}, {name: table}]
         # The base link sits on the table.
         ignore: [[panda_link1, table]]
       # CoM half-plane of seed 000 Fig. 3 (x_com <= offset), inserted within `margin`.

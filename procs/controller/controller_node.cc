@@ -10,6 +10,7 @@
 #include "jolt/config/yaml_archive.h"
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/lcmio/channels.h"
+#include "jolt/scene/scene_config.h"
 
 namespace jolt::controller {
 
@@ -101,7 +102,9 @@ ControllerNode::ControllerNode(const config::Node& root, lcmio::Bus& bus)
         config_.impact_detection->threshold);
   }
   if (config_.law == "qp") {
-    qp_ = control::buildQpController(*model_, section["qp"], config_.hold_gains, robot_);
+    scene_ = scene::sceneFromConfig(root);
+    qp_ = control::buildQpController(*model_, section["qp"], config_.hold_gains, robot_,
+                                     scene_ ? &*scene_ : nullptr);
     const config::Node sequence = section["sequence"];
     if (sequence.isDefined()) {
       sequencer_ = std::make_unique<control::Sequencer>(control::sequencerFromConfig(
@@ -131,6 +134,11 @@ void ControllerNode::checkRequiredObjects(const config::Node& root) const {
   }
   for (const auto& constraint : qp_->constraints()) {
     for (const std::string& object : constraint->trackedObjects()) known.push_back(object);
+  }
+  if (scene_) {
+    for (const scene::TaggedObject& tagged : scene::taggedObjects(*scene_)) {
+      known.push_back(tagged.name);  // vision's objects when `vision.objects` is absent
+    }
   }
   for (const auto& constraint : qp_->constraints()) {
     for (const control::ObjectNeed& need : constraint->requiredObjects()) {
@@ -226,6 +234,35 @@ void ControllerNode::fillQpStatus(const control::ControlResult& result) {
   fillPoseTargets();
 }
 
+void ControllerNode::reportTimeouts(double time) {
+  const std::vector<std::string>& timed_out = sequencer_->timedOut();
+  for (size_t i = status_.phase_timeouts; i < timed_out.size(); ++i) {
+    // Not silent: a phase that ends on its timeout did not do what it was for.
+    std::fprintf(stderr, "jolt-controller: phase %s timed out at t = %.3f s (now: %s)\n",
+                 timed_out[i].c_str(), time, sequencer_->phaseName().c_str());
+    heartbeat_.count("phase_timeouts");
+    heartbeat_.setState(jolt_msgs::heartbeat_t::STATE_DEGRADED,
+                        "phase " + timed_out[i] + " timed out");
+  }
+  status_.phase_timeouts = static_cast<int32_t>(timed_out.size());
+}
+
+void ControllerNode::warnOutsideWorkspace(const std::string& task,
+                                          const Eigen::Vector3d& position) {
+  const control::TargetLimits& limits = config_.target_limits;
+  const bool inside = (position.array() >= limits.workspace_min.array()).all() &&
+                      (position.array() <= limits.workspace_max.array()).all();
+  const std::string key = status_.phase + "/" + task;
+  if (inside || !warned_outside_.insert(key).second) return;
+  char text[256];
+  std::snprintf(text, sizeof(text),
+                "phase %s: %s reference (%.3f, %.3f, %.3f) m is outside the workspace",
+                status_.phase.c_str(), task.c_str(), position.x(), position.y(), position.z());
+  std::fprintf(stderr, "jolt-controller: %s\n", text);
+  heartbeat_.count("references_outside_workspace");
+  heartbeat_.setState(jolt_msgs::heartbeat_t::STATE_DEGRADED, text);
+}
+
 void ControllerNode::fillPoseTargets() {
   status_.pose_targets.clear();
   Eigen::Isometry3d reference = Eigen::Isometry3d::Identity();
@@ -241,6 +278,7 @@ void ControllerNode::fillPoseTargets() {
     target.orientation[2] = q.y();
     target.orientation[3] = q.z();
     target.active = task->active();
+    if (target.active) warnOutsideWorkspace(task->name(), reference.translation());
     status_.pose_targets.push_back(target);
   }
   status_.num_pose_targets = static_cast<int32_t>(status_.pose_targets.size());
@@ -308,6 +346,7 @@ bool ControllerNode::computeQp(const jolt_msgs::robot_state_t& state, Eigen::Vec
         std::fprintf(stderr, "jolt-controller: sequence %s at t = %.3f s: %s\n",
                      sequencer_->phaseName().c_str(), time, sequencer_->failureReason().c_str());
       }
+      reportTimeouts(time);
     }
     applyTargets(state.utime);
     static const Eigen::VectorXd kNoPreviousTorque;

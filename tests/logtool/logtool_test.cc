@@ -8,6 +8,7 @@
 #include <jolt/logtool/messages.h>
 #include <jolt/logtool/replay.h>
 #include <jolt/logtool/report.h>
+#include <jolt/logtool/verdicts.h>
 #include <jolt_msgs/control_status_t.hpp>
 #include <jolt_msgs/heartbeat_t.hpp>
 #include <jolt_msgs/procman_status_t.hpp>
@@ -19,10 +20,13 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <limits>
 #include <sstream>
 #include <thread>
 
@@ -331,29 +335,188 @@ TEST(LogtoolReport, RealtimeSectionCountsBrakedStepsOverrunsAndDeadlineMisses) {
                      jolt_msgs::counter_t{"realtime_overruns", 3}};
     beat.num_counters = 2;
     put(writer, "HEARTBEAT", beat, 1000 * kStates);
+    // A degraded controller says why; the report shows it (issue 15: "degraded" unexplained).
+    jolt_msgs::heartbeat_t degraded{};
+    degraded.process = "controller";
+    degraded.state = jolt_msgs::heartbeat_t::STATE_DEGRADED;
+    degraded.status = "phase lift timed out";
+    put(writer, "HEARTBEAT", degraded, 1000 * kStates + 1);
+    degraded.state = jolt_msgs::heartbeat_t::STATE_READY;
+    degraded.status = "ok";
+    put(writer, "HEARTBEAT", degraded, 1000 * kStates + 2);
   }
   std::ostringstream strict;
   Report::standard(Bounds{}).run(resolveLogFiles(base), strict);
   SCOPED_TRACE(strict.str());
   EXPECT_NE(strict.str().find("== Real time"), std::string::npos);
+  EXPECT_NE(strict.str().find("last status \"ok\"\n    degraded: phase lift timed out\n"),
+            std::string::npos);
   EXPECT_NE(strict.str().find("steps           1000"), std::string::npos);
   EXPECT_NE(strict.str().find("braked steps    20 (2.00%)"), std::string::npos);
   EXPECT_NE(strict.str().find("overruns        3 (0.30%)"), std::string::npos);
   EXPECT_NE(strict.str().find("deadline misses 4 of 1000 controller cycles (0.40%)"),
             std::string::npos);
-  EXPECT_NE(strict.str().find("verdict         FAIL (braked steps 2.00% > 1.00%)"),
-            std::string::npos);
 
-  const std::string config = tmp.path() + "/limits.yaml";
-  std::ofstream(config) << "report: {realtime: {max_braked_percent: 5}}\n";
-  const RealtimeLimits limits = realtimeLimitsFromConfig(config);
-  EXPECT_DOUBLE_EQ(limits.max_braked_percent, 5.0);
-  EXPECT_DOUBLE_EQ(limits.max_overrun_percent, 1.0);
-  std::ostringstream loose;
-  Report::standard(Bounds{}, limits).run(resolveLogFiles(base), loose);
-  EXPECT_NE(loose.str().find("verdict         PASS"), std::string::npos) << loose.str();
-  std::ofstream(config) << "report: {realtime: {max_braked_percent: -1}}\n";
-  EXPECT_THROW(realtimeLimitsFromConfig(config), config::ConfigError);
+  // The verdicts judge the counts: 1 % by default (braked 2 % FAILs), expect.realtime loosens.
+  auto judged = [&](const std::string& yaml) {
+    Report report = Report::standard(Bounds{});
+    std::unique_ptr<VerdictSection> verdicts = makeVerdictSection(config::loadString(yaml));
+    const VerdictSection* section = verdicts.get();
+    report.add(std::move(verdicts));
+    std::ostringstream out;
+    report.run(resolveLogFiles(base), out);
+    return std::make_pair(section->passed(), out.str());
+  };
+  const auto [strict_passed, strict_text] = judged("{}");
+  EXPECT_FALSE(strict_passed);
+  EXPECT_NE(
+      strict_text.find("FAIL  braked steps                   20 of 1000 (2.00%)  [expected <= "
+                       "1.00%]"),
+      std::string::npos)
+      << strict_text;
+  // The simulator's heartbeat says realtime: wall-clock timing is judged too.
+  EXPECT_NE(strict_text.find("PASS  overruns                       3 (0.30%)"), std::string::npos)
+      << strict_text;
+  EXPECT_NE(strict_text.find("PASS  deadline misses                4 of 1000 cycles (0.40%)"),
+            std::string::npos)
+      << strict_text;
+  const auto [loose_passed, loose_text] = judged("expect: {realtime: {max_braked_percent: 5}}");
+  EXPECT_TRUE(loose_passed) << loose_text;
+  EXPECT_NE(loose_text.find("verdict: PASS"), std::string::npos) << loose_text;
+  EXPECT_THROW(
+      makeVerdictSection(config::loadString("expect: {realtime: {max_braked_percent: -1}}")),
+      config::ConfigError);
+}
+
+// The verdicts of a scenario's expect: section over a synthetic run: a sequence reach -> lift
+// -> done (lift timed out once), final task errors, truth bound flags, fallbacks. Each check
+// prints its measured value, and a wrong expectation FAILs it.
+TEST(LogtoolVerdicts, JudgePhasesFinalErrorsBoundsAndFallbacksWithTheMeasuredValues) {
+  TempDir tmp;
+  const std::string base = tmp.path() + "/verdicts";
+  {
+    logger::EventLogWriter writer(base, 0);
+    for (int k = 0; k < 300; ++k) {
+      const int64_t utime = 1000 * k;
+      jolt_msgs::control_status_t status{};
+      status.utime = utime;
+      status.state_seq = k;
+      status.phase = k < 10 ? "idle" : k < 100 ? "reach" : k < 200 ? "lift" : "done";
+      status.phase_timeouts = k >= 200 ? 1 : 0;  // lift ended on its timeout
+      status.fallback_active = k == 50 || k == 51;
+      status.task_names = {"ee_pose.position_m", "ee_pose.orientation_deg"};
+      status.task_errors = {k == 299 ? 0.0015 : 0.1, 0.5};
+      status.num_tasks = 2;
+      put(writer, "CONTROL_STATUS", status, utime + 100);
+      jolt_msgs::sim_truth_t truth{};
+      truth.utime = utime;
+      truth.seq = k;
+      truth.num_joints = kJoints;
+      truth.tau_actuator = truth.tau_contact = {0.0, 0.0};
+      truth.velocity_bound_exceeded = {k == 120, 0};
+      truth.torque_bound_exceeded = {0, k >= 130 && k < 133};
+      truth.position_bound_exceeded = {0, 0};
+      put(writer, "SIM_TRUTH", truth, utime + 200);
+    }
+  }
+  auto judge = [&](const std::string& expect) {
+    std::unique_ptr<VerdictSection> section =
+        makeVerdictSection(config::loadString("expect: " + expect));
+    Report report;
+    VerdictSection* verdicts = section.get();
+    report.add(std::move(section));
+    std::ostringstream out;
+    report.run(resolveLogFiles(base), out);
+    return std::make_pair(verdicts->passed(), out.str());
+  };
+  auto line = [](const char* outcome, const char* check) {
+    char text[64];
+    std::snprintf(text, sizeof(text), "  %-4s  %-30s ", outcome, check);
+    return std::string(text);
+  };
+  const auto [pass, pass_text] = judge(
+      "{phases: [reach, lift], max_phase_timeouts: 1, final_errors: [{error: "
+      "ee_pose.position_m, max: 0.002}], bounds: {requested: 3, carried: 1}, max_fallbacks: 2}");
+  EXPECT_TRUE(pass) << pass_text;
+  EXPECT_NE(
+      pass_text.find(line("PASS", "phases") + "reach @0.01 s -> lift @0.10 s -> done @0.20 s"),
+      std::string::npos)
+      << pass_text;
+  EXPECT_NE(pass_text.find(line("PASS", "phase timeouts") + "1 (lift)"), std::string::npos)
+      << pass_text;
+  EXPECT_NE(pass_text.find(line("PASS", "final ee_pose.position_m") + "0.0015 (t = 0.299 s)"),
+            std::string::npos)
+      << pass_text;
+  EXPECT_NE(pass_text.find(line("PASS", "bounds requested") +
+                           "3 of 300 SIM_TRUTH samples, first at t = 0.130 s"),
+            std::string::npos)
+      << pass_text;
+  EXPECT_NE(pass_text.find(line("PASS", "bounds carried") +
+                           "1 of 300 SIM_TRUTH samples, first at t = 0.120 s"),
+            std::string::npos)
+      << pass_text;
+  EXPECT_NE(
+      pass_text.find(line("PASS", "fallbacks") + "2 QP fallback cycles, first at t = 0.050 s"),
+      std::string::npos)
+      << pass_text;
+  EXPECT_NE(pass_text.find("verdict: PASS"), std::string::npos) << pass_text;
+
+  const auto [fail, fail_text] = judge(
+      "{phases: [reach, place], final_errors: [{error: ee_pose.orientation_deg, max: 0.1}, "
+      "{error: nosuch, max: 1}], bounds: {requested: 0, carried: 0}, max_fallbacks: 0}");
+  EXPECT_FALSE(fail) << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "phases") + "reach @0.01 s -> lift @0.10 s -> done "
+                                                    "@0.20 s; never entered place"),
+            std::string::npos)
+      << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "phase timeouts") + "1 (lift)  [expected <= 0]"),
+            std::string::npos)
+      << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "final ee_pose.orientation_deg") + "0.5"),
+            std::string::npos)
+      << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "final nosuch") + "no such task error"), std::string::npos)
+      << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "bounds requested") + "3 of 300"), std::string::npos)
+      << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "fallbacks") + "2 QP"), std::string::npos) << fail_text;
+  EXPECT_NE(fail_text.find("verdict: FAIL (7 of 7 checks failed"), std::string::npos) << fail_text;
+
+  // A bad expect: names the key.
+  try {
+    makeVerdictSection(config::loadString("expect: {phases: [reach], max_fallback: 0}"));
+    ADD_FAILURE() << "an unknown key was accepted";
+  } catch (const config::ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("max_fallback"), std::string::npos) << error.what();
+  }
+}
+
+// Regression (found by test_fuzz_campaign): a CONTROL_STATUS carrying phase_timeouts near
+// INT32_MAX made the verdicts name one timed-out phase per count (jolt-log report: bad_alloc
+// after minutes). The count is taken, the names are capped.
+TEST(LogtoolVerdicts, HugePhaseTimeoutCountIsCountedNotExpanded) {
+  TempDir tmp;
+  const std::string base = tmp.path() + "/huge";
+  {
+    logger::EventLogWriter writer(base, 0);
+    for (int k = 0; k < 3; ++k) {
+      jolt_msgs::control_status_t status{};
+      status.utime = 1000 * k;
+      status.phase = k == 0 ? "reach" : "done";
+      status.phase_timeouts = k == 0 ? 0 : std::numeric_limits<int32_t>::max();
+      put(writer, "CONTROL_STATUS", status, 1000 * k);
+    }
+  }
+  std::unique_ptr<VerdictSection> section =
+      makeVerdictSection(config::loadString("expect: {phases: [reach]}"));
+  VerdictSection* verdicts = section.get();
+  Report report;
+  report.add(std::move(section));
+  std::ostringstream out;
+  report.run(resolveLogFiles(base), out);
+  EXPECT_FALSE(verdicts->passed());
+  EXPECT_NE(out.str().find("2147483647 (reach, reach"), std::string::npos) << out.str();
+  EXPECT_LT(out.str().size(), 4096u) << out.str();
 }
 
 TEST_F(LogtoolTest, ReportShowsPeaksViolationsLatencyHeartbeatsAndRestarts) {
@@ -365,6 +528,9 @@ TEST_F(LogtoolTest, ReportShowsPeaksViolationsLatencyHeartbeatsAndRestarts) {
   const std::string report = out.str();
   SCOPED_TRACE(report);
   EXPECT_NE(report.find("ROBOT_STATE              robot_state_t"), std::string::npos);
+  // Issue 15: sim time (ROBOT_STATE stamps) and wall time (log stamps) are told apart.
+  EXPECT_NE(report.find("  sim time        0.199 s (ROBOT_STATE stamps)"), std::string::npos);
+  EXPECT_NE(report.find("  wall time       "), std::string::npos);
   EXPECT_NE(report.find("1000.0"), std::string::npos) << "1 kHz rate";
   EXPECT_NE(report.find("150.0%"), std::string::npos) << "joint 1 peak qd / bound";
   EXPECT_NE(report.find("50.0%"), std::string::npos) << "tau 3 of 6 and 4 of 8";
@@ -414,11 +580,18 @@ TEST_F(LogtoolTest, ExportsFlattenedCsv) {
   std::string header;
   std::getline(in, header);
   EXPECT_EQ(header,
-            "log_utime,utime,seq,q_0,q_1,qd_0,qd_1,tau_measured_0,tau_measured_1,"
+            "log_utime,phase,utime,seq,q_0,q_1,qd_0,qd_1,tau_measured_0,tau_measured_1,"
             "tau_commanded_0,tau_commanded_1,command_state");
   std::string first;
   std::getline(in, first);
-  EXPECT_EQ(first, "1000000,1000000,0,0,0.20000000000000001,0.5,-0.25,1,2,3,-4,0");
+  // The first state comes before the first CONTROL_STATUS: no phase yet.
+  EXPECT_EQ(first, "1000000,,1000000,0,0,0.20000000000000001,0.5,-0.25,1,2,3,-4,0");
+  // Then each row carries the phase of the last status (approach until k = 150, contact after).
+  std::vector<std::string> rows;
+  for (std::string row; std::getline(in, row);) rows.push_back(row);
+  ASSERT_EQ(rows.size(), static_cast<size_t>(kSteps - 1));
+  EXPECT_EQ(rows[0].rfind("1001000,approach,1001000,1,", 0), 0u) << rows[0];
+  EXPECT_EQ(rows.back().rfind("1199000,contact,1199000,199,", 0), 0u) << rows.back();
 
   const std::string truth_csv = tmp_.path() + "/truth.csv";
   EXPECT_EQ(exportCsv(files_, "SIM_TRUTH", truth_csv), kSteps);
@@ -451,6 +624,14 @@ TEST_F(LogtoolTest, DrawsPngPlots) {
     EXPECT_EQ(std::string(magic + 1, 3), "PNG") << png;
     EXPECT_GT(std::filesystem::file_size(png), 5000u) << png;
   }
+  // Phase entries are marked on every time plot, the bounds drawn thick and solid red.
+  std::ifstream script(tmp_.path() + "/plots/joint_velocity.gp");
+  const std::string gp((std::istreambuf_iterator<char>(script)), std::istreambuf_iterator<char>());
+  EXPECT_NE(gp.find("set label 'approach' at 0,"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("set label 'contact' at 0.15"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("1 with lines lw 3 lc rgb '#e00000'"), std::string::npos) << gp;
+  // No scenario config: no clearance plot (its obstacles come from the controller's config).
+  EXPECT_FALSE(std::filesystem::exists(tmp_.path() + "/plots/clearance.png"));
 }
 
 TEST_F(LogtoolTest, ReplayPassesOnTheSameControllerAndFailsOnAChangedGain) {
@@ -491,6 +672,27 @@ TEST_F(LogtoolTest, ReplayThroughAControllerProcessOnLcm) {
   controller_thread.join();
   EXPECT_TRUE(result.passed()) << result.compared << " compared, " << result.not_replayed
                                << " not replayed";
+}
+
+// Issue 15: `replay --lcm` without a controller on the bus used to wait out every state (1 s
+// each: hours for a log); now the first unanswered state ends it with one line saying so.
+TEST_F(LogtoolTest, ReplayWithoutAControllerSaysNoneAnswers) {
+  lcmio::Bus bus;
+  LcmReplayController nobody(bus, "REPLAY_STATE_NOBODY", "REPLAY_COMMAND_NOBODY",
+                             std::chrono::milliseconds(100));
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    replayLog(files_, nobody, ReplayOptions{});
+    ADD_FAILURE() << "replay without a controller did not say so";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what())
+                  .find("no controller answers: nothing on "
+                        "REPLAY_COMMAND_NOBODY within 100 ms"),
+              std::string::npos)
+        << error.what();
+  }
+  // One timeout, not one per logged state (200 here).
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
 }
 
 TEST_F(LogtoolTest, CommandLineToolAndTruncatedLogs) {

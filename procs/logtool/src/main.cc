@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -15,15 +16,19 @@
 #include "jolt/logtool/log_files.h"
 #include "jolt/logtool/replay.h"
 #include "jolt/logtool/report.h"
+#include "jolt/logtool/verdicts.h"
 
 namespace {
 
 constexpr const char* kUsage = R"(commands:
   LOG is a log file, a rotation base (BASE for BASE.00, BASE.01, ...) or a run folder.
   list   LOG                              channels, types, counts, rates
+  config SCENARIO.yaml                    the scenario with its include: fragments merged
+                                          (what tools/launch snapshots as config.yaml)
   export LOG CHANNEL OUT.csv              flattened numeric fields, one row per message
   plot   LOG [--out DIR]                  PNGs: joint velocity/torque vs bounds, solve time,
-                                          contact velocity (default DIR: LOG's folder/plots)
+                                          contact velocity, clearance (with the config), phases
+                                          marked (default DIR: LOG's folder/plots)
   report LOG [--section NAME]...          the run report
   replay LOG (--lcm | --controller NAME) [--tolerance T] [--timeout-ms MS]
              [--state-channel C] [--command-channel C] [--lcm-url URL]
@@ -31,10 +36,10 @@ constexpr const char* kUsage = R"(commands:
                                           its commands with the logged ones (exit 1 if differ)
   bounds for report/plot: --config SCENARIO.yaml (report.bounds, sim.qd_max/tau_max or the robot
   profile's velocity/effort limits; a run folder's config.yaml is used by default), or
-  --qd-max a,b,... --tau-max a,b,...; the
-  report's real-time limits: report.realtime in the same file.
+  --qd-max a,b,... --tau-max a,b,...; the report's verdicts: the same file's expect: section
+  (docs/procman.md "Verdicts").
   Malformed events (corrupt records, undecodable messages) are skipped and counted.
-  Exit status 78 on a usage or config error.
+  Exit status 78 on a usage or config error; report: 3 when a verdict FAILs.
 )";
 
 [[noreturn]] void usageError(const std::string& message) {
@@ -71,7 +76,7 @@ struct Args {
 Args parseArgs(int argc, char** argv) {
   Args args;
   jolt::cli::ArgParser parser("jolt-log", "list, export, plot, report and replay jolt run logs");
-  parser.positional("COMMAND", &args.command, "list, export, plot, report, replay");
+  parser.positional("COMMAND", &args.command, "list, config, export, plot, report, replay");
   parser.positional("LOG", &args.log, "a log file, a rotation base or a run folder");
   parser.rest("ARG", &args.positional, "the command's own arguments (export: CHANNEL OUT.csv)");
   parser.option("--config", &args.config, "FILE", "the scenario (bounds, limits)");
@@ -123,8 +128,16 @@ void printHealth(const jolt::logtool::LogHealth& health) {
 }
 
 int run(const Args& args) {
-  const std::vector<std::string> files = jolt::logtool::resolveLogFiles(args.log);
   jolt::logtool::LogHealth health;
+  if (args.command == "config") {
+    // LOG is the scenario file here: printed with every include: fragment merged in.
+    YAML::Emitter yaml;
+    yaml << jolt::config::resolvedFile(args.log);
+    std::cout << "# " << args.log << " with its include: fragments merged (jolt-log config)\n"
+              << yaml.c_str() << "\n";
+    return 0;
+  }
+  const std::vector<std::string> files = jolt::logtool::resolveLogFiles(args.log);
   if (args.command == "list") {
     jolt::logtool::Report report;
     report.add(jolt::logtool::makeChannelSection());
@@ -147,8 +160,12 @@ int run(const Args& args) {
       out = (std::filesystem::is_directory(log) ? log : log.parent_path()).string();
       out = (out.empty() ? std::string(".") : out) + "/plots";
     }
-    const std::vector<std::string> pngs =
-        jolt::logtool::drawPlots(files, bounds(args), out, &health);
+    // The scenario (its controller's obstacles) for the clearance plot.
+    const std::string config = configFile(args);
+    const std::optional<jolt::config::Node> scenario =
+        config.empty() ? std::nullopt : std::optional(jolt::config::loadFile(config));
+    const std::vector<std::string> pngs = jolt::logtool::drawPlots(
+        files, bounds(args), out, &health, scenario ? &*scenario : nullptr);
     if (pngs.empty()) std::cout << "no plottable data (ROBOT_STATE, CONTROL_STATUS, SIM_TRUTH)\n";
     for (const std::string& png : pngs) std::cout << "wrote " << png << "\n";
     printHealth(health);
@@ -157,17 +174,19 @@ int run(const Args& args) {
   if (args.command == "report") {
     const jolt::logtool::Bounds run_bounds = bounds(args);
     const std::string config = configFile(args);
-    const jolt::logtool::RealtimeLimits limits =
-        config.empty() ? jolt::logtool::RealtimeLimits{}
-                       : jolt::logtool::realtimeLimitsFromConfig(config);
-    jolt::logtool::Report report = jolt::logtool::Report::standard(run_bounds, limits);
+    jolt::logtool::Report report = jolt::logtool::Report::standard(run_bounds);
     for (const std::string& name : args.sections) {
       report.add(jolt::logtool::makeReportSection(name, run_bounds));
     }
+    // The verdicts last: the scenario's expect: (without a config, the real-time checks only).
+    std::unique_ptr<jolt::logtool::VerdictSection> verdicts = jolt::logtool::makeVerdictSection(
+        config.empty() ? jolt::config::loadString("{}") : jolt::config::loadFile(config));
+    const jolt::logtool::VerdictSection* judged = verdicts.get();
+    report.add(std::move(verdicts));
     std::cout << "jolt run report: " << args.log << " (" << files.size() << " file"
               << (files.size() == 1 ? "" : "s") << ")\n";
     report.run(files, std::cout);
-    return 0;
+    return judged->passed() ? 0 : jolt::logtool::kExitVerdictFail;
   }
   if (args.command == "replay") {
     jolt::logtool::ReplayOptions options;

@@ -17,6 +17,7 @@
 #include <stdexcept>
 
 #include "jolt/logtool/messages.h"
+#include "jolt/logtool/realtime_counts.h"
 
 namespace jolt::logtool {
 namespace {
@@ -44,14 +45,28 @@ class RunSummary : public ReportSection {
  public:
   explicit RunSummary(std::shared_ptr<const LogHealth> health) : health_(std::move(health)) {}
   std::string title() const override { return "Run"; }
-  void consume(const Event& event, const std::string&) override {
+  void consume(const Event& event, const std::string& type) override {
     if (events_ == 0) first_ = event.utime;
     last_ = event.utime;
     ++events_;
     bytes_ += event.size;
+    if (type == "robot_state_t") {
+      jolt_msgs::robot_state_t m;
+      if (!decodeAs(event.data, event.size, m)) return;
+      if (first_state_utime_ < 0) first_state_utime_ = m.utime;
+      last_state_utime_ = m.utime;
+    }
   }
   void print(std::ostream& out) const override {
-    out << "  duration        " << format("%.3f s", (last_ - first_) * 1e-6) << "\n"
+    // The log's stamps are the logger's wall clock at receipt; ROBOT_STATE carries sim time
+    // (lock-step runs race or wait: the two differ).
+    if (first_state_utime_ >= 0) {
+      out << "  sim time        "
+          << format("%.3f s", (last_state_utime_ - first_state_utime_) * 1e-6)
+          << " (ROBOT_STATE stamps)\n";
+    }
+    out << "  wall time       " << format("%.3f s", (last_ - first_) * 1e-6)
+        << " (log stamps: the logger's clock at receipt)\n"
         << "  events          " << events_ << " (" << format("%.1f", bytes_ / 1024.0)
         << " KiB of payload)\n";
     if (health_) out << "  malformed       " << health_->summary() << "\n";
@@ -63,6 +78,7 @@ class RunSummary : public ReportSection {
   int64_t bytes_ = 0;
   int64_t first_ = 0;
   int64_t last_ = 0;
+  int64_t first_state_utime_ = -1, last_state_utime_ = -1;
 };
 
 class ChannelSection : public ReportSection {
@@ -80,8 +96,9 @@ class ChannelSection : public ReportSection {
   }
   void print(std::ostream& out) const override {
     char line[256];
+    // Rates over the log stamps: wall clock (see Run).
     std::snprintf(line, sizeof(line), "  %-24s %-18s %10s %10s %12s\n", "channel", "type",
-                  "messages", "rate_hz", "bytes");
+                  "messages", "wall_hz", "bytes");
     out << line;
     for (const auto& [channel, stats] : channels_) {
       const double span = (stats.last_utime - stats.first_utime) * 1e-6;
@@ -365,107 +382,49 @@ class Controller : public ReportSection {
   std::string last_phase_;
 };
 
-// The loop's real-time health (issue 22, defect 8): simulator steps the drives braked for want of
-// a fresh command (ROBOT_STATE command_state, and the simulator's own braking counter in case the
-// log lost states), step-period overruns of the simulator, cycle-budget misses of the
-// controller; PASS or FAIL against the limits.
+// The loop's real-time health (issue 22, defect 8; realtime_counts.h): the numbers. Whether
+// they pass is the verdicts' (expect.realtime, verdicts.h).
 class RealTime : public ReportSection {
  public:
-  explicit RealTime(RealtimeLimits limits) : limits_(limits) {}
   std::string title() const override { return "Real time"; }
   void consume(const Event& event, const std::string& type) override {
-    if (type == "robot_state_t") {
-      jolt_msgs::robot_state_t m;
-      if (!decodeAs(event.data, event.size, m)) return;
-      seqs_.insert(m.seq);
-      if (m.command_state == jolt_msgs::robot_state_t::COMMAND_BRAKING) braked_.insert(m.seq);
-    } else if (type == "control_status_t") {
-      jolt_msgs::control_status_t m;
-      if (!decodeAs(event.data, event.size, m)) return;
-      ++cycles_;
-      deadline_misses_ = std::max(deadline_misses_, m.deadline_misses);
-    } else if (type == "heartbeat_t") {
-      jolt_msgs::heartbeat_t m;
-      if (!decodeAs(event.data, event.size, m)) return;
-      for (const auto& counter : m.counters) {
-        if (counter.name == kBrakingCounter) braking_counter_[m.process] = counter.value;
-        if (counter.name == kOverrunCounter) overruns_[m.process] = counter.value;
-        if (counter.name == kResyncCounter) resyncs_[m.process] = counter.value;
-      }
-    }
+    counts_.consume(event, type);
   }
   void print(std::ostream& out) const override {
-    if (seqs_.empty()) return;
-    const int64_t first = *seqs_.begin();
-    const int64_t last = *seqs_.rbegin();
-    const int64_t steps = last - first + 1;
-    const int64_t braked = std::max(static_cast<int64_t>(braked_.size()), sum(braking_counter_));
-    const int64_t overruns = sum(overruns_);
-    auto percent = [](int64_t part, int64_t whole) {
-      return whole > 0 ? 100.0 * static_cast<double>(part) / static_cast<double>(whole) : 0.0;
-    };
+    if (counts_.empty()) return;
+    const int64_t steps = counts_.steps();
     char line[256];
     std::snprintf(
         line, sizeof(line),
+        "  mode            %s\n"
         "  steps           %lld (ROBOT_STATE seq %lld..%lld, %lld missing from the log)\n",
-        static_cast<long long>(steps), static_cast<long long>(first), static_cast<long long>(last),
-        static_cast<long long>(steps - static_cast<int64_t>(seqs_.size())));
+        counts_.mode().empty() ? "unknown (no simulator heartbeat)" : counts_.mode().c_str(),
+        static_cast<long long>(steps), static_cast<long long>(counts_.firstSeq()),
+        static_cast<long long>(counts_.lastSeq()), static_cast<long long>(counts_.missingStates()));
     out << line;
     std::snprintf(line, sizeof(line), "  braked steps    %lld (%.2f%%)\n",
-                  static_cast<long long>(braked), percent(braked, steps));
+                  static_cast<long long>(counts_.braked()),
+                  RealtimeCounts::percent(counts_.braked(), steps));
     out << line;
     std::snprintf(line, sizeof(line), "  overruns        %lld (%.2f%%), resyncs %lld\n",
-                  static_cast<long long>(overruns), percent(overruns, steps),
-                  static_cast<long long>(sum(resyncs_)));
+                  static_cast<long long>(counts_.overruns()),
+                  RealtimeCounts::percent(counts_.overruns(), steps),
+                  static_cast<long long>(counts_.resyncs()));
     out << line;
-    std::vector<std::string> failures;
-    auto check = [&](const char* what, double value, double limit) {
-      if (value > limit) {
-        failures.push_back(std::string(what) + " " + format("%.2f%%", value) + " > " +
-                           format("%.2f%%", limit));
-      }
-    };
-    check("braked steps", percent(braked, steps), limits_.max_braked_percent);
-    check("overruns", percent(overruns, steps), limits_.max_overrun_percent);
-    if (cycles_ > 0) {
+    if (counts_.controllerCycles() > 0) {
       std::snprintf(line, sizeof(line),
                     "  deadline misses %lld of %lld controller cycles (%.2f%%)\n",
-                    static_cast<long long>(deadline_misses_), static_cast<long long>(cycles_),
-                    percent(deadline_misses_, cycles_));
+                    static_cast<long long>(counts_.deadlineMisses()),
+                    static_cast<long long>(counts_.controllerCycles()),
+                    RealtimeCounts::percent(counts_.deadlineMisses(), counts_.controllerCycles()));
       out << line;
-      check("deadline misses", percent(deadline_misses_, cycles_),
-            limits_.max_deadline_miss_percent);
     } else {
       out << "  deadline misses n/a (no CONTROL_STATUS in the log)\n";
-    }
-    if (failures.empty()) {
-      out << "  verdict         PASS (limits: braked steps " +
-                 format("%.2f%%", limits_.max_braked_percent) + ", overruns " +
-                 format("%.2f%%", limits_.max_overrun_percent) + ", deadline misses " +
-                 format("%.2f%%", limits_.max_deadline_miss_percent) + ")\n";
-    } else {
-      out << "  verdict         FAIL (";
-      for (size_t i = 0; i < failures.size(); ++i) out << (i ? "; " : "") << failures[i];
-      out << ")\n";
     }
   }
 
  private:
-  // Heartbeat counters of jolt-sim (sim/engine command_gate.h, procs/sim).
-  static constexpr const char* kBrakingCounter = "braking_no_valid_command";
-  static constexpr const char* kOverrunCounter = "realtime_overruns";
-  static constexpr const char* kResyncCounter = "realtime_resyncs";
-  static int64_t sum(const std::map<std::string, int64_t>& by_process) {
-    int64_t total = 0;
-    for (const auto& [process, value] : by_process) total += value;
-    return total;
-  }
-  RealtimeLimits limits_;
-  std::set<int64_t> seqs_;
-  std::set<int64_t> braked_;
-  int64_t cycles_ = 0;
-  int64_t deadline_misses_ = 0;  // CONTROL_STATUS carries the running count
-  std::map<std::string, int64_t> braking_counter_, overruns_, resyncs_;  // latest, by process
+  RealtimeCounts counts_;
 };
 
 class Heartbeats : public ReportSection {
@@ -480,6 +439,15 @@ class Heartbeats : public ReportSection {
     static const char* kNames[] = {"starting", "ready", "degraded", "error", "stopping"};
     seen.states.insert(m.state >= 0 && m.state < 5 ? kNames[m.state] : std::to_string(m.state));
     if (!m.status.empty()) seen.last_status = m.status;
+    // Why a process was degraded or in error: each distinct status it gave in that state.
+    if (m.state == jolt_msgs::heartbeat_t::STATE_DEGRADED ||
+        m.state == jolt_msgs::heartbeat_t::STATE_ERROR) {
+      const std::string why = std::string(kNames[m.state]) + ": " + m.status;
+      if (seen.degraded.size() < kMaxReasons &&
+          std::find(seen.degraded.begin(), seen.degraded.end(), why) == seen.degraded.end()) {
+        seen.degraded.push_back(why);
+      }
+    }
     for (const auto& counter : m.counters) seen.counters[counter.name] = counter.value;
   }
   void print(std::ostream& out) const override {
@@ -493,6 +461,7 @@ class Heartbeats : public ReportSection {
       out << "}";
       if (!seen.last_status.empty()) out << ", last status \"" << seen.last_status << "\"";
       out << "\n";
+      for (const std::string& why : seen.degraded) out << "    " << why << "\n";
       if (!seen.counters.empty()) {
         out << "    counters:";
         for (const auto& [counter, value] : seen.counters) out << " " << counter << "=" << value;
@@ -502,10 +471,12 @@ class Heartbeats : public ReportSection {
   }
 
  private:
+  static constexpr size_t kMaxReasons = 5;  // distinct degraded/error statuses shown
   struct Seen {
     int64_t count = 0;
     std::set<std::string> states;
     std::string last_status;
+    std::vector<std::string> degraded;  // "degraded: <status>", first kMaxReasons distinct
     std::map<std::string, int64_t> counters;
   };
   std::map<std::string, Seen> processes_;
@@ -598,23 +569,7 @@ Bounds boundsFromConfig(const std::string& config_file) {
   return bounds;
 }
 
-RealtimeLimits realtimeLimitsFromConfig(const std::string& config_file) {
-  const config::Node root = config::loadFile(config_file);
-  RealtimeLimits limits;
-  const config::Node section = root["report"]["realtime"];
-  if (!section.isDefined()) return limits;
-  if (!section.isMap()) section.fail("expected a map of limits in percent");
-  section.checkKeys({"max_braked_percent", "max_overrun_percent", "max_deadline_miss_percent"});
-  limits.max_braked_percent =
-      section.getInRange("max_braked_percent", 0, 100, limits.max_braked_percent);
-  limits.max_overrun_percent =
-      section.getInRange("max_overrun_percent", 0, 100, limits.max_overrun_percent);
-  limits.max_deadline_miss_percent =
-      section.getInRange("max_deadline_miss_percent", 0, 100, limits.max_deadline_miss_percent);
-  return limits;
-}
-
-Report Report::standard(const Bounds& bounds, const RealtimeLimits& limits) {
+Report Report::standard(const Bounds& bounds) {
   Report report;
   report.add(std::make_unique<RunSummary>(report.health_));
   report.add(std::make_unique<ChannelSection>());
@@ -623,7 +578,7 @@ Report Report::standard(const Bounds& bounds, const RealtimeLimits& limits) {
   report.add(std::make_unique<Impacts>());
   report.add(std::make_unique<CommandLatency>());
   report.add(std::make_unique<Controller>());
-  report.add(std::make_unique<RealTime>(limits));
+  report.add(std::make_unique<RealTime>());
   report.add(std::make_unique<Heartbeats>());
   report.add(std::make_unique<Processes>());
   return report;
