@@ -416,6 +416,7 @@ TEST(LogtoolVerdicts, JudgePhasesFinalErrorsBoundsAndFallbacksWithTheMeasuredVal
       truth.velocity_bound_exceeded = {k == 120, 0};
       truth.torque_bound_exceeded = {0, k >= 130 && k < 133};
       truth.position_bound_exceeded = {0, 0};
+      truth.carried_torque_exceeded = truth.carried_peak_exceeded = {0, 0};
       put(writer, "SIM_TRUTH", truth, utime + 200);
     }
   }
