@@ -51,7 +51,7 @@ expect:
     - {error: ee_pose.position_m, max: 0.01}   # the QP tracks the governor's last reference
   clearance: {min: 0.0}                        # capsules to the sphere and the table
   com: {min_margin: 0.0}                       # the controller's com_half_plane (x_com <= 0.22)
-  bounds: {requested: 0, carried: 0}
+  bounds: {requested: 0, carried: 0, motion: 0}
   max_fallbacks: 0
 
 logger:

@@ -42,7 +42,7 @@ expect:
   final_errors:
     - {error: ee_pose.position_m, max: 0.005}  # retreat's criterion
   clearance: {min: 0.0}                        # sphere and table (the wall is the target)
-  bounds: {requested: 0, carried: 0}           # the impact-aware QP keeps them through the hit
+  bounds: {requested: 0, carried: 0, motion: 0}  # the impact-aware QP keeps them through the hit
   max_fallbacks: 0
 
 logger:

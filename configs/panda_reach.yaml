@@ -44,7 +44,7 @@ expect:
     - {error: ee_pose.position_m, max: 0.002}
     - {error: ee_pose.orientation_deg, max: 1.0}
   clearance: {min: 0.0}            # the CBF keeps the capsules 20 mm off (collision.safety)
-  bounds: {requested: 0, carried: 0}
+  bounds: {requested: 0, carried: 0, motion: 0}
   max_fallbacks: 0
 
 logger:

@@ -50,7 +50,7 @@ expect:
   # (docs/vision.md "Closed loop").
   vision: {objects: [box], max_position_error: 0.005, max_orientation_error_deg: 2,
            min_estimates: 20}
-  bounds: {requested: 0, carried: 0}
+  bounds: {requested: 0, carried: 0, motion: 0}
   max_fallbacks: 0
 
 logger:

@@ -416,7 +416,19 @@ TEST(LogtoolVerdicts, JudgePhasesFinalErrorsBoundsAndFallbacksWithTheMeasuredVal
       truth.velocity_bound_exceeded = {k == 120, 0};
       truth.torque_bound_exceeded = {0, k >= 130 && k < 133};
       truth.position_bound_exceeded = {0, 0};
-      truth.carried_torque_exceeded = truth.carried_peak_exceeded = {0, 0};
+      // Robot impacts end at k = 140 (joint 2 carried beyond its bound) and k = 160 (within).
+      truth.carried_torque_exceeded = {0, k == 140};
+      truth.carried_peak_exceeded = {0, 0};
+      if (k == 140 || k == 160) {
+        jolt_msgs::impact_record_t impact{};
+        impact.body1 = "panda_hand";
+        impact.body2 = "box";
+        impact.num_carried = kJoints;
+        impact.carried_torque_average = {0.0, k == 140 ? 100.0 : 1.0};
+        impact.carried_torque_peak = {0.0, k == 140 ? 150.0 : 2.0};
+        truth.impacts.push_back(impact);
+        truth.num_impacts = 1;
+      }
       put(writer, "SIM_TRUTH", truth, utime + 200);
     }
   }
@@ -437,7 +449,8 @@ TEST(LogtoolVerdicts, JudgePhasesFinalErrorsBoundsAndFallbacksWithTheMeasuredVal
   };
   const auto [pass, pass_text] = judge(
       "{phases: [reach, lift], max_phase_timeouts: 1, final_errors: [{error: "
-      "ee_pose.position_m, max: 0.002}], bounds: {requested: 3, carried: 1}, max_fallbacks: 2}");
+      "ee_pose.position_m, max: 0.002}], bounds: {requested: 3, carried: 1, motion: 1}, "
+      "max_fallbacks: 2}");
   EXPECT_TRUE(pass) << pass_text;
   EXPECT_NE(
       pass_text.find(line("PASS", "phases") + "reach @0.01 s -> lift @0.10 s -> done @0.20 s"),
@@ -452,7 +465,13 @@ TEST(LogtoolVerdicts, JudgePhasesFinalErrorsBoundsAndFallbacksWithTheMeasuredVal
                            "3 of 300 SIM_TRUTH samples, first at t = 0.130 s"),
             std::string::npos)
       << pass_text;
-  EXPECT_NE(pass_text.find(line("PASS", "bounds carried") +
+  // Carried: robot impacts whose carried load exceeded the bound (SIM_TRUTH carried flags, one
+  // definition with the report's "torque violations"); motion: |qd| or q beyond the bounds.
+  EXPECT_NE(
+      pass_text.find(line("PASS", "bounds carried") + "1 of 2 robot impacts, first at t = 0.140 s"),
+      std::string::npos)
+      << pass_text;
+  EXPECT_NE(pass_text.find(line("PASS", "bounds motion") +
                            "1 of 300 SIM_TRUTH samples, first at t = 0.120 s"),
             std::string::npos)
       << pass_text;
@@ -464,7 +483,8 @@ TEST(LogtoolVerdicts, JudgePhasesFinalErrorsBoundsAndFallbacksWithTheMeasuredVal
 
   const auto [fail, fail_text] = judge(
       "{phases: [reach, place], final_errors: [{error: ee_pose.orientation_deg, max: 0.1}, "
-      "{error: nosuch, max: 1}], bounds: {requested: 0, carried: 0}, max_fallbacks: 0}");
+      "{error: nosuch, max: 1}], bounds: {requested: 0, carried: 0, motion: 0}, max_fallbacks: "
+      "0}");
   EXPECT_FALSE(fail) << fail_text;
   EXPECT_NE(fail_text.find(line("FAIL", "phases") + "reach @0.01 s -> lift @0.10 s -> done "
                                                     "@0.20 s; never entered place"),
@@ -480,8 +500,13 @@ TEST(LogtoolVerdicts, JudgePhasesFinalErrorsBoundsAndFallbacksWithTheMeasuredVal
       << fail_text;
   EXPECT_NE(fail_text.find(line("FAIL", "bounds requested") + "3 of 300"), std::string::npos)
       << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "bounds carried") + "1 of 2 robot impacts"),
+            std::string::npos)
+      << fail_text;
+  EXPECT_NE(fail_text.find(line("FAIL", "bounds motion") + "1 of 300"), std::string::npos)
+      << fail_text;
   EXPECT_NE(fail_text.find(line("FAIL", "fallbacks") + "2 QP"), std::string::npos) << fail_text;
-  EXPECT_NE(fail_text.find("verdict: FAIL (7 of 7 checks failed"), std::string::npos) << fail_text;
+  EXPECT_NE(fail_text.find("verdict: FAIL (8 of 8 checks failed"), std::string::npos) << fail_text;
 
   // A bad expect: names the key.
   try {

@@ -31,7 +31,8 @@ TEST(ScenarioVerdicts, ImpactWallPassesItsOwnVerdicts) {
   EXPECT_NE(run.report.find(verdictLine("PASS", "phases") + "pre_position @"), std::string::npos)
       << run.report;
   EXPECT_NE(run.report.find("-> retreat @"), std::string::npos) << run.report;
-  EXPECT_NE(run.report.find(verdictLine("PASS", "bounds carried") + "0 of "), std::string::npos)
+  EXPECT_NE(run.report.find(verdictLine("PASS", "bounds carried") + "0 of 1 robot impacts"),
+            std::string::npos)
       << run.report;
   EXPECT_NE(run.report.find("verdict: PASS"), std::string::npos) << run.report;
 }

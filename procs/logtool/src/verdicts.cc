@@ -90,6 +90,47 @@ const char* outcomeName(Outcome outcome) {
   return "?";
 }
 
+void BoundCounts::add(double time, const BoundFlags& flags) {
+  ++samples;
+  robot_impacts += flags.robot_impacts;
+  auto count = [time](bool flagged, int64_t* n, double* first) {
+    if (!flagged) return;
+    if (*n == 0) *first = time;
+    ++*n;
+  };
+  // Requested: the command asked for a torque beyond tau_max (the drives clip it).
+  count(flags.torque, &requested, &first_requested);
+  // Carried: a robot impact loaded a joint beyond its resilience bound (the flag is set in the
+  // one sample that ends the impact's impulsive phase: one count per impact).
+  count(flags.carried_torque || flags.carried_peak, &carried, &first_carried);
+  // Motion: the arm moved beyond qd_max or outside [q_min, q_max].
+  count(flags.velocity || flags.position, &motion, &first_motion);
+}
+
+void judgeBounds(const BoundsExpect& expect, const BoundCounts& counts, std::vector<Verdict>* out) {
+  const bool sampled = counts.samples > 0;
+  auto judged = [&](const char* check, int64_t count, double first, int64_t max,
+                    const std::string& of) {
+    out->push_back(verdictOf(check, sampled && count <= max,
+                             sampled ? std::to_string(count) + " of " + of +
+                                           (count > 0 ? ", first at " + seconds(first) : "")
+                                     : std::string("no SIM_TRUTH samples"),
+                             "<= " + std::to_string(max)));
+  };
+  const std::string samples = std::to_string(counts.samples) + " SIM_TRUTH samples";
+  if (expect.requested) {
+    judged("bounds requested", counts.requested, counts.first_requested, *expect.requested,
+           samples);
+  }
+  if (expect.carried) {
+    judged("bounds carried", counts.carried, counts.first_carried, *expect.carried,
+           std::to_string(counts.robot_impacts) + " robot impacts");
+  }
+  if (expect.motion) {
+    judged("bounds motion", counts.motion, counts.first_motion, *expect.motion, samples);
+  }
+}
+
 ExpectConfig expectFromConfig(const config::Node& root) {
   return config::load<ExpectConfig>(root["expect"]);
 }
@@ -124,11 +165,7 @@ struct VerdictSection::Measures {
   double closest_time = 0.0;
 
   // Bounds (SIM_TRUTH).
-  int64_t truth_samples = 0;
-  int64_t requested = 0;
-  double first_requested_time = -1.0;
-  int64_t carried = 0;
-  double first_carried_time = -1.0;
+  BoundCounts bounds;
 
   // Vision (OBJECT_POSE against SIM_TRUTH at the image time).
   std::map<std::string, std::map<int64_t, Eigen::Isometry3d>> truth_by_object;
@@ -202,21 +239,20 @@ void VerdictSection::Measures::onStatus(const jolt_msgs::control_status_t& m) {
 }
 
 void VerdictSection::Measures::onTruth(const jolt_msgs::sim_truth_t& m) {
-  ++truth_samples;
   const double time = 1e-6 * static_cast<double>(m.utime);
   auto any = [](const std::vector<int8_t>& flags) {
     return std::any_of(flags.begin(), flags.end(), [](int8_t f) { return f != 0; });
   };
-  // Requested: the command asked for a torque beyond tau_max (the simulator clips it).
-  if (any(m.torque_bound_exceeded)) {
-    if (requested == 0) first_requested_time = time;
-    ++requested;
+  BoundFlags flags;
+  flags.torque = any(m.torque_bound_exceeded);
+  flags.velocity = any(m.velocity_bound_exceeded);
+  flags.position = any(m.position_bound_exceeded);
+  flags.carried_torque = any(m.carried_torque_exceeded);
+  flags.carried_peak = any(m.carried_peak_exceeded);
+  for (const jolt_msgs::impact_record_t& impact : m.impacts) {
+    flags.robot_impacts += impact.num_carried > 0;  // robot pairs carry a load, others none
   }
-  // Carried: the arm moved beyond qd_max or outside [q_min, q_max].
-  if (any(m.velocity_bound_exceeded) || any(m.position_bound_exceeded)) {
-    if (carried == 0) first_carried_time = time;
-    ++carried;
-  }
+  bounds.add(time, flags);
   const bool vision = expect.vision.has_value();
   for (const jolt_msgs::object_state_t& object : m.objects) {
     const Eigen::Isometry3d pose = poseOf(object.position, object.orientation);
@@ -448,24 +484,7 @@ std::vector<Verdict> VerdictSection::Measures::judge() const {
                               limit));
     }
   }
-  if (expect.bounds) {
-    // SIM_TRUTH samples with a flag, against the allowed count.
-    auto flagged = [&](const char* check, int64_t count, double first_time, int64_t max) {
-      out.push_back(verdictOf(check, truth_samples > 0 && count <= max,
-                              truth_samples > 0
-                                  ? std::to_string(count) + " of " + std::to_string(truth_samples) +
-                                        " SIM_TRUTH samples" +
-                                        (count > 0 ? ", first at " + seconds(first_time) : "")
-                                  : std::string("no SIM_TRUTH in the log"),
-                              "<= " + std::to_string(max)));
-    };
-    if (expect.bounds->requested) {
-      flagged("bounds requested", requested, first_requested_time, *expect.bounds->requested);
-    }
-    if (expect.bounds->carried) {
-      flagged("bounds carried", carried, first_carried_time, *expect.bounds->carried);
-    }
-  }
+  if (expect.bounds) judgeBounds(*expect.bounds, bounds, &out);
   if (expect.max_fallbacks) {
     out.push_back(verdictOf(
         "fallbacks", statuses > 0 && fallbacks <= *expect.max_fallbacks,
@@ -475,6 +494,9 @@ std::vector<Verdict> VerdictSection::Measures::judge() const {
         "<= " + std::to_string(*expect.max_fallbacks)));
   }
   judgeVision(&out);
+  if (expect.hitting) {
+    out.push_back(notApplicable("hitting", "judged by the hitting experiment (tests/hitting)"));
+  }
   if (expect.com) {
     const std::string limit = ">= " + format("%.1f mm", kMetresToMm * expect.com->min_margin);
     if (!com_plane) {
@@ -528,8 +550,9 @@ bool VerdictSection::passed() const {
   return true;
 }
 
-void VerdictSection::print(std::ostream& out) const {
-  const std::vector<Verdict> all = verdicts();
+void VerdictSection::print(std::ostream& out) const { printVerdicts(out, verdicts()); }
+
+void printVerdicts(std::ostream& out, const std::vector<Verdict>& all) {
   std::vector<std::string> failed;
   int judged = 0;
   for (const Verdict& verdict : all) {

@@ -19,11 +19,18 @@
 //     clearance: {min: 0.0}                    # [m] robot capsules to the controller's
 //                                              # obstacles over the run: FK of the logged q,
 //                                              # free objects at their SIM_TRUTH pose
-//     bounds: {requested: 0, carried: 0}       # SIM_TRUTH samples with a bound flag: requested
-//                                              # = the commanded torque beyond tau_max (the
-//                                              # drives clip it); carried = the motion the arm
-//                                              # carried out: |qd| > qd_max or q outside its
-//                                              # range
+//     bounds: {requested: 0, carried: 0, motion: 0}
+//                                              # SIM_TRUTH's bound flags (BoundCounts below;
+//                                              # jolt-log report's "torque violations" count
+//                                              # the same): requested = samples whose
+//                                              # commanded torque exceeds tau_max (the drives
+//                                              # clip it); carried = robot impacts whose
+//                                              # carried joint load, requested + J^T f over
+//                                              # the impulsive phase, exceeds the resilience
+//                                              # bound (its average; its peak too when the sim
+//                                              # sets impact.peak_load_factor: issue 21);
+//                                              # motion = samples with |qd| > qd_max or q
+//                                              # outside [q_min, q_max]
 //     max_fallbacks: 0                         # QP fallback cycles (CONTROL_STATUS)
 //     vision: {objects: [box], max_position_error: 0.005, max_orientation_error_deg: 2,
 //              min_estimates: 10}              # OBJECT_POSE (status OK) against SIM_TRUTH at
@@ -35,6 +42,11 @@
 //                                              # always judged (these defaults): braked steps
 //                                              # in every mode, overruns and deadline misses
 //                                              # in real-time runs
+//     hitting: {goals: [{distance: 0.4, angle_deg: 0}], max_goal_error: 0.25, ...}
+//                                              # the hitting experiment's own checks
+//                                              # (HittingExpect below): judged by the
+//                                              # experiment, which runs MuJoCo and the QP in
+//                                              # one process (tests/hitting); n/a in a log
 // Every key but `realtime` is optional; a scenario without `expect:` gets the real-time checks
 // only. A check asked for whose data the log lacks (no CONTROL_STATUS for final_errors, ...)
 // FAILs: it cannot be confirmed.
@@ -86,11 +98,13 @@ struct ClearanceExpect {
 };
 
 struct BoundsExpect {
-  std::optional<int64_t> requested;  // max samples
-  std::optional<int64_t> carried;
+  std::optional<int64_t> requested;  // max SIM_TRUTH samples
+  std::optional<int64_t> carried;    // max robot impacts
+  std::optional<int64_t> motion;     // max SIM_TRUTH samples
   void Serialize(config::Archive* a) {
     a->Visit("requested", &requested, config::NonNegative());
     a->Visit("carried", &carried, config::NonNegative());
+    a->Visit("motion", &motion, config::NonNegative());
   }
 };
 
@@ -120,6 +134,38 @@ struct ComExpect {
   }
 };
 
+// A goal of the hitting experiment: at `distance` from the box centre, `angle_deg` about the
+// robot's forward (+x) direction (hitting_experiment::Experiment::goal).
+struct HittingGoal {
+  static constexpr double kMaxDistance = 3.0;  // [m]
+  double distance = 0.0;                       // [m]
+  double angle_deg = 0.0;
+  void Serialize(config::Archive* a) {
+    a->Visit("distance", &distance, config::Range(0.0, kMaxDistance).required());
+    a->Visit("angle_deg", &angle_deg, config::Range(-90.0, 90.0).required());
+  }
+};
+
+// The hitting experiment (docs/hitting.md): every option of the experiment hits every goal;
+// each hit must find its start posture and strike the box, and over all hits:
+struct HittingExpect {
+  static constexpr double kMaxError = 3.0;  // [m]
+  std::vector<HittingGoal> goals;           // the hits judged
+  double max_goal_error = 0.0;              // [m] |P_xy (box_final - goal)|, every hit
+  // The pad's contact speed h^T v over the DS speed v_h, at the last cycle before the impact.
+  double min_contact_speed_fraction = 0.0;
+  // |measured - predicted| / predicted box launch speed (the momentum transfer at the
+  // measured lambda_h and contact speed against MuJoCo's peak box speed).
+  double max_box_speed_error = 0.0;
+  void Serialize(config::Archive* a) {
+    a->Visit("goals", &goals, config::Required().nonEmpty());
+    a->Visit("max_goal_error", &max_goal_error, config::Range(0.0, kMaxError).required());
+    a->Visit("min_contact_speed_fraction", &min_contact_speed_fraction,
+             config::Range(0.0, 1.0).required());
+    a->Visit("max_box_speed_error", &max_box_speed_error, config::Range(0.0, 1.0).required());
+  }
+};
+
 struct RealtimeExpect {
   double max_braked_percent = 1.0;
   double max_overrun_percent = 1.0;
@@ -141,6 +187,7 @@ struct ExpectConfig {
   std::optional<int64_t> max_fallbacks;
   std::optional<VisionExpect> vision;
   std::optional<ComExpect> com;
+  std::optional<HittingExpect> hitting;
   RealtimeExpect realtime;
 
   void Serialize(config::Archive* a) {
@@ -153,6 +200,7 @@ struct ExpectConfig {
     a->Visit("max_fallbacks", &max_fallbacks, config::NonNegative());
     a->Visit("vision", &vision);
     a->Visit("com", &com);
+    a->Visit("hitting", &hitting);
     a->Visit("realtime", &realtime);
   }
 };
@@ -169,6 +217,33 @@ struct Verdict {
   std::string measured;  // the measured value with its unit and where / when
   std::string limit;     // "<= 0.002 m", "reach_left -> ... -> done"
 };
+
+// The SIM_TRUTH bound flags of one sample by kind (sim_truth_t; sim::SimTruth in-process).
+struct BoundFlags {
+  bool torque = false;                      // torque_bound_exceeded (requested)
+  bool velocity = false, position = false;  // velocity_ / position_bound_exceeded (motion)
+  // carried_torque_exceeded / carried_peak_exceeded: set in the sample that ended a robot
+  // impact's impulsive phase.
+  bool carried_torque = false, carried_peak = false;
+  int robot_impacts = 0;  // robot impacts that ended in this sample (their carried load known)
+};
+
+// The counts the `bounds:` checks judge: the one definition of requested, carried and motion,
+// shared by the log verdicts and the in-process experiments (tests/hitting).
+struct BoundCounts {
+  int64_t samples = 0, robot_impacts = 0;
+  int64_t requested = 0, carried = 0, motion = 0;
+  double first_requested = -1.0, first_carried = -1.0, first_motion = -1.0;  // [s]
+  void add(double time, const BoundFlags& flags);
+};
+
+// One verdict per count `expect` gives: "bounds requested", "bounds carried", "bounds motion"
+// (FAIL without samples: nothing to confirm).
+void judgeBounds(const BoundsExpect& expect, const BoundCounts& counts, std::vector<Verdict>* out);
+
+// The verdict lines, then "verdict: PASS (n checks)" or "verdict: FAIL (k of n checks failed:
+// ...)".
+void printVerdicts(std::ostream& out, const std::vector<Verdict>& verdicts);
 
 // The report section "Verdicts (expect:)": measures what the checks need while the log is read
 // (the robot model and the controller's obstacles come from `root`: a run's config.yaml), then
