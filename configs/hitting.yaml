@@ -1,5 +1,5 @@
 # Hitting a box to a goal (issue 20, seed 000 §6, docs/hitting.md): the torque-controlled Panda
-# strikes the free 0.5 kg box of panda_hitting_scene.xml (table mu 0.1) so that it slides to a
+# strikes the free 0.5 kg box of its scene (table mu 0.1) so that it slides to a
 # goal. Run in lock-step in one process (MuJoCo and the QP at 1 kHz, no LCM) by the hitting
 # experiment: tests/hitting (2 goals per option, CI) and build/bin/jolt-hitting-sweep (the
 # 20-goal sweep). The experiment sets the phase weights below per null-space option.
@@ -9,8 +9,12 @@ scenario:
 
 robot: panda       # configs/robots/panda.yaml: URDF, limits, capsules, self-collision pairs
 
+# The Panda, a table top (mu 0.1) and the 0.5 kg tagged box (configs/scenes/
+# panda_hitting_scene.yaml): the experiment generates the MuJoCo model from it.
+scene:
+  include: scenes/panda_hitting_scene.yaml
+
 sim:
-  scene: panda_hitting_scene.xml
   timestep: 0.001
   # Drive bounds qd_max, tau_max: the robot profile's (configs/robots/panda.yaml).
   tau_rate_max: []   # off (Panda: 1000 Nm/s), as in the impact scenarios: the strike's torque steps
@@ -27,6 +31,25 @@ hitting:
   settle_speed: 0.002             # [m/s] the box has stopped below this
   max_slide_time: 8.0             # [s] after the impact
   max_approach_time: 3.0          # [s]
+
+# What the experiment must show (procs/logtool/include/jolt/logtool/verdicts.h `hitting`,
+# `bounds`, `max_fallbacks`): judged by the experiment itself over every option x goal below
+# (build/bin/test_hitting_experiment prints each check PASS/FAIL with the measured value; the
+# 20-goal sweep is a measurement, not judged). Measured 2026-12 (lock-step, deterministic) over
+# the 8 hits: worst goal error 202.9 mm (maximise, 0.6 m at 20 deg: the pad stops ~0.12 m
+# short, 0.16 m beside the line), lowest contact speed 0.780 of the DS speed (stein, same
+# goal), worst launch-speed prediction 4.2% (track, same goal), no bound flag, no fallback.
+# Margins: ~10% of the measured value on the error (17 mm), 0.03 on the speed fraction, 1.8
+# points on the prediction: room for a harmless change of the QP or the IK start, not for a
+# worse hit (the wrong-box-mass variant, tests/hitting/data, FAILs the speed checks).
+expect:
+  hitting:
+    goals: [{distance: 0.4, angle_deg: 0}, {distance: 0.6, angle_deg: 20}]
+    max_goal_error: 0.22            # [m] measured 0.203
+    min_contact_speed_fraction: 0.75  # measured 0.780
+    max_box_speed_error: 0.06       # measured 0.042
+  bounds: {requested: 0, carried: 0, motion: 0}   # the impact-aware rows keep them
+  max_fallbacks: 0
 
 controller:
   joint_hold:

@@ -7,7 +7,8 @@ jolt_add_test(NAME test_hitting SOURCES test_hitting.cc LIBS jolt::control_yaml
 add_dependencies(test_hitting jolt_assets)
 
 add_library(jolt_hitting_experiment STATIC hitting_experiment.cc)
-target_link_libraries(jolt_hitting_experiment PUBLIC jolt::control_yaml jolt::sim jolt::config)
+target_link_libraries(jolt_hitting_experiment PUBLIC jolt::control_yaml jolt::sim jolt::scene_mjcf
+                                                     jolt::logtool jolt::config)
 target_include_directories(jolt_hitting_experiment PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                          ${JOLT_SOURCE_DIR}/tests/common)
 target_compile_definitions(jolt_hitting_experiment PRIVATE JOLT_BINARY_DIR="${CMAKE_BINARY_DIR}")

@@ -3,7 +3,10 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <optional>
 #include <stdexcept>
+#include <string>
 
 #include "jolt/config/archive.h"
 #include "jolt/config/yaml_archive.h"
@@ -15,6 +18,7 @@
 #include "jolt/control/qp_controller.h"
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/model/algorithms.h"
+#include "jolt/sim/scene_mjcf.h"
 #include "jolt/sim/simulator.h"
 #include "jolt/test_assets/panda.h"
 
@@ -133,7 +137,142 @@ Eigen::Isometry3d boxPose(const sim::ObjectState& box) {
   return pose;
 }
 
+bool any(const std::vector<bool>& flags) {
+  return std::any_of(flags.begin(), flags.end(), [](bool f) { return f; });
+}
+
+logtool::BoundFlags boundFlags(const sim::SimTruth& truth) {
+  logtool::BoundFlags flags;
+  flags.torque = any(truth.torque_bound_exceeded);
+  flags.velocity = any(truth.velocity_bound_exceeded);
+  flags.position = any(truth.position_bound_exceeded);
+  flags.carried_torque = any(truth.carried_torque_exceeded);
+  flags.carried_peak = any(truth.carried_peak_exceeded);
+  for (const sim::ImpactRecord& impact : truth.impacts) {
+    flags.robot_impacts += !impact.carried_torque_average.empty();  // robot pairs only
+  }
+  return flags;
+}
+
+std::string format(const char* fmt, double value) {
+  char text[64];
+  std::snprintf(text, sizeof(text), fmt, value);
+  return text;
+}
+
+logtool::Verdict verdictOf(std::string check, bool passed, std::string measured,
+                           std::string limit) {
+  return {std::move(check), passed ? logtool::Outcome::kPass : logtool::Outcome::kFail,
+          std::move(measured), std::move(limit)};
+}
+
+// "baseline (0.400, 0.000)": which hit a worst value came from.
+std::string hitName(const HitResult& r) {
+  return std::string(optionName(r.option)) + " goal (" + format("%.3f", r.goal.x()) + ", " +
+         format("%.3f", r.goal.y()) + ")";
+}
+
 }  // namespace
+
+std::vector<logtool::Verdict> judge(const logtool::ExpectConfig& expect,
+                                    const std::vector<HitResult>& hits) {
+  std::vector<logtool::Verdict> out;
+  auto notApplicable = [&](bool given, const char* check) {
+    if (given) {
+      out.push_back({check, logtool::Outcome::kNotApplicable,
+                     "needs a log: the experiment runs in one process", ""});
+    }
+  };
+  notApplicable(expect.phases.has_value(), "phases");
+  notApplicable(!expect.final_errors.empty(), "final errors");
+  notApplicable(!expect.final_positions.empty(), "final positions");
+  notApplicable(expect.clearance.has_value(), "clearance");
+  notApplicable(expect.vision.has_value(), "vision");
+  notApplicable(expect.com.has_value(), "CoM margin");
+  if (expect.hitting) {
+    const logtool::HittingExpect& want = *expect.hitting;
+    int struck = 0;
+    std::string missed;
+    const HitResult* worst_error = nullptr;
+    const HitResult* slowest = nullptr;
+    const HitResult* worst_prediction = nullptr;
+    auto fraction = [](const HitResult& r) {
+      return r.commanded_speed > 0.0 ? r.contact_speed / r.commanded_speed : 0.0;
+    };
+    auto prediction = [](const HitResult& r) {
+      return r.predicted_box_speed > 0.0
+                 ? std::abs(r.measured_box_speed - r.predicted_box_speed) / r.predicted_box_speed
+                 : 1.0;
+    };
+    for (const HitResult& r : hits) {
+      if (!r.start_ok || !r.impacted) {
+        missed += (missed.empty() ? "; missed: " : ", ") + hitName(r) +
+                  (r.start_ok ? " (no impact)" : " (no start posture)");
+        continue;
+      }
+      ++struck;
+      if (!worst_error || r.error > worst_error->error) worst_error = &r;
+      if (!slowest || fraction(r) < fraction(*slowest)) slowest = &r;
+      if (!worst_prediction || prediction(r) > prediction(*worst_prediction)) {
+        worst_prediction = &r;
+      }
+    }
+    const int expected_hits = static_cast<int>(hits.size());
+    out.push_back(verdictOf("hits", expected_hits > 0 && struck == expected_hits,
+                            std::to_string(struck) + " of " + std::to_string(expected_hits) +
+                                " struck the box" + missed,
+                            "all, >= 1"));
+    const std::string none = "no hit to judge";
+    out.push_back(verdictOf("goal error", worst_error && worst_error->error <= want.max_goal_error,
+                            worst_error ? format("%.1f mm", 1e3 * worst_error->error) + " (" +
+                                              hitName(*worst_error) + ")"
+                                        : none,
+                            "<= " + format("%.1f mm", 1e3 * want.max_goal_error)));
+    out.push_back(verdictOf(
+        "contact speed", slowest && fraction(*slowest) >= want.min_contact_speed_fraction,
+        slowest ? format("%.3f", fraction(*slowest)) + " of the DS speed (" +
+                      format("%.3f", slowest->contact_speed) + " of " +
+                      format("%.3f m/s", slowest->commanded_speed) + ", " + hitName(*slowest) + ")"
+                : none,
+        ">= " + format("%.3f", want.min_contact_speed_fraction)));
+    out.push_back(verdictOf(
+        "box speed prediction",
+        worst_prediction && prediction(*worst_prediction) <= want.max_box_speed_error,
+        worst_prediction
+            ? format("%.1f%%", 100.0 * prediction(*worst_prediction)) + " (MuJoCo " +
+                  format("%.3f", worst_prediction->measured_box_speed) + " vs predicted " +
+                  format("%.3f m/s", worst_prediction->predicted_box_speed) + ", " +
+                  hitName(*worst_prediction) + ")"
+            : none,
+        "<= " + format("%.1f%%", 100.0 * want.max_box_speed_error)));
+  }
+  logtool::BoundCounts bounds;
+  int64_t fallbacks = 0;
+  for (const HitResult& r : hits) {
+    // Summed over the hits (each its own run from t = 0: first times are of the first hit that
+    // had one).
+    bounds.samples += r.bounds.samples;
+    bounds.robot_impacts += r.bounds.robot_impacts;
+    auto merge = [](int64_t n, double first, int64_t* total, double* total_first) {
+      if (n > 0 && *total == 0) *total_first = first;
+      *total += n;
+    };
+    merge(r.bounds.requested, r.bounds.first_requested, &bounds.requested, &bounds.first_requested);
+    merge(r.bounds.carried, r.bounds.first_carried, &bounds.carried, &bounds.first_carried);
+    merge(r.bounds.motion, r.bounds.first_motion, &bounds.motion, &bounds.first_motion);
+    fallbacks += r.qp_fallbacks;
+  }
+  if (expect.bounds) logtool::judgeBounds(*expect.bounds, bounds, &out);
+  if (expect.max_fallbacks) {
+    out.push_back(verdictOf("fallbacks", fallbacks <= *expect.max_fallbacks,
+                            std::to_string(fallbacks) + " QP fallback cycles over " +
+                                std::to_string(hits.size()) + " hits",
+                            "<= " + std::to_string(*expect.max_fallbacks)));
+  }
+  out.push_back({"real time", logtool::Outcome::kNotApplicable,
+                 "lock-step in one process: no drive command gate, no wall-clock timing", ""});
+  return out;
+}
 
 const char* optionName(Option option) {
   switch (option) {
@@ -152,6 +291,10 @@ const char* optionName(Option option) {
 Experiment::Experiment(const std::string& config_path, const std::string& assets_dir)
     : root_(config::loadFile(config_path)), assets_dir_(assets_dir) {
   const Section section = config::load<Section>(root_["hitting"]);
+  std::optional<std::string> mjcf = sim::mjcfFromConfig(root_);
+  if (!mjcf) root_.fail("the hitting experiment needs a `scene:` declaration");
+  scene_xml_ = std::move(*mjcf);
+  expect_ = logtool::expectFromConfig(root_);
   box_centre_ = section.box_centre;
   box_half_size_ = section.box_half_size;
   approach_distance_ = section.approach_distance;
@@ -168,6 +311,15 @@ Experiment::Experiment(const std::string& config_path, const std::string& assets
 Eigen::Vector3d Experiment::goal(double distance, double angle_deg) const {
   const double a = angle_deg * kDegrees;
   return box_centre_ + distance * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+}
+
+std::vector<Eigen::Vector3d> Experiment::expectGoals() const {
+  std::vector<Eigen::Vector3d> goals;
+  if (!expect_.hitting) return goals;
+  for (const logtool::HittingGoal& g : expect_.hitting->goals) {
+    goals.push_back(goal(g.distance, g.angle_deg));
+  }
+  return goals;
 }
 
 std::vector<Eigen::Vector3d> Experiment::goalGrid(int distances, int angles) const {
@@ -223,7 +375,9 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
   if (!out.start_ok) return out;
 
   sim::SimOptions options;
-  options.scene_path = assets_dir_ + "/panda_hitting_scene.xml";
+  options.scene_xml = scene_xml_;
+  options.scene_path =
+      "scene '" + root_["scene"].get<std::string>("name", "scene") + "' of " + root_.source();
   options.timestep = root_["sim"].get<double>("timestep");
   options.initial_q = toStd(q0);
   // The drive bounds of the robot profile (`robot: panda`), as jolt-sim takes them.
@@ -342,6 +496,7 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
     decision.tau_applied = decision.tau_requested;
     sim.step(decision);
     time += dt;
+    out.bounds.add(time, boundFlags(sim.truth()));
   }
   const sim::ObjectState& box = boxState(sim);
   out.box_final = Eigen::Vector3d(box.position[0], box.position[1], box.position[2]);

@@ -1,12 +1,15 @@
 // The hitting experiment of issue 20 (seed 000 §6, docs/hitting.md) in lock-step in one process:
-// MuJoCo (jolt::sim, panda_hitting_scene.xml) and the QP controller of configs/hitting.yaml
-// step together at 1 kHz, no LCM. One run: the box is placed at `hitting.box_centre`, yawed so
-// that its -x face faces the goal; the arm starts at an inverse-kinematics posture with the pad
-// `approach_distance` behind that face (and `lateral_offset` beside the line), pad normal along
-// h; the hitting_ds task (+ the pad orientation, + one null-space option) drives the pad
-// through the box; once the box moves (SIM_TRUTH speed > kImpactSpeed) the pad brakes to rest
-// and the run waits for the box to stop. Impact-aware constraints get the box pose from
-// SIM_TRUTH each cycle (a stand-in for vision: the vision-aimed variant is not built).
+// MuJoCo (jolt::sim, the scene the config declares: configs/scenes/panda_hitting_scene.yaml)
+// and the QP controller of configs/hitting.yaml step together at 1 kHz, no LCM. One run: the box is
+// placed at `hitting.box_centre`, yawed so that its -x face faces the goal; the arm starts at an
+// inverse-kinematics posture with the pad `approach_distance` behind that face (and
+// `lateral_offset` beside the line), pad normal along h; the hitting_ds task (+ the pad
+// orientation, + one null-space option) drives the pad through the box; once the box moves
+// (SIM_TRUTH speed > kImpactSpeed) the pad brakes to rest and the run waits for the box to stop.
+// Impact-aware constraints get the box pose from SIM_TRUTH each cycle (a stand-in for vision: the
+// vision-aimed variant is not built). The config's `expect:` section (jolt/logtool/verdicts.h:
+// `hitting`, `bounds`, `max_fallbacks`) is judged by judge() over the hits of its
+// `expect.hitting.goals`.
 #pragma once
 
 #include <Eigen/Core>
@@ -14,6 +17,7 @@
 #include <vector>
 
 #include "jolt/config/config.h"
+#include "jolt/logtool/verdicts.h"
 #include "jolt/model/model.h"
 
 namespace jolt::hitting_experiment {
@@ -41,7 +45,8 @@ struct HitResult {
   double travel = 0.0;           // [m] box centre travel
   double lateral_error = 0.0;    // [m] box final distance from the hitting line (aim)
   double distance_error = 0.0;   // [m] travel - goal distance (speed / slide)
-  int64_t bound_violations = 0;  // SIM_TRUTH position / velocity / torque flags
+  int64_t bound_violations = 0;  // SIM_TRUTH samples with any bound flag
+  logtool::BoundCounts bounds;   // the same flags by kind (requested, carried, motion)
   int qp_fallbacks = 0;          // cycles the controller fell back to the joint hold
   std::vector<double> lambda_h;  // [kg] along the approach, every kSamplePeriod cycles
 };
@@ -60,15 +65,29 @@ class Experiment {
     return goalGrid(sweep_distances_, sweep_angles_);
   }
   HitResult run(Option option, const Eigen::Vector3d& goal) const;
+  // The config's `expect:` (ConfigError naming the key when bad) and the goals of its
+  // `hitting.goals` (empty when it has no `hitting:` check).
+  const logtool::ExpectConfig& expect() const { return expect_; }
+  std::vector<Eigen::Vector3d> expectGoals() const;
 
  private:
   config::Node root_;
   std::string assets_dir_;
+  std::string scene_xml_;  // the MJCF of the config's `scene:`
+  logtool::ExpectConfig expect_;
   Eigen::Vector3d box_centre_;
   double box_half_size_, approach_distance_, lateral_offset_, settle_speed_, max_slide_time_,
       max_approach_time_;
   Eigen::Vector2d distances_, angles_;
   int sweep_distances_ = 1, sweep_angles_ = 1;
 };
+
+// The verdicts of `expect` over `hits` (every option x goal): "hits" (each found its start
+// posture and struck the box), "goal error", "contact speed", "box speed prediction" (expect.
+// hitting), the bounds counts summed over the hits (SIM_TRUTH in-process, the log verdicts'
+// definitions) and the QP fallback cycles; checks that need a log (phases, clearance, ...) are
+// n/a. Print them with logtool::printVerdicts.
+std::vector<logtool::Verdict> judge(const logtool::ExpectConfig& expect,
+                                    const std::vector<HitResult>& hits);
 
 }  // namespace jolt::hitting_experiment

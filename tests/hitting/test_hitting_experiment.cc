@@ -1,24 +1,25 @@
 // The hitting experiment of issue 20 in lock-step (MuJoCo + the QP at 1 kHz in one process,
-// tests/hitting/hitting_experiment.h): the short CI variant, two goals for the plain baseline
-// and each null-space option of seed 000 §6. The 20-goal sweep: build/bin/jolt-hitting-sweep.
+// tests/hitting/hitting_experiment.h): configs/hitting.yaml passes its own `expect:` section
+// (the hits of expect.hitting.goals for the plain baseline and each null-space option of seed
+// 000 §6), and a broken variant (tests/hitting/data/hitting_wrong_box_mass.yaml) FAILs it with
+// the measured values. The 20-goal sweep: build/bin/jolt-hitting-sweep.
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <iostream>
+#include <sstream>
 
 #include "hitting_experiment.h"
 
 namespace jolt::hitting_experiment {
 namespace {
 
+const std::string kAssets = std::string(JOLT_BINARY_DIR) + "/assets";
+
 const Experiment& experiment() {
-  static const Experiment e(std::string(JOLT_SOURCE_DIR) + "/configs/hitting.yaml",
-                            std::string(JOLT_BINARY_DIR) + "/assets");
+  static const Experiment e(std::string(JOLT_SOURCE_DIR) + "/configs/hitting.yaml", kAssets);
   return e;
 }
-
-constexpr double kSpeedTolerance = 0.1;    // relative
-constexpr double kMinSpeedFraction = 0.7;  // contact speed / DS speed
-constexpr double kMaxError = 0.25;         // [m]
 
 void print(const HitResult& r) {
   double lo = 1e9, hi = 0.0;
@@ -34,29 +35,67 @@ void print(const HitResult& r) {
       r.approach_time);
 }
 
-TEST(HittingExperiment, TwoGoalsPerOption) {
-  const std::vector<Eigen::Vector3d> goals = {experiment().goal(0.4, 0.0),
-                                              experiment().goal(0.6, 20.0)};
+// The report line of a check: "  PASS  <check padded> <measured>" (logtool::printVerdicts).
+std::string verdictLine(const std::string& outcome, const std::string& check) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "  %-4s  %-30s ", outcome.c_str(), check.c_str());
+  return text;
+}
+
+std::string printed(const std::vector<logtool::Verdict>& verdicts) {
+  std::ostringstream out;
+  logtool::printVerdicts(out, verdicts);
+  std::cout << out.str();
+  return out.str();
+}
+
+bool passed(const std::vector<logtool::Verdict>& verdicts) {
+  for (const logtool::Verdict& v : verdicts) {
+    if (v.outcome == logtool::Outcome::kFail) return false;
+  }
+  return true;
+}
+
+TEST(HittingExperiment, PassesItsOwnVerdictsForEveryOption) {
+  const std::vector<Eigen::Vector3d> goals = experiment().expectGoals();
+  ASSERT_FALSE(goals.empty()) << "configs/hitting.yaml: expect.hitting.goals";
+  std::vector<HitResult> hits;
   for (const Option option : kOptions) {
     for (const auto& goal : goals) {
-      const HitResult r = experiment().run(option, goal);
-      print(r);
-      ASSERT_TRUE(r.start_ok);
-      ASSERT_TRUE(r.impacted);
-      EXPECT_EQ(r.bound_violations, 0);
-      EXPECT_EQ(r.qp_fallbacks, 0);
-      // The momentum transfer at the measured lambda_h and contact speed predicts the box's
-      // launch speed in MuJoCo (restitution calibrated, docs/hitting.md).
-      EXPECT_NEAR(r.measured_box_speed, r.predicted_box_speed,
-                  kSpeedTolerance * r.predicted_box_speed);
-      // Today's performance (docs/hitting.md "Results"): the pad reaches ~80% of the DS speed
-      // in the 0.2 m approach and angled hits leave ~10 deg off h, so the box stops short and
-      // beside the goal. Bounds that fail if the hit gets worse.
-      EXPECT_GT(r.contact_speed, kMinSpeedFraction * r.commanded_speed);
-      EXPECT_LT(r.error, kMaxError);
-      EXPECT_GT(r.lambda_h_impact, 0.0);
+      hits.push_back(experiment().run(option, goal));
+      print(hits.back());
+      EXPECT_GT(hits.back().lambda_h_impact, 0.0);
     }
   }
+  const std::vector<logtool::Verdict> verdicts = judge(experiment().expect(), hits);
+  const std::string text = printed(verdicts);
+  EXPECT_TRUE(passed(verdicts)) << text;
+  // Every check the config asks for was judged (none silently skipped).
+  for (const char* check : {"hits", "goal error", "contact speed", "box speed prediction",
+                            "bounds requested", "bounds carried", "bounds motion", "fallbacks"}) {
+    EXPECT_NE(text.find(verdictLine("PASS", check)), std::string::npos) << check << "\n" << text;
+  }
+  EXPECT_NE(text.find("verdict: PASS"), std::string::npos) << text;
+}
+
+// The hitting DS's impact model believes the box weighs 2 kg (it is 0.5 kg): the DS asks for a
+// faster hit than the pad reaches and the momentum transfer predicts a slower box than MuJoCo
+// launches. The verdicts must say so with the measured values.
+TEST(HittingExperiment, WrongBoxMassFailsItsVerdictsWithTheMeasuredValues) {
+  const Experiment broken(
+      std::string(JOLT_SOURCE_DIR) + "/tests/hitting/data/hitting_wrong_box_mass.yaml", kAssets);
+  const std::vector<Eigen::Vector3d> goals = broken.expectGoals();
+  ASSERT_FALSE(goals.empty());
+  std::vector<HitResult> hits = {broken.run(Option::kBaseline, goals.front())};
+  print(hits.front());
+  const std::vector<logtool::Verdict> verdicts = judge(broken.expect(), hits);
+  const std::string text = printed(verdicts);
+  EXPECT_FALSE(passed(verdicts)) << text;
+  EXPECT_NE(text.find(verdictLine("PASS", "hits") + "1 of 1 struck the box"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find(verdictLine("FAIL", "contact speed")), std::string::npos) << text;
+  EXPECT_NE(text.find(verdictLine("FAIL", "box speed prediction")), std::string::npos) << text;
+  EXPECT_NE(text.find("verdict: FAIL"), std::string::npos) << text;
 }
 
 }  // namespace

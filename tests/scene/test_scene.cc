@@ -1,6 +1,7 @@
 // The scene declaration (jolt/scene/scene.h) and its MJCF (jolt/sim/scene_mjcf.h): the Panda
 // scene generated from configs/scenes/panda_scene.yaml is the former hand-written panda_scene.xml
-// bit for bit (the golden lock-step streams therefore did not move); objects added to a
+// bit for bit (the golden lock-step streams therefore did not move), the hitting scene of
+// configs/scenes/panda_hitting_scene.yaml the former panda_hitting_scene.xml; objects added to a
 // declaration become the MuJoCo bodies, masses and cameras they declare; bad declarations name
 // the key.
 #include <gtest/gtest.h>
@@ -63,33 +64,54 @@ std::string writeFile(const fs::path& path, const std::string& text) {
 
 Scene pandaScene() { return jolt::config::load<Scene>(jolt::config::loadFile(kSceneFile)); }
 
-TEST(SceneMjcf, PandaSceneDeclarationCompilesToTheHandWrittenModelBitForBit) {
-  // The frozen hand-written file, loaded the way it always was: next to panda_robot.xml and
-  // textures/ (symlinked into a scratch folder).
-  const fs::path dir = scratch("handwritten");
+// The frozen hand-written file `handwritten` (tests/scene/data), loaded the way it always was:
+// next to panda_robot.xml and textures/ (symlinked into a scratch folder); the declaration
+// `scene`, generated and written far from the assets (it must not need them next to it).
+// Returns the hand-written model for further comparisons.
+ModelPtr expectSameModel(const std::string& handwritten, const Scene& scene,
+                         const std::string& name) {
+  const fs::path dir = scratch(name + "-handwritten");
   fs::create_symlink(kAssets + "/panda_robot.xml", dir / "panda_robot.xml");
   fs::create_directory_symlink(kAssets + "/textures", dir / "textures");
-  fs::copy_file(std::string(JOLT_SOURCE_DIR) + "/tests/scene/data/panda_scene_handwritten.xml",
-                dir / "panda_scene.xml");
-  const ModelPtr handwritten = loadXml((dir / "panda_scene.xml").string());
-  // The generated one, written far from the assets: it must not need them next to it.
-  const Scene scene = pandaScene();
+  fs::copy_file(std::string(JOLT_SOURCE_DIR) + "/tests/scene/data/" + handwritten,
+                dir / (name + ".xml"));
+  ModelPtr written = loadXml((dir / (name + ".xml")).string());
   const std::string generated =
-      writeFile(scratch("generated") / "scene.xml",
+      writeFile(scratch(name + "-generated") / "scene.xml",
                 jolt::sim::sceneToMjcf(scene, jolt::sim::installedAssets(scene)));
   const ModelPtr declared = loadXml(generated);
-  ASSERT_TRUE(handwritten && declared);
-  EXPECT_EQ(declared->nbody, handwritten->nbody);
-  EXPECT_EQ(declared->ngeom, handwritten->ngeom);
-  EXPECT_EQ(declared->nmat, handwritten->nmat);
-  EXPECT_EQ(declared->ntex, handwritten->ntex);
-  EXPECT_EQ(declared->nexclude, handwritten->nexclude);
-  EXPECT_TRUE(serialised(declared.get()) == serialised(handwritten.get()))
-      << "the generated panda scene compiles to a different mjModel than the hand-written one";
+  EXPECT_TRUE(written && declared);
+  if (!written || !declared) return written;
+  EXPECT_EQ(declared->nbody, written->nbody);
+  EXPECT_EQ(declared->ngeom, written->ngeom);
+  EXPECT_EQ(declared->nmat, written->nmat);
+  EXPECT_EQ(declared->ntex, written->ntex);
+  EXPECT_EQ(declared->nexclude, written->nexclude);
+  EXPECT_TRUE(serialised(declared.get()) == serialised(written.get()))
+      << "the generated " << name << " compiles to a different mjModel than the hand-written one";
+  return written;
+}
+
+TEST(SceneMjcf, PandaSceneDeclarationCompilesToTheHandWrittenModelBitForBit) {
+  const ModelPtr handwritten =
+      expectSameModel("panda_scene_handwritten.xml", pandaScene(), "panda_scene");
+  ASSERT_TRUE(handwritten);
   // And the file the build installs is that MJCF.
   const ModelPtr installed = loadXml(kAssets + "/panda_scene.xml");
   ASSERT_TRUE(installed);
   EXPECT_TRUE(serialised(installed.get()) == serialised(handwritten.get()));
+}
+
+// The hitting scene (configs/scenes/panda_hitting_scene.yaml: a table top without legs, no
+// floor, the 0.5 kg box on mu 0.1) is main's former hand-written panda_hitting_scene.xml bit
+// for bit, so the hitting experiment's results did not move with the conversion.
+TEST(SceneMjcf, HittingSceneDeclarationCompilesToTheHandWrittenModelBitForBit) {
+  const Scene scene = jolt::config::load<Scene>(jolt::config::loadFile(
+      std::string(JOLT_SOURCE_DIR) + "/configs/scenes/panda_hitting_scene.yaml"));
+  const ModelPtr handwritten =
+      expectSameModel("panda_hitting_scene_handwritten.xml", scene, "panda_hitting_scene");
+  ASSERT_TRUE(handwritten);
+  EXPECT_EQ(mj_name2id(handwritten.get(), mjOBJ_GEOM, "table_leg_1"), -1);  // leg: 0
 }
 
 // A scene of its own, in a folder of its own: an extra box and a sphere added by declaration

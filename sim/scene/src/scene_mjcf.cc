@@ -104,7 +104,9 @@ void writeTable(std::ostream& out, const std::string& name, const Object& table)
   out << "    <geom name=\"" << name << "_top\" type=\"box\" pos=\"" << numbers(top) << "\" size=\""
       << number(half_x) << " " << number(half_y) << " " << number(0.5 * table.thickness) << "\""
       << geomCommon(drawn, name) << "/>\n";
-  // Legs from the underside of the top to the floor (size[2] below the top surface).
+  // Legs from the underside of the top to the floor (size[2] below the top surface); none for
+  // leg 0 (a top alone).
+  if (table.leg == 0.0) return;
   const double leg_half_height = 0.5 * (table.size.z() - table.thickness);
   const double leg_z = p.z() - 0.5 * (table.size.z() + table.thickness);
   const double dx = half_x - table.leg_inset, dy = half_y - table.leg_inset;

@@ -164,7 +164,8 @@ struct Object {
   bool obstacle = true;  // the controller's collision constraint avoids it by default
   Eigen::Vector4d rgba{0.7, 0.7, 0.7, 1.0};
   std::optional<Tags> tags;  // box only
-  // table only: top thickness, leg side and the legs' inset from the top's edges [m].
+  // table only: top thickness, leg side and the legs' inset from the top's edges [m]; leg 0:
+  // no legs are drawn (a table top alone).
   double thickness = 0.05, leg = 0.06, leg_inset = 0.05;
 
   void Serialize(config::Archive* a);

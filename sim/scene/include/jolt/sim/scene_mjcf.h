@@ -7,7 +7,7 @@
 //   table  <name>: a plane at the top surface that collides (unbounded, so nothing falls off
 //          the drawn edge; MuJoCo 2.2's box-box collider once reported 0.75 m of penetration
 //          between a pushed box and a table box), invisible; <name>_top: the drawn top (a box
-//          of `thickness`), <name>_leg_1..4 the drawn legs; neither collides.
+//          of `thickness`), <name>_leg_1..4 the drawn legs (none with `leg: 0`); neither collides.
 //   wall   <name>: a static box geom.
 //   box    <name>: a body <name> with free joint <name>_joint (or a static geom with
 //          `free: false`), inertia of a solid box of `mass`; with `tags`, the cube texture.

@@ -1,4 +1,6 @@
-<!-- Hitting scene (issue 20, seed 000 §6; docs/hitting.md): the Panda of panda_robot.xml strikes
+<!-- FROZEN reference (tests/scene): the hand-written hitting scene as it was before scenes were
+     declared (configs/scenes/panda_hitting_scene.yaml); the generated one must compile to the
+     same mjModel bit for bit. Do not edit. Hitting scene (issue 20, seed 000 §6; docs/hitting.md): the Panda of panda_robot.xml strikes
      a free 0.5 kg, 0.12 m box that slides on a low-friction table (mu 0.1, the hitting_sim
      setting) towards a goal. World frame = robot base frame; the table top is the plane z = 0.
      Contact model as in panda_scene.xml: the impact partners (pad, box) use solref
