@@ -28,11 +28,24 @@ processes:
     restart: {max: 2, backoff_initial_s: 0.5, backoff_max_s: 2}
   - name: sim
     command: ${JOLT_BUILD_DIR}/bin/jolt-sim
-    args: [--config, '${CONFIG}', '--${JOLT_MODE:-lockstep}', --duration, '${JOLT_DURATION:-12}']
+    args: [--config, '${CONFIG}', '--${JOLT_MODE:-lockstep}', --duration, '${JOLT_DURATION:-15}']
     ready: {heartbeat: sim}
     realtime: {priority: 80, cpus: [1]}   # --realtime runs; the controller's CPU
     start_order: 2
     ends_run: true
+
+# What the run must show (tools/launch prints each check PASS/FAIL with the measured value and
+# exits 3 when one fails; the checks: procs/logtool/include/jolt/logtool/verdicts.h, README
+# "Read the verdicts").
+expect:
+  phases: [reach_left, through_obstacle, dash_beyond_limits, reach_rotated]
+  max_phase_timeouts: 0
+  final_errors:
+    - {error: ee_pose.position_m, max: 0.002}
+    - {error: ee_pose.orientation_deg, max: 1.0}
+  clearance: {min: 0.0}            # the CBF keeps the capsules 20 mm off (collision.safety)
+  bounds: {requested: 0, carried: 0, motion: 0}
+  max_fallbacks: 0
 
 logger:
   max_file_mb: 256
@@ -40,8 +53,12 @@ logger:
 lcm:
   url: ""            # empty: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0
 
+# The Panda on its table (configs/scenes/panda_scene.yaml): jolt-sim generates the MuJoCo model
+# from it, the controller avoids the obstacles it names from it.
+scene:
+  include: scenes/panda_scene.yaml
+
 sim:
-  scene: panda_scene.xml
   mode: lockstep
   timestep: 0.001
   duration: 0
@@ -98,11 +115,8 @@ controller:
         gain_distance: 100
         gain_velocity: 20
         # The robot profile's capsules.
-        # The scene (sim/models/scene/panda_scene.xml).
-        obstacles:
-          - {name: obstacle, type: sphere, center: [0.45, -0.1, 0.45], radius: 0.08}
-          - {name: wall, type: box, position: [0.75, 0.35, 0.25], half_extents: [0.02, 0.25, 0.25]}
-          - {name: table, type: half_space, normal: [0, 0, 1], offset: 0.0}
+        # Scene objects (geometry from scene.objects), in this row order.
+        obstacles: [{name: obstacle}, {name: wall}, {name: table}]
         # The base link sits on the table.
         ignore: [[panda_link1, table]]
       # Robot capsule pairs (the robot profile's capsules and pairs), same CBF with both capsules

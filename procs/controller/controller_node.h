@@ -15,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "jolt/config/archive.h"
@@ -29,6 +30,7 @@
 #include "jolt/lcmio/state_stream.h"
 #include "jolt/model/model.h"
 #include "jolt/model/robot_profile.h"
+#include "jolt/scene/scene.h"
 
 namespace jolt::controller {
 
@@ -131,6 +133,12 @@ class ControllerNode {
   void fillQpStatus(const control::ControlResult& result);
   // CONTROL_STATUS pose_targets: the reference of every task with a pose (Task::referencePose).
   void fillPoseTargets();
+  // Phases that ended on their timeout: a stderr line and a heartbeat counter each, and
+  // CONTROL_STATUS phase_timeouts.
+  void reportTimeouts(double time);
+  // A pose reference outside `workspace` (TASK_TARGETS there are rejected; a sequence's own
+  // target is not, but it is said, once per phase and task, on stderr and the heartbeat).
+  void warnOutsideWorkspace(const std::string& task, const Eigen::Vector3d& position);
   // Feeds the observer with `state`; on a new detection publishes IMPACT_EVENT and tells the
   // sequencer. Runs before the QP cycle of the same state.
   void detectImpact(const jolt_msgs::robot_state_t& state);
@@ -140,6 +148,7 @@ class ControllerNode {
       impact_channel_;
   ControllerConfig config_;
   model::RobotProfile robot_;
+  std::optional<scene::Scene> scene_;  // the scenario's declaration (obstacles), if any
   std::unique_ptr<model::Model> model_;
   std::unique_ptr<control::JointHold> hold_;
   std::unique_ptr<control::QpController> qp_;
@@ -158,6 +167,7 @@ class ControllerNode {
   int64_t last_utime_ = -1;
   int64_t first_utime_ = -1;
   bool reported_sequence_failure_ = false;
+  std::set<std::string> warned_outside_;  // "<phase>/<task>" warned about the workspace
   int64_t rejected_ = 0;
   int64_t deadline_misses_ = 0;
   Eigen::VectorXd q_, qd_, tau_previous_;

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
+#include <fstream>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -14,6 +15,7 @@
 
 #include "jolt/config/yaml_archive.h"
 #include "jolt/lcmio/channels.h"
+#include "jolt/sim/scene_mjcf.h"
 #include "sim_node.h"
 
 namespace jolt::sim_node {
@@ -175,7 +177,8 @@ struct SimSection {
 
   void Serialize(config::Archive* a) {
     sim::SimOptions& s = c->sim;
-    a->Visit("scene", &s.scene_path, config::Required().nonEmpty());
+    // Required unless the scenario declares its scene (top-level `scene:`), see parseConfig.
+    a->Visit("scene", &s.scene_path, config::NonEmpty());
     a->VisitChoice(
         "mode", &c->mode,
         {{"realtime", Mode::kRealtime}, {"lockstep", Mode::kLockstep}, {"fast", Mode::kFast}});
@@ -255,6 +258,34 @@ void driveBounds(const config::Node& node, const config::Node& robot, sim::SimOp
   }
 }
 
+// `sim.scene`: a relative path next to the config file first (a scene of one's own loads from
+// any folder), else in the assets (config::resolveAssetPath).
+std::string sceneFile(const config::Node& node, const std::string& scene) {
+  if (scene.front() != '/') {
+    const std::string source = node.source();
+    const size_t slash = source.find_last_of('/');
+    const std::string local =
+        (slash == std::string::npos ? std::string(".") : source.substr(0, slash)) + "/" + scene;
+    if (std::ifstream(local).good()) return local;
+  }
+  return config::resolveAssetPath(scene);
+}
+
+// The scene: the scenario's declaration (top-level `scene:`; sim/scene generates its MJCF),
+// else an MJCF file (sim.scene).
+void resolveScene(const config::Node& root, const config::Node& node, sim::SimOptions* s) {
+  if (std::optional<std::string> mjcf = sim::mjcfFromConfig(root)) {
+    if (node.has("scene")) node["scene"].fail("the scenario declares `scene:`; drop sim.scene");
+    s->scene_xml = std::move(*mjcf);
+    s->scene_path =
+        "scene '" + root["scene"].get<std::string>("name", "scene") + "' of " + root.source();
+  } else if (s->scene_path.empty()) {
+    node.fail("missing required key 'scene' (an MJCF file), or declare a top-level `scene:`");
+  } else {
+    s->scene_path = sceneFile(node, s->scene_path);
+  }
+}
+
 // FNV-1a 64 of a text (portable).
 uint64_t fnv1a64(const std::string& text) {
   uint64_t hash = 0xcbf29ce484222325ull;
@@ -283,7 +314,7 @@ SimNodeConfig parseConfig(const config::Node& root) {
   SimNodeConfig c;
   SimSection section{&c, {}};
   config::load(node, &section);
-  c.sim.scene_path = config::resolveAssetPath(c.sim.scene_path);
+  resolveScene(root, node, &c.sim);
   for (const PlacementEntry& entry : section.placements) {
     c.sim.object_placements.push_back(entry.place(&c.placement_notes));
   }

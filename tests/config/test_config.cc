@@ -33,29 +33,21 @@ TEST(Config, ReadsValuesAndDefaults) {
   const Node root = loadString(kText, "demo.yaml");
   const Node controller = root["controller"];
   EXPECT_EQ(controller.get<int>("rate_hz"), 1000);
-  EXPECT_DOUBLE_EQ(controller.getInRange("rate_hz", 1, 10000), 1000.0);
   EXPECT_EQ(controller.getVector("gains", 3), (std::vector<double>{1, 2, 3}));
   EXPECT_EQ(controller.get<std::string>("missing", "fallback"), "fallback");
-  EXPECT_EQ(controller.getChoice("mode", {"torque", "impedance"}), "torque");
+  EXPECT_EQ(controller.get<std::string>("mode"), "torque");
   EXPECT_EQ(root["absent"].get<double>("x", 4.0), 4.0);
 }
 
 TEST(Config, ErrorsNameFileKeyAndValue) {
   const Node controller = loadString(kText, "demo.yaml")["controller"];
-  expectError([&] { controller.getInRange("bad_rate", 1, 10000); },
-              {"demo.yaml", "controller.bad_rate", "-5"});
-  expectError([&] { controller.getInRange("nan_rate", 1, 10000); },
-              {"controller.nan_rate", ".nan"});
+  expectError([&] { controller["bad_rate"].fail("too low"); },
+              {"demo.yaml", "controller.bad_rate", "too low"});
+  expectError([&] { loadString("v: [1, .nan]\n", "n.yaml").getVector("v"); },
+              {"n.yaml", "v[1]", ".nan"});
   expectError([&] { controller.get<double>("absent_key"); }, {"controller", "absent_key"});
   expectError([&] { controller.get<double>("name"); }, {"controller.name", "arm"});
   expectError([&] { controller.getVector("gains", 7); }, {"controller.gains", "7", "3"});
-  expectError([&] { controller.getChoice("mode", {"impedance"}); },
-              {"controller.mode", "torque", "impedance"});
-  expectError(
-      [&] {
-        controller.checkKeys({"rate_hz", "gains", "mode", "name", "bad_rate"});
-      },
-      {"unknown key 'nan_rate'"});
   expectError([&] { controller["gains"].get<double>("x"); },
               {"controller.gains", "expected a map"});
 }

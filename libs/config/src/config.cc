@@ -65,31 +65,6 @@ std::vector<std::string> Node::keys() const {
   return result;
 }
 
-namespace {
-bool inRange(double value, double lo, double hi) {
-  return std::isfinite(value) && value >= lo && value <= hi;
-}
-std::string rangeText(double lo, double hi) {
-  std::ostringstream text;
-  text << "a number in [" << lo << ", " << hi << "]";
-  return text.str();
-}
-}  // namespace
-
-double Node::getInRange(const std::string& key, double lo, double hi) const {
-  const Node child = (*this)[key];
-  const double value = get<double>(key);
-  if (!inRange(value, lo, hi)) {
-    child.fail("expected " + rangeText(lo, hi) + ", got '" + child.yaml().Scalar() + "'");
-  }
-  return value;
-}
-
-double Node::getInRange(const std::string& key, double lo, double hi, double fallback) const {
-  if (!has(key)) return fallback;
-  return getInRange(key, lo, hi);
-}
-
 std::vector<double> Node::getVector(const std::string& key, int size) const {
   const Node child = (*this)[key];
   if (!child.isDefined()) fail("missing required key '" + key + "'");
@@ -116,38 +91,6 @@ std::vector<std::string> Node::getStrings(const std::string& key) const {
   std::vector<std::string> values;
   for (size_t i = 0; i < child.size(); ++i) values.push_back(child[i].as<std::string>());
   return values;
-}
-
-std::string Node::getChoice(const std::string& key,
-                            std::initializer_list<const char*> allowed) const {
-  const std::string value = get<std::string>(key);
-  std::string options;
-  for (const char* option : allowed) {
-    if (value == option) return value;
-    options += (options.empty() ? "" : ", ") + std::string(option);
-  }
-  (*this)[key].fail("expected one of {" + options + "}, got '" + value + "'");
-}
-
-std::string Node::getChoice(const std::string& key, std::initializer_list<const char*> allowed,
-                            const std::string& fallback) const {
-  if (!has(key)) return fallback;
-  return getChoice(key, allowed);
-}
-
-void Node::checkKeys(std::initializer_list<const char*> allowed) const {
-  if (!isDefined()) return;
-  if (!node_.IsMap()) fail("expected a map, got " + describe(node_));
-  for (const auto& entry : node_) {
-    const std::string key = entry.first.as<std::string>();
-    bool known = false;
-    std::string options;
-    for (const char* option : allowed) {
-      known = known || key == option;
-      options += (options.empty() ? "" : ", ") + std::string(option);
-    }
-    if (!known) fail("unknown key '" + key + "' (allowed: " + options + ")");
-  }
 }
 
 std::string resolveAssetPath(const std::string& path) {

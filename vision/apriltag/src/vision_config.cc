@@ -1,8 +1,10 @@
 #include "jolt/vision/vision_config.h"
 
+#include <optional>
 #include <stdexcept>
 
 #include "jolt/config/yaml_archive.h"
+#include "jolt/scene/scene_config.h"
 
 namespace jolt::vision {
 namespace {
@@ -49,6 +51,24 @@ ObjectModel placeTags(const ObjectConfig& object, const config::Node& node) {
     }
   }
   return model;
+}
+
+// The tagged boxes of the scenario's scene declaration (its tag family, size and layout:
+// jolt/scene/scene.h); none without a declaration.
+std::vector<ObjectModel> sceneObjects(const config::Node& root) {
+  std::vector<ObjectModel> objects;
+  const std::optional<scene::Scene> scene = scene::sceneFromConfig(root);
+  if (!scene) return objects;
+  for (const scene::TaggedObject& tagged : scene::taggedObjects(*scene)) {
+    ObjectModel object;
+    object.name = tagged.name;
+    for (const scene::TagOnFace& tag : tagged.tags) {
+      object.tags.push_back(placeOnFace(tagged.family, tag.id, tagged.tag_size, tag.face,
+                                        tag.x_axis, tagged.face_distance));
+    }
+    objects.push_back(object);
+  }
+  return objects;
 }
 
 }  // namespace
@@ -104,7 +124,8 @@ void VisionConfig::Serialize(config::Archive* a) {
   a->Visit("cameras", &cameras, config::Required().nonEmpty());
   a->Visit("detector", &pipeline.detector);
   a->Visit("estimator", &pipeline.estimator);
-  a->Visit("objects", &objects, config::Required().nonEmpty());
+  // Without `objects`: the tagged boxes of the scenario's scene declaration (parseVisionConfig).
+  a->Visit("objects", &objects, config::NonEmpty());
   a->Visit("heartbeat_period_ms", &heartbeat_period_ms,
            config::Range(kMinHeartbeatMs, kMaxHeartbeatMs));
 }
@@ -114,12 +135,20 @@ VisionConfig parseVisionConfig(const config::Node& root) {
   if (!node.isMap()) node.fail("missing 'vision' section");
   VisionConfig config = config::load<VisionConfig>(node);
   for (size_t i = 0; i < config.objects.size(); ++i) {
-    const config::Node object_node = node["objects"][i];
-    config.pipeline.objects.push_back(placeTags(config.objects[i], object_node));
-    for (const TagPlacement& tag : config.pipeline.objects.back().tags) {
+    config.pipeline.objects.push_back(placeTags(config.objects[i], node["objects"][i]));
+  }
+  if (config.objects.empty()) {
+    config.pipeline.objects = sceneObjects(root);
+    if (config.pipeline.objects.empty()) {
+      node.fail("no `objects` and no tagged object in the scene declaration");
+    }
+  }
+  for (size_t i = 0; i < config.pipeline.objects.size(); ++i) {
+    const config::Node where = config.objects.empty() ? node : node["objects"][i];
+    for (const TagPlacement& tag : config.pipeline.objects[i].tags) {
       bool listed = false;
       for (const std::string& f : config.pipeline.detector.families) listed |= f == tag.family;
-      if (!listed) object_node.fail("tag family '" + tag.family + "' is not in detector.families");
+      if (!listed) where.fail("tag family '" + tag.family + "' is not in detector.families");
     }
   }
   return config;

@@ -1,8 +1,11 @@
 // YAML configuration access that names the bad key and value on every error.
 //
 //   jolt::config::Node root = jolt::config::loadFile("configs/demo.yaml");
-//   const double rate = root["controller"].get<double>("rate_hz", 1000.0);
-//   root["controller"].checkKeys({"rate_hz", "gains"});   // rejects typos
+//   const ControllerConfig c = jolt::config::load<ControllerConfig>(root["controller"]);
+//
+// Sections are read into typed structs by the one loader (config::load, yaml_archive.h; keys,
+// ranges and defaults declared once in the struct's Serialize: docs/config.md). Node is the
+// document and its locations: lookups, the scalar `type:` a loader dispatches on, and fail().
 //
 // Every error is a ConfigError whose message holds the file, the key path and the value, e.g.
 //   configs/demo.yaml: controller.rate_hz: expected a number > 0, got '-5'
@@ -89,19 +92,9 @@ class Node {
   template <class T>
   T as() const;
 
-  // Numeric child within [lo, hi] (inclusive).
-  double getInRange(const std::string& key, double lo, double hi) const;
-  double getInRange(const std::string& key, double lo, double hi, double fallback) const;
   // A sequence of numbers with an exact size (size < 0: any size).
   std::vector<double> getVector(const std::string& key, int size = -1) const;
   std::vector<std::string> getStrings(const std::string& key) const;
-  // One of `allowed`.
-  std::string getChoice(const std::string& key, std::initializer_list<const char*> allowed) const;
-  std::string getChoice(const std::string& key, std::initializer_list<const char*> allowed,
-                        const std::string& fallback) const;
-
-  // Throws naming the first key of this map that is not in `allowed` (catches typos).
-  void checkKeys(std::initializer_list<const char*> allowed) const;
 
   // Error with this node's location: "<source>: <path>: <what>".
   [[noreturn]] void fail(const std::string& what) const;
