@@ -174,16 +174,17 @@ bool Bus::verified(const std::string& channel, const void* data, int size) {
   return false;
 }
 
-void Bus::RawHandler::onMessage(const lcm::ReceiveBuffer* buffer, const std::string& channel) {
+void Bus::RawHandler::onMessage(const lcm::ReceiveBuffer* buffer, const std::string& channel,
+                                RawHandler* self) {
   ReceiveInfo info;
   info.channel = channel;
   info.receive_utime = buffer->recv_utime;
   info.size = static_cast<int32_t>(buffer->data_size);
   // Nothing may unwind through lcm_handle()'s C frames: hold the exception for handleOnce().
   try {
-    callback(buffer->data, static_cast<int>(buffer->data_size), info);
+    self->callback(buffer->data, static_cast<int>(buffer->data_size), info);
   } catch (...) {
-    if (!bus->handler_exception_) bus->handler_exception_ = std::current_exception();
+    if (!self->bus->handler_exception_) self->bus->handler_exception_ = std::current_exception();
   }
 }
 
@@ -210,7 +211,7 @@ void Bus::subscribeRaw(const std::string& channel,
   }
   handlers_.push_back(std::make_unique<RawHandler>(RawHandler{this, std::move(handler)}));
   lcm::Subscription* subscription =
-      lcm_.subscribe(channel, &RawHandler::onMessage, handlers_.back().get());
+      lcm_.subscribeFunction(channel, &RawHandler::onMessage, handlers_.back().get());
   if (subscription == nullptr) {
     throw std::runtime_error("lcmio: cannot subscribe to channel '" + channel + "'");
   }

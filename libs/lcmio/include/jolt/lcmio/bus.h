@@ -143,11 +143,15 @@ class Bus {
   std::map<std::string, std::string> last_decode_failure_;
   // What a handler threw during lcm_.handle(), rethrown once LCM has returned.
   std::exception_ptr handler_exception_;
-  // LCM 1.3 takes member-function handlers only; this adapts a closure to one.
+  // LCM 1.3 takes no closures; this adapts one to its function-plus-context subscription
+  // (LCM::subscribeFunction). Not its member-function form: GCC 12 miscompiles that form's
+  // dispatch, `(subs->handler->*subs->handlerMethod)(...)` in lcm-cpp-impl.hpp, under
+  // -fsanitize=vptr (a false "invalid vptr" report, or a crash; issue 22 defect 7).
   struct RawHandler {
     Bus* bus;
     std::function<void(const void*, int, const ReceiveInfo&)> callback;
-    void onMessage(const lcm::ReceiveBuffer* buffer, const std::string& channel);
+    static void onMessage(const lcm::ReceiveBuffer* buffer, const std::string& channel,
+                          RawHandler* self);
   };
   // Owned here so the handlers live as long as the subscriptions.
   std::vector<std::unique_ptr<RawHandler>> handlers_;
