@@ -51,7 +51,7 @@ class GravityModel {
 
 inline jolt_msgs::robot_command_t torqueCommand(const jolt_msgs::robot_state_t& state,
                                                 std::vector<double> tau) {
-  jolt_msgs::robot_command_t cmd;
+  jolt_msgs::robot_command_t cmd{};
   cmd.utime = state.utime;
   cmd.state_seq = state.seq;
   cmd.num_joints = static_cast<int32_t>(tau.size());

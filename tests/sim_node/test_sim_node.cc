@@ -102,7 +102,7 @@ void expectRejected(const std::function<void(robot_command_t&)>& spoil, const ch
   SimNodeConfig config = pandaConfig(Mode::kLockstep, 0.01);
   SimNode node(config, bus);
   GravityModel gravity(node.simulator().model());
-  jolt_msgs::heartbeat_t last_heartbeat;
+  jolt_msgs::heartbeat_t last_heartbeat{};
   bool braked_at_6 = false;
   bus.subscribe<jolt_msgs::heartbeat_t>(
       "HEARTBEAT",
@@ -212,7 +212,7 @@ TEST(SimNode, SimControlPausesStepsResetsAndMovesObjects) {
   SimNode node(pandaConfig(Mode::kFast, 0.0), bus);
   std::vector<int64_t> seqs;
   bool sent = false;
-  jolt_msgs::sim_truth_t last_truth;
+  jolt_msgs::sim_truth_t last_truth{};
   bus.subscribe<jolt_msgs::sim_truth_t>(
       "SIM_TRUTH",
       [&](const jolt_msgs::sim_truth_t& t, const lcmio::ReceiveInfo&) { last_truth = t; });
@@ -291,8 +291,8 @@ TEST(SimNode, ReflexIsReportedAndClearedBySimControlRecover) {
   lcmio::Bus bus("memq://");
   SimNode node(pandaConfig(Mode::kLockstep, 1.5), bus);
   GravityModel gravity(node.simulator().model());
-  jolt_msgs::heartbeat_t reflex_heartbeat;
-  jolt_msgs::sim_truth_t reflex_truth;
+  jolt_msgs::heartbeat_t reflex_heartbeat{};
+  jolt_msgs::sim_truth_t reflex_truth{};  // value-initialised: seq == 0 means "none yet"
   int64_t trip_seq = -1, recover_sent_seq = -1, first_ok_after = -1;
   int reflex_states = 0;
   bus.subscribe<jolt_msgs::heartbeat_t>(
