@@ -214,10 +214,9 @@ contacts:
 TEST(ImpactObject, VisionStrikeConfigParses) {
   const config::Node root =
       config::loadFile(std::string(JOLT_SOURCE_DIR) + "/configs/vision_strike.yaml");
-  auto controller =
-      buildQpController(panda(), root["controller"]["qp"], strikeHoldGains(),
-                        control::robotProfileFromConfig(root),
-                        sceneOf(std::string(JOLT_SOURCE_DIR) + "/configs/vision_strike.yaml"));
+  auto controller = buildQpController(
+      panda(), root["controller"]["qp"], strikeHoldGains(), control::robotProfileFromConfig(root),
+      sceneOf(std::string(JOLT_SOURCE_DIR) + "/configs/vision_strike.yaml"));
   bool attached = false;
   for (const auto& constraint : controller->constraints()) {
     if (auto* impact = dynamic_cast<ImpactConstraint*>(constraint.get())) {

@@ -67,8 +67,8 @@ TEST(QpController, JointFrictionIsCompensatedFeedForward) {
   YAML::Emitter out;
   out << qp;
   const config::Node section = config::loadString(out.c_str(), "friction.yaml");
-  auto controller = buildQpController(panda(), section, holdGains(), pandaProfile(),
-                                      test_fixtures::reachScene());
+  auto controller =
+      buildQpController(panda(), section, holdGains(), pandaProfile(), test_fixtures::reachScene());
   Plant plant;
   plant.qd << 0.3, -0.2, 0.0, 0.1, 0.5, -0.005, 0.05;
   const ControlResult& result = controller->compute(0.0, plant.q, plant.qd, Eigen::VectorXd());

@@ -173,10 +173,10 @@ double closestLink1Link3(bool self_collision_enabled, double* final_q2) {
       config::loadFile(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml");
   control::ScenarioRobot robot = control::scenarioRobotFromConfig(root);
   robot.profile.self_collision_pairs.emplace_back("panda_link1", "panda_link3");
-  auto controller = buildQpController(
-      panda(), root["controller"]["qp"],
-      {Eigen::VectorXd::Zero(7), Eigen::VectorXd::Constant(7, 10.0)}, robot.profile,
-      test_fixtures::reachScene());
+  auto controller =
+      buildQpController(panda(), root["controller"]["qp"],
+                        {Eigen::VectorXd::Zero(7), Eigen::VectorXd::Constant(7, 10.0)},
+                        robot.profile, test_fixtures::reachScene());
   auto* self = controller->constraintAs<SelfCollisionAvoidance>("self_collision");
   EXPECT_NE(self, nullptr);
   if (!self) return 0.0;

@@ -65,7 +65,7 @@ struct ProcessSpec {
   std::string name;
   std::string group;
   std::string host = "localhost";  // deputy that runs it
-  std::string command;  // executable (a path, or a name looked up in PATH), substituted
+  std::string command;             // executable (a path, or a name looked up in PATH), substituted
   std::vector<std::string> args;
   std::map<std::string, std::string> env;
   int start_order = 0;

@@ -110,7 +110,7 @@ struct CollisionAvoidanceConfig {
   // Or a subset of the robot profile's capsules by name, in this order (e.g. the links that
   // must keep off obstacles while the hand strikes).
   std::optional<std::vector<std::string>> capsule_names;
-  std::optional<std::vector<ObstacleConfig>> obstacles;  // default: the scene's
+  std::optional<std::vector<ObstacleConfig>> obstacles;     // default: the scene's
   std::vector<std::pair<std::string, std::string>> ignore;  // [capsule, obstacle]
 
   // Every obstacle with its geometry (see the YAML above): `scene` may be null (no
