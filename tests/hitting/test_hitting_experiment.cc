@@ -10,9 +10,12 @@
 #include <sstream>
 
 #include "hitting_experiment.h"
+#include "jolt/test_assets/verdict_lines.h"
 
 namespace jolt::hitting_experiment {
 namespace {
+
+using test_assets::verdictLine;
 
 const std::string kAssets = std::string(JOLT_BINARY_DIR) + "/assets";
 
@@ -33,13 +36,6 @@ void print(const HitResult& r) {
       r.lateral_error, r.distance_error, r.contact_speed, r.commanded_speed, r.measured_box_speed,
       r.predicted_box_speed, static_cast<long long>(r.bound_violations), r.qp_fallbacks,
       r.approach_time);
-}
-
-// The report line of a check: "  PASS  <check padded> <measured>" (logtool::printVerdicts).
-std::string verdictLine(const std::string& outcome, const std::string& check) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "  %-4s  %-30s ", outcome.c_str(), check.c_str());
-  return text;
 }
 
 std::string printed(const std::vector<logtool::Verdict>& verdicts) {

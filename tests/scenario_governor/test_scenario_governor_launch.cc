@@ -14,7 +14,6 @@
 
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -30,6 +29,7 @@
 #include "jolt/model/model.h"
 #include "jolt/test_assets/clearance.h"
 #include "jolt/test_assets/launch.h"
+#include "jolt/test_assets/verdict_lines.h"
 #include "planner_node.h"
 #include "sim_node.h"
 
@@ -185,16 +185,9 @@ TEST(ScenarioGovernorLaunch, ObstacleOnTheGoalFailsTheGoalVerdict) {
       std::string(JOLT_SOURCE_DIR) + "/tests/scenarios/data/governor_obstacle_in_the_way.yaml",
       "governor_obstacle_in_the_way", kDuration);
   EXPECT_EQ(run.exitCode(), 3) << "see " << run.folder.string() << ".out";
-  char line[64];
-  std::snprintf(line, sizeof(line), "  %-4s  %-30s ", "FAIL", "final panda_contact position");
-  const size_t at = run.report.find(line);
-  ASSERT_NE(at, std::string::npos) << run.report;
-  double measured = 0.0;
-  ASSERT_EQ(std::sscanf(run.report.c_str() + at + std::strlen(line), "%lf", &measured), 1)
-      << run.report.substr(at, 120);
   // [mm] held off the sphere (radius 0.08 m + safety) around the goal; the QP still tracks the
   // governor's reference, so the task error alone would not tell.
-  EXPECT_GT(measured, 50.0) << run.report.substr(at, 120);
+  EXPECT_GT(test_assets::measuredValue(run.report, "FAIL", "final panda_contact position"), 50.0);
   EXPECT_NE(run.report.find("verdict: FAIL"), std::string::npos) << run.report;
 }
 

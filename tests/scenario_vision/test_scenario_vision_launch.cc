@@ -16,7 +16,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -24,6 +23,7 @@
 
 #include "jolt/config/config.h"
 #include "jolt/test_assets/launch.h"
+#include "jolt/test_assets/verdict_lines.h"
 
 namespace jolt {
 namespace {
@@ -140,15 +140,8 @@ TEST(ScenarioVisionLaunch, WrongTagSizeFailsTheVisionVerdictWithTheMeasuredError
       std::string(JOLT_SOURCE_DIR) + "/tests/scenarios/data/vision_strike_wrong_tag_size.yaml",
       "vision_strike_wrong_tag_size", kDuration);
   EXPECT_EQ(run.exitCode(), 3) << "see " << run.folder << ".out";
-  char line[64];
-  std::snprintf(line, sizeof(line), "  %-4s  %-30s ", "FAIL", "vision position error");
-  const size_t at = run.report.find(line);
-  ASSERT_NE(at, std::string::npos) << run.report;
-  // ~15 % of the ~1 m camera distance: far beyond the 5 mm limit, and said in mm.
-  double measured_mm = 0.0;
-  ASSERT_EQ(std::sscanf(run.report.c_str() + at + std::strlen(line), "%lf mm", &measured_mm), 1)
-      << run.report.substr(at, 120);
-  EXPECT_GT(measured_mm, 50.0) << run.report.substr(at, 120);
+  // [mm] ~15 % of the ~1 m camera distance: far beyond the 5 mm limit.
+  EXPECT_GT(test_assets::measuredValue(run.report, "FAIL", "vision position error"), 50.0);
   EXPECT_NE(run.report.find("verdict: FAIL"), std::string::npos) << run.report;
 }
 

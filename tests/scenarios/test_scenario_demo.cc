@@ -10,6 +10,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "jolt/test_assets/launch.h"
+#include "jolt/test_assets/verdict_lines.h"
 
 #include <cstdio>
 #include <cstdlib>
@@ -26,6 +27,7 @@ namespace {
 namespace fs = std::filesystem;
 
 using jolt::test_assets::LaunchResult;
+using jolt::test_assets::verdictLine;
 
 LaunchResult launchDemo(const std::string& name, double duration_s) {
   return jolt::test_assets::launchScenario(
@@ -83,13 +85,6 @@ TEST(ScenarioDemo, LockStepRunOfTheDefaultDurationPassesItsVerdictsSafeAndDeterm
   EXPECT_GE(count_a, 15000);
   EXPECT_EQ(count_a, count_b);
   EXPECT_EQ(hash_a, hash_b) << "two lock-step runs logged different ROBOT_STATE streams";
-}
-
-// The report line of a check: "  FAIL  <check padded> <measured>".
-std::string verdictLine(const std::string& outcome, const std::string& check) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "  %-4s  %-30s ", outcome.c_str(), check.c_str());
-  return text;
 }
 
 TEST(ScenarioDemo, TargetOutsideTheWorkspaceFailsItsVerdictsWithTheMeasuredValues) {

@@ -6,22 +6,16 @@
 // test_scenario_governor_launch, test_scenario_vision_launch.
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <string>
 
 #include "jolt/test_assets/launch.h"
+#include "jolt/test_assets/verdict_lines.h"
 
 namespace {
 
 using jolt::test_assets::kScenarioDuration;
 using jolt::test_assets::LaunchResult;
-
-// The report line of a check: "  PASS  <check padded> <measured>".
-std::string verdictLine(const std::string& outcome, const std::string& check) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "  %-4s  %-30s ", outcome.c_str(), check.c_str());
-  return text;
-}
+using jolt::test_assets::verdictLine;
 
 TEST(ScenarioVerdicts, ImpactWallPassesItsOwnVerdicts) {
   const LaunchResult run =
