@@ -98,6 +98,10 @@ VisionNode::VisionNode(VisionNodeConfig config, lcmio::Bus& bus)
 }
 
 void VisionNode::onImage(size_t camera_index, const camera_image_t& msg) {
+  if (msg.utime < 0 || msg.utime > kLatestPlausibleImageUtime) {
+    heartbeat_.count("rejected_image_time");
+    return;
+  }
   Pending& slot = pending_[camera_index];
   if (slot.valid) heartbeat_.count("frames_dropped");
   slot.msg = msg;

@@ -2,7 +2,11 @@
 // estimates the pose of every configured tagged object with jolt::vision and publishes one
 // OBJECT_POSE per object and frame (status says why when there is no pose), plus HEARTBEAT with
 // counters per status. Only the newest frame of each camera is processed; older queued frames
-// are dropped and counted (frames_dropped), so latency stays bounded. See docs/vision.md.
+// are dropped and counted (frames_dropped), so latency stays bounded. A frame stamped outside
+// [0, kLatestPlausibleImageUtime] is rejected before it is queued: counted as
+// rejected_image_time, no OBJECT_POSE (issue 22: out-of-range input is counted, never applied;
+// found by the fuzz campaign under UBSan, where an INT64_MAX stamp overflowed
+// utime_processed). See docs/vision.md.
 #pragma once
 
 #include <jolt_msgs/camera_image_t.hpp>
@@ -23,6 +27,11 @@
 #include "jolt/vision/vision_config.h"
 
 namespace jolt::vision_node {
+
+// [us] The latest image stamp accepted: far beyond any sim time and any wall clock (microseconds
+// since 1970 reach it in the year ~5100), and far enough below INT64_MAX that the stamp plus
+// any processing latency stays representable.
+inline constexpr int64_t kLatestPlausibleImageUtime = 100'000'000'000'000'000;
 
 struct VisionNodeConfig {
   vision::VisionConfig vision;

@@ -10,6 +10,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -164,6 +165,32 @@ TEST_F(VisionNodeTest, OnlyTheNewestFrameIsProcessed) {
   ASSERT_EQ(poses_.size(), 1u);
   EXPECT_EQ(poses_[0].utime, 1002);
   EXPECT_EQ(node.counter("frames_dropped"), 2);
+}
+
+// Issue 22 regression, found by the fuzz campaign under UBSan: an image stamped INT64_MAX
+// overflowed utime_processed = utime + latency (undefined behaviour; UBSan ended the process).
+// Stamps outside [0, kLatestPlausibleImageUtime] are rejected and counted; the next good frame
+// is processed as usual.
+TEST_F(VisionNodeTest, ImplausibleImageStampIsRejectedAndCounted) {
+  VisionNode node(boxConfig(), bus_);
+  const camera_image_t good = frame(vision::test::poseFrom({0.6, -0.1, 0.06}, 0, 0, 30), 1000);
+  for (const int64_t utime : {std::numeric_limits<int64_t>::max(), kLatestPlausibleImageUtime + 1,
+                              int64_t{-1}, std::numeric_limits<int64_t>::min()}) {
+    camera_image_t m = good;
+    m.utime = utime;
+    bus_.publish("CAMERA_cam_front", m);
+    bus_.handlePending();
+    spin(node);
+  }
+  EXPECT_TRUE(poses_.empty()) << "a rejected frame published OBJECT_POSE";
+  EXPECT_EQ(node.counter("rejected_image_time"), 4);
+  EXPECT_EQ(node.counter("frames"), 0);
+  bus_.publish("CAMERA_cam_front", good);
+  bus_.handlePending();
+  spin(node);
+  ASSERT_EQ(poses_.size(), 1u);
+  EXPECT_EQ(poses_[0].status, int8_t{object_pose_t::STATUS_OK}) << poses_[0].status_message;
+  EXPECT_EQ(poses_[0].utime, 1000);
 }
 
 TEST_F(VisionNodeTest, ShutdownStopsRun) {
