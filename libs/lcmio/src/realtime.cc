@@ -54,6 +54,19 @@ std::string memlockLimit() {
   return text;
 }
 
+// VmLck of /proc/self/status [kB]; -1 when unreadable.
+long lockedKibOfSelf() {
+  std::FILE* status = std::fopen("/proc/self/status", "r");
+  if (status == nullptr) return -1;
+  char line[256];
+  long kib = -1;
+  while (std::fgets(line, sizeof(line), status) != nullptr) {
+    if (std::sscanf(line, "VmLck: %ld kB", &kib) == 1) break;
+  }
+  std::fclose(status);
+  return kib;
+}
+
 }  // namespace
 
 std::string describeScheduling() {
@@ -78,7 +91,12 @@ void setUpRealtimeFromEnvironment(const std::string& program) {
   std::string memory = "memory not locked";
   if (lock_asked) {
     if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
-      memory = "memory locked";
+      // Checked, not assumed: AddressSanitizer's mlockall interceptor returns success and
+      // locks nothing (found running the procman tests under ASan, issue 22 defect 7).
+      memory = lockedKibOfSelf() == 0
+                   ? "mlockall reported success but nothing is locked (VmLck 0 kB; an "
+                     "AddressSanitizer build does not lock memory): page faults may delay the loop"
+                   : "memory locked";
     } else {
       memory = std::string("cannot lock memory (mlockall: ") + std::strerror(errno) +
                "; RLIMIT_MEMLOCK = " + memlockLimit() +

@@ -19,7 +19,8 @@ inline constexpr const char* kLockMemoryEnv = "JOLT_LOCK_MEMORY";
 // already runs under a real-time policy, prints one line to stderr,
 //   "<program>: real-time: SCHED_FIFO priority 80, CPUs 0-1, memory locked"
 // or, when locking is not permitted, why ("cannot lock memory (mlockall: ...; RLIMIT_MEMLOCK =
-// 8 MiB, needs CAP_IPC_LOCK or a higher `ulimit -l`)"). The process goes on either way. Prints
+// 8 MiB, needs CAP_IPC_LOCK or a higher `ulimit -l`)"), or that mlockall succeeded but VmLck
+// (/proc/self/status) stayed 0 kB (AddressSanitizer builds). The process goes on either way. Prints
 // nothing for an ordinary process that asked for nothing.
 void setUpRealtimeFromEnvironment(const std::string& program);
 
