@@ -38,6 +38,16 @@ include(GoogleTest)
 # Source root, so tests and processes can find assets and configs.
 set(JOLT_SOURCE_DIR ${CMAKE_SOURCE_DIR})
 
+# Wall-clock slack of the tests (ctest timeouts, tests/common/jolt/test_assets/time_factor.h):
+# sanitizer builds run the lock-step groups 2-4x slower (measured on the integration suite under
+# address,undefined: test_scenario_demo, test_golden_streams and test_scenario_vision passed
+# 300 s; a 5 s launch took 18 s instead of < 10 s).
+if(JOLT_SANITIZE)
+  set(JOLT_TEST_TIME_FACTOR 4)
+else()
+  set(JOLT_TEST_TIME_FACTOR 1)
+endif()
+
 # jolt_add_test(NAME name SOURCES ... LIBS ... LABELS unit|integration [TIMEOUT s] [NETNS])
 # NETNS runs the test inside a private network namespace with multicast on loopback
 # (tools/netns-run), for tests that use real UDP multicast LCM.
@@ -48,10 +58,12 @@ function(jolt_add_test)
   # Shared fixtures (tests/common/jolt/test_assets/*.h).
   target_include_directories(${T_NAME} PRIVATE ${JOLT_SOURCE_DIR}/tests/common)
   target_compile_definitions(${T_NAME} PRIVATE JOLT_SOURCE_DIR="${JOLT_SOURCE_DIR}"
-                                               JOLT_BINARY_DIR="${CMAKE_BINARY_DIR}")
+                                               JOLT_BINARY_DIR="${CMAKE_BINARY_DIR}"
+                                               JOLT_TEST_TIME_FACTOR=${JOLT_TEST_TIME_FACTOR})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
+  math(EXPR T_TIMEOUT "${T_TIMEOUT} * ${JOLT_TEST_TIME_FACTOR}")
   if(T_NETNS)
     add_test(NAME ${T_NAME} COMMAND ${JOLT_SOURCE_DIR}/tools/netns-run $<TARGET_FILE:${T_NAME}>)
   else()

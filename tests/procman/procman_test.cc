@@ -29,6 +29,8 @@
 #include <thread>
 #include <vector>
 
+#include "jolt/test_assets/time_factor.h"
+
 namespace jolt::procman {
 namespace {
 
@@ -346,7 +348,7 @@ processes:
       [&] { return manager.processStatus("stubborn").state == +Process::STATE_STOPPED; },
       milliseconds(3000)));
   EXPECT_GE(Clock::now() - t0, milliseconds(300));
-  EXPECT_LT(Clock::now() - t0, milliseconds(1500));
+  EXPECT_LT(Clock::now() - t0, test_assets::kTestTimeFactor * milliseconds(1500));
   EXPECT_EQ(manager.processStatus("stubborn").last_exit_code, -SIGKILL);
   EXPECT_TRUE(processGone(pid));
   EXPECT_EQ(manager.processStatus("stubborn").restarts, 0) << "a stop is not a crash";
@@ -759,7 +761,14 @@ processes:
       }
       EXPECT_EQ(sched_getscheduler(logger), SCHED_FIFO);
       EXPECT_EQ(lockedKib(rt), 0) << "lock_memory: false";
+#if defined(__SANITIZE_ADDRESS__)
+      // ASan's mlockall locks nothing: the logger must say so instead of "memory locked".
+      EXPECT_NE(readFile(tmp.path() + "/output/logger.log").find("nothing is locked"),
+                std::string::npos)
+          << readFile(tmp.path() + "/output/logger.log");
+#else
       EXPECT_GT(lockedKib(logger), 0) << readFile(tmp.path() + "/output/logger.log");
+#endif
       EXPECT_NE(notes.find("SCHED_FIFO priority 10"), std::string::npos) << notes;
     }
     manager.stopAll();
@@ -991,7 +1000,7 @@ TEST(JoltProcman, UntilRunEndExitsWithTheEndingProcessStatus) {
                        &out),
             0)
       << out;
-  EXPECT_LT(Clock::now() - t0, milliseconds(3000));
+  EXPECT_LT(Clock::now() - t0, test_assets::kTestTimeFactor * milliseconds(3000));
   EXPECT_NE(out.find("run ended: sim finished"), std::string::npos) << out;
 }
 
@@ -1011,7 +1020,7 @@ TEST(Launch, RunsAScenarioThroughProcmanAndWritesTheRunFolder) {
                               run_dir;
   const auto t0 = Clock::now();
   ASSERT_EQ(runCommand(command, &out), 0) << out;
-  EXPECT_LT(Clock::now() - t0, milliseconds(10000));
+  EXPECT_LT(Clock::now() - t0, test_assets::kTestTimeFactor * milliseconds(10000));
   for (const char* file : {"config.yaml", "versions.txt", "lcmlog.00", "output/sim.log",
                            "output/logger.log", "output/worker.log", "report.txt", "procman.log"}) {
     EXPECT_TRUE(std::filesystem::exists(run_dir + "/" + file)) << file << "\n" << out;
