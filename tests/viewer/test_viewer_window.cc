@@ -18,6 +18,7 @@
 
 #include "jolt/logtool/log_files.h"
 #include "jolt/test_assets/launch.h"
+#include "jolt/test_assets/time_factor.h"
 #include "jolt/viewer/offscreen.h"
 #include "jolt/viewer/scene_view.h"
 #include "jolt/viewer/timeline.h"
@@ -185,13 +186,16 @@ TEST(ViewerLive, FollowsARunningGroupToItsLastState) {
   const fs::path log = fs::path(JOLT_BINARY_DIR) / "test-runs" / "viewer_live.out";
   fs::create_directories(log.parent_path());
   constexpr double kRunS = 3.0;
-  // At most 60 frames/s: 300 frames outlast the launch (~1-2 s start-up, the run, the stop).
+  // At most 60 frames/s: 300 frames outlast the launch (~1-2 s start-up, the run, the stop);
+  // a sanitizer build's launch takes up to 4x longer (test_assets/time_factor.h).
+  const int frames = 300 * test_assets::kTestTimeFactor;
   std::thread viewer([&] {
     run("xvfb-run -a -s '-screen 0 1280x720x24' " + std::string(JOLT_BINARY_DIR) +
         "/bin/jolt-viewer --config " + std::string(JOLT_SOURCE_DIR) +
-        "/configs/panda_reach.yaml --frames 300 > " + log.string() + " 2>&1");
+        "/configs/panda_reach.yaml --frames " + std::to_string(frames) + " > " + log.string() +
+        " 2>&1");
   });
-  std::this_thread::sleep_for(std::chrono::seconds(1));
+  std::this_thread::sleep_for(test_assets::kTestTimeFactor * std::chrono::seconds(1));
   const test_assets::LaunchResult group =
       test_assets::launchScenario(std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml",
                                   "viewer_live_group", kRunS, "--no-judge");
