@@ -4,12 +4,15 @@
 #include <GLFW/glfw3.h>
 #include <mujoco/mujoco.h>
 
+#include <dlfcn.h>
+#include <link.h>
 #include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -23,6 +26,25 @@ namespace {
 
 using jolt::viewer::Key;
 using Clock = std::chrono::steady_clock;
+
+#if defined(__SANITIZE_ADDRESS__)
+// AddressSanitizer builds only. Mesa's DRI driver (swrast_dri.so under Xvfb) keeps allocations
+// in its static data, and glfwTerminate unloads it; LeakSanitizer then reports them as leaks in
+// an "<unknown module>", which no suppression can name (a 15-line GLFW program built with
+// -fsanitize=address shows the same 128 + 2 x 56 B and 5323 B in 255 strdups; none when the
+// driver stays loaded). Marking every loaded DRI driver RTLD_NODELETE keeps the reports of
+// jolt's own leaks (issue 22 defect 7, README "Sanitizer builds").
+int pinDriver(dl_phdr_info* info, size_t, void*) {
+  const std::string path = info->dlpi_name != nullptr ? info->dlpi_name : "";
+  if (path.find("/dri/") != std::string::npos) {
+    dlopen(path.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+  }
+  return 0;
+}
+void keepGlDriversLoaded() { dl_iterate_phdr(pinDriver, nullptr); }
+#else
+void keepGlDriversLoaded() {}
+#endif
 
 // The window refreshes at most this often (the renderer may be slower).
 constexpr double kMaxFrameRate = 60.0;
@@ -225,6 +247,7 @@ int runWindow(const jolt::config::Node& root, const jolt::viewer::ViewerArgs& ar
                static_cast<long long>(shown.seq), static_cast<long long>(viewer.text().rejected));
   mjr_freeContext(&context);
   glfwDestroyWindow(window);
+  keepGlDriversLoaded();
   glfwTerminate();
   return 0;
 }
