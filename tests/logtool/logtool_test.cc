@@ -3,21 +3,35 @@
 #include <jolt/config/config.h>
 #include <jolt/lcmio/bus.h>
 #include <jolt/logger/event_log_writer.h>
+#include <jolt/logtool/controller_process.h>
 #include <jolt/logtool/export.h>
 #include <jolt/logtool/log_files.h>
 #include <jolt/logtool/messages.h>
+#include <jolt/logtool/player.h>
+#include <jolt/logtool/poses.h>
 #include <jolt/logtool/replay.h>
 #include <jolt/logtool/report.h>
 #include <jolt/logtool/verdicts.h>
+#include <jolt/test_assets/panda.h>
+#include <jolt_msgs/camera_image_t.hpp>
 #include <jolt_msgs/control_status_t.hpp>
 #include <jolt_msgs/heartbeat_t.hpp>
+#include <jolt_msgs/impact_event_t.hpp>
+#include <jolt_msgs/object_pose_t.hpp>
+#include <jolt_msgs/planner_status_t.hpp>
+#include <jolt_msgs/procman_orders_t.hpp>
+#include <jolt_msgs/procman_output_t.hpp>
 #include <jolt_msgs/procman_status_t.hpp>
 #include <jolt_msgs/robot_command_t.hpp>
 #include <jolt_msgs/robot_state_t.hpp>
+#include <jolt_msgs/sim_control_t.hpp>
 #include <jolt_msgs/sim_truth_t.hpp>
+#include <jolt_msgs/task_targets_t.hpp>
 
 #include <sys/wait.h>
 #include <unistd.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -607,11 +621,11 @@ TEST_F(LogtoolTest, ExportsFlattenedCsv) {
   std::getline(in, header);
   EXPECT_EQ(header,
             "log_utime,phase,utime,seq,q_0,q_1,qd_0,qd_1,tau_measured_0,tau_measured_1,"
-            "tau_commanded_0,tau_commanded_1,command_state");
+            "tau_commanded_0,tau_commanded_1,command_state,session_id");
   std::string first;
   std::getline(in, first);
   // The first state comes before the first CONTROL_STATUS: no phase yet.
-  EXPECT_EQ(first, "1000000,,1000000,0,0,0.20000000000000001,0.5,-0.25,1,2,3,-4,0");
+  EXPECT_EQ(first, "1000000,,1000000,0,0,0.20000000000000001,0.5,-0.25,1,2,3,-4,0,0");
   // Then each row carries the phase of the last status (approach until k = 150, contact after).
   std::vector<std::string> rows;
   for (std::string row; std::getline(in, row);) rows.push_back(row);
@@ -700,6 +714,89 @@ TEST_F(LogtoolTest, ReplayThroughAControllerProcessOnLcm) {
                                << " not replayed";
 }
 
+// A controller that also reads planner targets answers a replay the way it answered the run
+// only when those are re-sent between the states in log order (ReplayOptions::input_channels).
+TEST(LogtoolReplay, ReSendsTheControllersOtherInputsInLogOrder) {
+  TempDir tmp;
+  const std::string base = tmp.path() + "/inputs";
+  constexpr int kStates = 60, kTargetAt = 30;
+  constexpr double kKp = 10.0;
+  // The controller: PD plus a torque offset from the last TASK_TARGETS position[0].
+  auto answer = [](const jolt_msgs::robot_state_t& state, double offset) {
+    jolt_msgs::robot_command_t command = *PdController(kKp).step(state);
+    for (double& tau : command.tau_feedforward) tau += offset;
+    return command;
+  };
+  {
+    logger::EventLogWriter writer(base, 0);
+    double offset = 0.0;
+    for (int k = 0; k < kStates; ++k) {
+      jolt_msgs::robot_state_t state{};
+      state.utime = 1000 * k;
+      state.seq = k;
+      state.num_joints = kJoints;
+      state.q = {0.01 * k, 0.0};
+      state.qd = state.tau_measured = state.tau_commanded = {0.0, 0.0};
+      put(writer, "INPUTS_STATE", state, 1000 * k);
+      put(writer, "INPUTS_COMMAND", answer(state, offset), 1000 * k + 100);
+      if (k == kTargetAt) {
+        jolt_msgs::task_targets_t targets{};
+        jolt_msgs::task_target_t target{};
+        target.task = "offset";
+        target.position = {0.5};
+        target.num_position = 1;
+        targets.targets = {target};
+        targets.num_targets = 1;
+        put(writer, "INPUTS_TARGETS", targets, 1000 * k + 200);
+        offset = 0.5;
+      }
+    }
+  }
+  std::atomic<bool> running{true};
+  std::atomic<bool> subscribed{false};
+  std::thread controller_thread([&] {
+    lcmio::Bus bus;
+    double offset = 0.0;
+    bus.subscribe<jolt_msgs::task_targets_t>(
+        "INPUTS_TARGETS", [&](const jolt_msgs::task_targets_t& targets, const lcmio::ReceiveInfo&) {
+          offset = targets.targets.at(0).position.at(0);
+        });
+    bus.subscribe<jolt_msgs::robot_state_t>(
+        "INPUTS_STATE", [&](const jolt_msgs::robot_state_t& state, const lcmio::ReceiveInfo&) {
+          bus.publish("INPUTS_COMMAND", answer(state, offset));
+        });
+    subscribed = true;
+    while (running) bus.handleOnce(std::chrono::milliseconds(10));
+  });
+  while (!subscribed) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ReplayOptions options;
+  options.state_channel = "INPUTS_STATE";
+  options.command_channel = "INPUTS_COMMAND";
+  ReplayResult without, with;
+  {
+    // Without the targets the controller keeps offset 0: every state after the target differs.
+    lcmio::Bus bus;
+    LcmReplayController remote(bus, "INPUTS_STATE", "INPUTS_COMMAND",
+                               std::chrono::milliseconds(1000));
+    without = replayLog(resolveLogFiles(base), remote, options);
+  }
+  {
+    lcmio::Bus bus;
+    LcmReplayController remote(bus, "INPUTS_STATE", "INPUTS_COMMAND",
+                               std::chrono::milliseconds(1000));
+    options.input_channels = {"INPUTS_TARGETS"};
+    with = replayLog(resolveLogFiles(base), remote, options);
+  }
+  running = false;
+  controller_thread.join();
+  EXPECT_FALSE(without.passed());
+  EXPECT_EQ(without.mismatches, kStates - kTargetAt - 1);
+  EXPECT_EQ(without.inputs, 0);
+  EXPECT_TRUE(with.passed()) << with.mismatches << " mismatches";
+  EXPECT_EQ(with.compared, kStates);
+  EXPECT_EQ(with.inputs, 1);
+}
+
 // Issue 15: `replay --lcm` without a controller on the bus used to wait out every state (1 s
 // each: hours for a log); now the first unanswered state ends it with one line saying so.
 TEST_F(LogtoolTest, ReplayWithoutAControllerSaysNoneAnswers) {
@@ -749,6 +846,656 @@ TEST_F(LogtoolTest, CommandLineToolAndTruncatedLogs) {
   std::string missing;
   EXPECT_EQ(run(kJoltLog + " list " + tmp_.path() + "/nothing", &missing), 1) << missing;
   EXPECT_NE(missing.find("nothing"), std::string::npos) << missing;
+}
+
+// Reads a CSV written by export (RFC 4180 quotes) into rows of cells.
+std::vector<std::vector<std::string>> readCsv(const std::string& path) {
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::vector<std::string>> rows(1);
+  std::string cell;
+  bool quoted = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
+        cell += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        cell += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      rows.back().push_back(cell);
+      cell.clear();
+    } else if (c == '\n') {
+      rows.back().push_back(cell);
+      cell.clear();
+      rows.emplace_back();
+    } else {
+      cell += c;
+    }
+  }
+  if (rows.back().empty()) rows.pop_back();
+  return rows;
+}
+
+// The cell of `column` (by header name) in data row `row` (0 = the first after the header).
+std::string csvCell(const std::vector<std::vector<std::string>>& rows, size_t row,
+                    const std::string& column) {
+  const auto& header = rows.at(0);
+  const auto it = std::find(header.begin(), header.end(), column);
+  if (it == header.end()) return "<no column " + column + ">";
+  const auto& cells = rows.at(row + 1);
+  const size_t index = static_cast<size_t>(it - header.begin());
+  return index < cells.size() ? cells[index] : "<short row>";
+}
+
+// One message of every other type, each on a channel of its own.
+void writeOtherTypes(logger::EventLogWriter& writer) {
+  jolt_msgs::procman_output_t output{};
+  output.utime = 5;
+  output.host = "localhost";
+  output.process = "sim";
+  output.stream = jolt_msgs::procman_output_t::STREAM_STDERR;
+  output.text = "jolt-sim: step 3, \"late\"\n";
+  put(writer, "PROCMAN_OUTPUT", output, 2'000'000);
+  jolt_msgs::procman_orders_t orders{};
+  orders.utime = 6;
+  orders.order = jolt_msgs::procman_orders_t::ORDER_RESTART;
+  orders.process = "controller";
+  orders.auth.session = 77;
+  orders.auth.counter = 3;
+  put(writer, "PROCMAN_ORDERS", orders, 2'000'001);
+  jolt_msgs::impact_event_t impact{};
+  impact.utime = 7;
+  impact.contact = "pad_box";
+  impact.residual_norm = 9.5;
+  impact.num_joints = kJoints;
+  impact.residual = {1.0, -2.0};
+  impact.predicted_velocity_jump = {0.1, 0.2};
+  put(writer, "IMPACT_EVENT", impact, 2'000'002);
+  jolt_msgs::object_pose_t pose{};
+  pose.utime = 8;
+  pose.object_name = "box";
+  pose.camera_name = "cam_front";
+  pose.position[0] = 0.5;
+  pose.orientation[0] = 1.0;
+  pose.num_tags = 2;
+  pose.status = jolt_msgs::object_pose_t::STATUS_OK;
+  pose.status_message = "ok";
+  put(writer, "OBJECT_POSE", pose, 2'000'003);
+  jolt_msgs::planner_status_t planner{};
+  planner.utime = 9;
+  planner.planner = "mpc_governor";
+  planner.status = jolt_msgs::planner_status_t::STATUS_INFEASIBLE;
+  planner.message = "slack 0.2";
+  planner.horizon = 20;
+  put(writer, "PLANNER_STATUS", planner, 2'000'004);
+  jolt_msgs::sim_control_t control{};
+  control.utime = 10;
+  control.command = jolt_msgs::sim_control_t::COMMAND_SET_OBJECT_POSE;
+  control.object_name = "box";
+  control.position[2] = 0.25;
+  put(writer, "SIM_CONTROL", control, 2'000'005);
+  jolt_msgs::task_targets_t targets{};
+  targets.utime = 11;
+  targets.source = "mpc_governor";
+  jolt_msgs::task_target_t target{};
+  target.task = "ee_pose";
+  target.position = {0.4, 0.0, 0.3};
+  target.num_position = 3;
+  target.velocity = target.acceleration = {0.0, 0.0, 0.0};
+  target.num_velocity = 3;
+  targets.targets = {target};
+  targets.num_targets = 1;
+  put(writer, "TASK_TARGETS", targets, 2'000'006);
+}
+
+// Issue 15: export covered 6 of the 14 message types. Every type now flattens (the list is the
+// one typeName() recognises), names and messages included as text, quoted where needed.
+TEST_F(LogtoolTest, ExportsEveryMessageType) {
+  const std::string base = tmp_.path() + "/every";
+  {
+    logger::EventLogWriter writer(base, 0);
+    writeOtherTypes(writer);
+  }
+  std::vector<std::string> files = files_;
+  files.push_back(resolveLogFiles(base).front());
+  struct Expect {
+    std::string channel, column, value;
+  };
+  const std::vector<Expect> expected = {
+      {"PROCMAN_OUTPUT", "text", "jolt-sim: step 3, \"late\"\n"},
+      {"PROCMAN_OUTPUT", "stream", "1"},
+      {"PROCMAN_ORDERS", "process", "controller"},
+      {"PROCMAN_ORDERS", "auth_counter", "3"},
+      {"IMPACT_EVENT", "contact", "pad_box"},
+      {"IMPACT_EVENT", "residual_1", "-2"},
+      {"OBJECT_POSE", "object_name", "box"},
+      {"OBJECT_POSE", "position_0", "0.5"},
+      {"OBJECT_POSE", "num_tags", "2"},
+      {"PLANNER_STATUS", "message", "slack 0.2"},
+      {"PLANNER_STATUS", "horizon", "20"},
+      {"SIM_CONTROL", "position_2", "0.25"},
+      {"TASK_TARGETS", "target_ee_pose_position_0", "0.40000000000000002"},
+      {"TASK_TARGETS", "source", "mpc_governor"},
+      {"HEARTBEAT", "status", "stepping"},
+      {"PROCMAN_STATUS", "controller_restarts", "1"},
+      {"CONTROL_STATUS", "task_error_posture", "0.10000000000000001"},
+      {"SIM_TRUTH", "reflex_joint", "0"},
+  };
+  for (const Expect& e : expected) {
+    const std::string csv = tmp_.path() + "/" + e.channel + ".csv";
+    ASSERT_GE(exportCsv(files, e.channel, csv), 1) << e.channel;
+    EXPECT_EQ(csvCell(readCsv(csv), 0, e.column), e.value) << e.channel << " " << e.column;
+  }
+  // The SIM_TRUTH row of k = 150 carries its impact; the others leave the cells empty.
+  const auto truth = readCsv(tmp_.path() + "/SIM_TRUTH.csv");
+  EXPECT_EQ(csvCell(truth, 150, "impact_body2"), "box");
+  EXPECT_EQ(csvCell(truth, 150, "impact_peak_force"), "40");
+  EXPECT_EQ(csvCell(truth, 149, "impact_peak_force"), "");
+  // Every recognised type has a flattener.
+  const std::vector<std::string> types = flattenableTypes();
+  EXPECT_EQ(types.size(), 14u);
+  for (const char* type :
+       {"procman_output_t", "procman_orders_t", "impact_event_t", "object_pose_t",
+        "planner_status_t", "sim_control_t", "task_targets_t", "camera_image_t"}) {
+    EXPECT_NE(std::find(types.begin(), types.end(), type), types.end()) << type;
+  }
+}
+
+// The columns are the union over the channel's messages: a process that appears in a later
+// PROCMAN_STATUS gets its columns (the first message no longer fixes the header).
+TEST(LogtoolExport, ColumnsAreTheUnionOverTheChannel) {
+  TempDir tmp;
+  const std::string base = tmp.path() + "/procman";
+  {
+    logger::EventLogWriter writer(base, 0);
+    for (const std::vector<std::string>& names :
+         {std::vector<std::string>{"sim"}, std::vector<std::string>{"sim", "vision"}}) {
+      jolt_msgs::procman_status_t status{};
+      for (const std::string& name : names) {
+        jolt_msgs::procman_process_t process{};
+        process.name = name;
+        process.restarts = static_cast<int32_t>(name.size());
+        status.processes.push_back(process);
+      }
+      status.num_processes = static_cast<int32_t>(status.processes.size());
+      put(writer, "PROCMAN_STATUS", status, 1000 * static_cast<int64_t>(names.size()));
+    }
+  }
+  const std::string csv = tmp.path() + "/procman.csv";
+  ASSERT_EQ(exportCsv(resolveLogFiles(base), "PROCMAN_STATUS", csv), 2);
+  const auto rows = readCsv(csv);
+  EXPECT_EQ(csvCell(rows, 0, "vision_restarts"), "");
+  EXPECT_EQ(csvCell(rows, 1, "vision_restarts"), "6");
+  EXPECT_EQ(csvCell(rows, 1, "sim_restarts"), "3");
+}
+
+jolt_msgs::camera_image_t cameraImage(int64_t seq, int8_t format, int width, int height) {
+  jolt_msgs::camera_image_t image{};
+  image.utime = 1000 * seq;
+  image.seq = seq;
+  image.camera_name = "cam_front";
+  image.width = width;
+  image.height = height;
+  const int channels = format == jolt_msgs::camera_image_t::FORMAT_RGB8 ? 3 : 1;
+  image.row_stride = width * channels + 2;  // padded rows: the stride must be honoured
+  image.pixel_format = format;
+  image.fx = image.fy = 100.0;
+  image.camera_orientation[0] = 1.0;
+  image.size = image.row_stride * height;
+  image.data.resize(static_cast<size_t>(image.size));
+  for (int r = 0; r < height; ++r) {
+    for (int c = 0; c < width * channels; ++c) {
+      image.data[static_cast<size_t>(r * image.row_stride + c)] =
+          static_cast<uint8_t>(seq * 50 + r * 16 + c);
+    }
+  }
+  return image;
+}
+
+// Issue 15: camera images export as PNG frames (one per message, named by index and log_utime)
+// with a CSV index; the PNGs decode back to the logged pixels (RGB order, row stride honoured).
+TEST(LogtoolExport, CameraImagesExportAsPngFramesWithAnIndex) {
+  TempDir tmp;
+  const std::string base = tmp.path() + "/camera";
+  constexpr int kWidth = 5, kHeight = 4;
+  std::vector<jolt_msgs::camera_image_t> images = {
+      cameraImage(0, jolt_msgs::camera_image_t::FORMAT_RGB8, kWidth, kHeight),
+      cameraImage(1, jolt_msgs::camera_image_t::FORMAT_RGB8, kWidth, kHeight),
+      cameraImage(2, jolt_msgs::camera_image_t::FORMAT_GRAY8, kWidth, kHeight)};
+  // A fourth whose rows are wider than its stride: its metadata row, no PNG.
+  jolt_msgs::camera_image_t bad = cameraImage(3, jolt_msgs::camera_image_t::FORMAT_RGB8, 5, 4);
+  bad.width = 50;
+  {
+    logger::EventLogWriter writer(base, 0);
+    for (size_t i = 0; i < images.size(); ++i) {
+      put(writer, "CAMERA_FRONT", images[i], 7'000'000 + 33'000 * static_cast<int64_t>(i));
+    }
+    put(writer, "CAMERA_FRONT", bad, 7'099'000);
+  }
+  const std::string out = tmp.path() + "/frames";
+  const ExportResult result = exportChannel(resolveLogFiles(base), "CAMERA_FRONT", out);
+  EXPECT_EQ(result.type, "camera_image_t");
+  EXPECT_EQ(result.rows, 4);
+  EXPECT_EQ(result.frames, 3);
+  EXPECT_EQ(result.bad_frames, 1);
+  const auto rows = readCsv(out + "/frames.csv");
+  ASSERT_EQ(rows.size(), 5u);
+  EXPECT_EQ(csvCell(rows, 0, "file"), "frame_000000_7000000.png");
+  EXPECT_EQ(csvCell(rows, 2, "file"), "frame_000002_7066000.png");
+  EXPECT_EQ(csvCell(rows, 3, "file"), "");
+  EXPECT_EQ(csvCell(rows, 3, "width"), "50");
+  EXPECT_EQ(csvCell(rows, 1, "camera_name"), "cam_front");
+  EXPECT_EQ(csvCell(rows, 1, "seq"), "1");
+  for (size_t i = 0; i < images.size(); ++i) {
+    const jolt_msgs::camera_image_t& image = images[i];
+    const cv::Mat png = cv::imread(out + "/" + csvCell(rows, i, "file"), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(png.empty()) << i;
+    ASSERT_EQ(png.cols, kWidth);
+    ASSERT_EQ(png.rows, kHeight);
+    const bool rgb = image.pixel_format == jolt_msgs::camera_image_t::FORMAT_RGB8;
+    ASSERT_EQ(png.channels(), rgb ? 3 : 1) << i;
+    for (int r = 0; r < kHeight; ++r) {
+      for (int c = 0; c < kWidth; ++c) {
+        const uint8_t* logged =
+            &image.data[static_cast<size_t>(r * image.row_stride + c * (rgb ? 3 : 1))];
+        if (rgb) {
+          const cv::Vec3b bgr = png.at<cv::Vec3b>(r, c);
+          EXPECT_EQ(bgr[2], logged[0]);
+          EXPECT_EQ(bgr[1], logged[1]);
+          EXPECT_EQ(bgr[0], logged[2]);
+        } else {
+          EXPECT_EQ(png.at<uint8_t>(r, c), logged[0]);
+        }
+      }
+    }
+  }
+  // A camera channel needs a folder: a CSV name is a usage error naming it.
+  EXPECT_THROW(exportChannel(resolveLogFiles(base), "CAMERA_FRONT", tmp.path() + "/x.csv"),
+               std::invalid_argument);
+}
+
+constexpr const char* kPandaScenario = "/configs/panda_reach.yaml";
+
+// Issue 15: derived poses. The end-effector pose is the FK of the logged q with the run's robot
+// model (the frame of the controller's pose targets by default); each vision estimate is set
+// against the truth at its image time, with the position and angle errors.
+TEST(LogtoolPoses, EndEffectorByFkAndEstimatesAgainstTruth) {
+  TempDir tmp;
+  const std::string base = tmp.path() + "/poses";
+  const Eigen::VectorXd ready = test_assets::readyPosture();
+  Eigen::VectorXd bent = ready;
+  bent[0] = 0.4;
+  bent[3] = -1.9;
+  const double truth_position[3] = {0.5, 0.0, 0.1};
+  {
+    logger::EventLogWriter writer(base, 0);
+    for (int k = 0; k < 3; ++k) {
+      jolt_msgs::robot_state_t state{};
+      state.utime = 1000 * k;
+      state.seq = k;
+      state.num_joints = 7;
+      const Eigen::VectorXd& q = k == 2 ? bent : ready;
+      state.q.assign(q.data(), q.data() + q.size());
+      state.qd = state.tau_measured = state.tau_commanded = std::vector<double>(7, 0.0);
+      put(writer, "ROBOT_STATE", state, 50'000 + 300 * k);
+      if (k == 1) put(writer, "ROBOT_STATE", state, 50'000 + 300 * k + 1);  // lock-step re-send
+      jolt_msgs::sim_truth_t truth{};
+      truth.utime = 1000 * k;
+      truth.seq = k;
+      jolt_msgs::object_state_t box{};
+      box.name = "box";
+      std::copy(truth_position, truth_position + 3, box.position);
+      box.position[0] += 0.001 * k;  // the box drifts 1 mm per step
+      box.orientation[0] = 1.0;
+      truth.objects = {box};
+      truth.num_objects = 1;
+      put(writer, "SIM_TRUTH", truth, 50'000 + 300 * k + 10);
+      jolt_msgs::control_status_t status{};
+      status.utime = 1000 * k;
+      status.phase = "reach";
+      jolt_msgs::pose_target_t target{};
+      target.task = "ee_pose";
+      target.frame = "panda_contact";
+      target.orientation[0] = 1.0;
+      status.pose_targets = {target};
+      status.num_pose_targets = 1;
+      put(writer, "CONTROL_STATUS", status, 50'000 + 300 * k + 20);
+    }
+    // The estimate of the image at t = 1 ms: 3 mm off in x, 4 mm in y, 2 degrees about z.
+    jolt_msgs::object_pose_t seen{};
+    seen.utime = 1000;
+    seen.object_name = "box";
+    seen.camera_name = "cam_front";
+    seen.position[0] = truth_position[0] + 0.001 + 0.003;
+    seen.position[1] = 0.004;
+    seen.position[2] = truth_position[2];
+    const Eigen::Quaterniond turned(
+        Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+    seen.orientation[0] = turned.w();
+    seen.orientation[1] = turned.x();
+    seen.orientation[2] = turned.y();
+    seen.orientation[3] = turned.z();
+    seen.status = jolt_msgs::object_pose_t::STATUS_OK;
+    put(writer, "OBJECT_POSE", seen, 50'900);
+    // An image at 1.5 ms (between samples: the 1 ms truth), not seen.
+    jolt_msgs::object_pose_t missed = seen;
+    missed.utime = 1500;
+    missed.status = jolt_msgs::object_pose_t::STATUS_NOT_SEEN;
+    put(writer, "OBJECT_POSE", missed, 50'901);
+  }
+  const config::Node scenario = config::loadFile(std::string(JOLT_SOURCE_DIR) + kPandaScenario);
+  const std::string out = tmp.path() + "/out";
+  const PosesResult result = exportPoses(resolveLogFiles(base), scenario, out);
+  EXPECT_EQ(result.frame, "panda_contact");
+  EXPECT_EQ(result.states, 3);  // the re-sent state is one row
+  EXPECT_EQ(result.estimates, 2);
+  EXPECT_EQ(result.compared, 1);
+  EXPECT_NEAR(result.max_position_error_m, 0.005, 1e-12);
+  EXPECT_NEAR(result.max_angle_error_deg, 2.0, 1e-9);
+
+  // The oracle: the Panda model's FK of the same q (the controller's model).
+  const model::Model& panda = test_assets::panda();
+  model::Data data(panda);
+  const auto ee = readCsv(result.ee_csv);
+  ASSERT_EQ(ee.size(), 4u);
+  EXPECT_EQ(csvCell(ee, 0, "phase"), "");
+  EXPECT_EQ(csvCell(ee, 1, "phase"), "reach");
+  for (int row = 0; row < 3; ++row) {
+    model::forwardKinematics(panda, data, row == 2 ? bent : ready);
+    const Eigen::Isometry3d expected =
+        model::framePose(panda, data, panda.frameId("panda_contact"));
+    EXPECT_EQ(csvCell(ee, row, "seq"), std::to_string(row));
+    EXPECT_NEAR(std::stod(csvCell(ee, row, "x")), expected.translation().x(), 1e-12);
+    EXPECT_NEAR(std::stod(csvCell(ee, row, "y")), expected.translation().y(), 1e-12);
+    EXPECT_NEAR(std::stod(csvCell(ee, row, "z")), expected.translation().z(), 1e-12);
+    const Eigen::Quaterniond q(std::stod(csvCell(ee, row, "qw")), std::stod(csvCell(ee, row, "qx")),
+                               std::stod(csvCell(ee, row, "qy")),
+                               std::stod(csvCell(ee, row, "qz")));
+    EXPECT_LT(q.angularDistance(Eigen::Quaterniond(expected.linear())), 1e-9);
+  }
+  EXPECT_GT(std::abs(std::stod(csvCell(ee, 2, "y")) - std::stod(csvCell(ee, 0, "y"))), 0.05)
+      << "the bent posture moves the end effector";
+
+  const auto objects = readCsv(result.objects_csv);
+  ASSERT_EQ(objects.size(), 3u);
+  EXPECT_EQ(csvCell(objects, 0, "object"), "box");
+  EXPECT_EQ(csvCell(objects, 0, "phase"), "reach");
+  EXPECT_EQ(csvCell(objects, 0, "truth_utime"), "1000");
+  EXPECT_NEAR(std::stod(csvCell(objects, 0, "truth_x")), 0.501, 1e-12);
+  EXPECT_NEAR(std::stod(csvCell(objects, 0, "position_error_m")), 0.005, 1e-12);
+  EXPECT_NEAR(std::stod(csvCell(objects, 0, "angle_error_deg")), 2.0, 1e-9);
+  // Not seen: no estimate and no error, the truth at or before 1.5 ms (the 1 ms sample).
+  EXPECT_EQ(csvCell(objects, 1, "status"), "1");
+  EXPECT_EQ(csvCell(objects, 1, "est_x"), "");
+  EXPECT_EQ(csvCell(objects, 1, "truth_utime"), "1000");
+  EXPECT_EQ(csvCell(objects, 1, "position_error_m"), "");
+
+  // Another frame by name; an unknown one names the model's frames.
+  EXPECT_EQ(exportPoses(resolveLogFiles(base), scenario, out, "panda_hand").frame, "panda_hand");
+  try {
+    exportPoses(resolveLogFiles(base), scenario, out, "nosuch");
+    ADD_FAILURE() << "an unknown frame was accepted";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("panda_contact"), std::string::npos) << error.what();
+  }
+}
+
+// A clock that only moves when the player sleeps: the schedule, exactly, without timing.
+class FakePlayClock : public PlayClock {
+ public:
+  int64_t nowUs() override { return now_; }
+  void sleepUntilUs(int64_t wake) override { now_ = std::max(now_, wake); }
+
+ private:
+  int64_t now_ = 1'000'000'000;
+};
+
+// Issue 15: lock-step logs carry wall-clock stamps (here the run stepped 3x faster than real
+// time), so lcm-logplayer at speed 1.0 is not sim time. `play` paces by the sim time of
+// ROBOT_STATE / SIM_TRUTH: state k goes out (k ms) / speed after the first, the events between
+// states right after them, in log order; a sim time going back re-anchors.
+TEST(LogtoolPlay, PacesEventsBySimTimeNotByLogStamps) {
+  TempDir tmp;
+  const std::string base = tmp.path() + "/lockstep";
+  constexpr int kStates = 30;
+  constexpr int64_t kWallStepUs = 333;  // the log stamps of a 3x faster-than-real-time run
+  {
+    logger::EventLogWriter writer(base, 0);
+    jolt_msgs::heartbeat_t beat{};
+    beat.process = "sim";
+    put(writer, "HEARTBEAT", beat, 10);  // before any sim time: at once
+    for (int k = 0; k < kStates; ++k) {
+      // The simulator reset at k = 20: its clock starts again at 0.
+      const int64_t sim_utime = 1000 * (k < 20 ? k : k - 20);
+      jolt_msgs::robot_state_t state{};
+      state.utime = sim_utime;
+      state.seq = k;
+      put(writer, "ROBOT_STATE", state, 100 + kWallStepUs * k);
+      jolt_msgs::control_status_t status{};
+      status.state_seq = k;
+      put(writer, "CONTROL_STATUS", status, 100 + kWallStepUs * k + 50);
+    }
+  }
+  for (const double speed : {1.0, 2.5}) {
+    FakePlayClock clock;
+    const int64_t start = clock.nowUs();
+    std::vector<std::pair<std::string, int64_t>> sent;  // channel, wall time since start
+    PlayOptions options;
+    options.speed = speed;
+    const PlayResult result = playLog(
+        resolveLogFiles(base), options,
+        [&](const Event& event) { sent.emplace_back(event.channel, clock.nowUs() - start); },
+        clock);
+    SCOPED_TRACE(speed);
+    ASSERT_EQ(result.published, 1 + 2 * kStates);
+    EXPECT_EQ(result.sim_restarts, 1);
+    EXPECT_EQ(result.sim_span_us, 19'000 + 9'000);
+    EXPECT_FALSE(result.paced_by_log_stamps);
+    EXPECT_EQ(sent[0], std::make_pair(std::string("HEARTBEAT"), int64_t{0}));
+    for (int k = 0; k < kStates; ++k) {
+      // After the reset the anchor is the reset state's own publish time (state 19's).
+      const double expected = k < 20 ? 1000.0 * k / speed : (19'000.0 + 1000.0 * (k - 20)) / speed;
+      EXPECT_EQ(sent[1 + 2 * k].first, "ROBOT_STATE");
+      EXPECT_EQ(sent[1 + 2 * k].second, std::llround(expected)) << k;
+      EXPECT_EQ(sent[2 + 2 * k].first, "CONTROL_STATUS");
+      EXPECT_EQ(sent[2 + 2 * k].second, sent[1 + 2 * k].second) << k;
+    }
+    EXPECT_EQ(result.wall_us, std::llround(28'000 / speed));
+  }
+  // Only the channels asked for; the pacing still follows every state.
+  FakePlayClock clock;
+  PlayOptions only_status;
+  only_status.channels = {"CONTROL_STATUS"};
+  int64_t published = 0;
+  const PlayResult filtered = playLog(
+      resolveLogFiles(base), only_status, [&](const Event&) { ++published; }, clock);
+  EXPECT_EQ(published, kStates);
+  EXPECT_EQ(filtered.wall_us, 28'000);
+  EXPECT_THROW(playLog(
+                   resolveLogFiles(base), PlayOptions{0.0, {}}, [](const Event&) {}, clock),
+               std::invalid_argument);
+}
+
+int runCommand(const std::string& command, std::string* output) {
+  std::FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  char buffer[4096];
+  size_t n = 0;
+  while ((n = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) output->append(buffer, n);
+  const int status = pclose(pipe);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// `jolt-log play` over real LCM (this binary runs in a private network namespace): every event
+// arrives, byte for byte, in log order.
+TEST_F(LogtoolTest, PlayRepublishesTheLogOnLcm) {
+  const std::string url = "udpm://239.255.76.67:7671?ttl=0";
+  std::atomic<bool> done{false};
+  std::atomic<bool> subscribed{false};
+  std::vector<int64_t> seqs;
+  int64_t statuses = 0;
+  std::thread listener([&] {
+    lcmio::Bus bus(url);
+    bus.subscribe<jolt_msgs::robot_state_t>(
+        "ROBOT_STATE", [&](const jolt_msgs::robot_state_t& state, const lcmio::ReceiveInfo&) {
+          seqs.push_back(state.seq);
+        });
+    bus.subscribe<jolt_msgs::control_status_t>(
+        "CONTROL_STATUS",
+        [&](const jolt_msgs::control_status_t&, const lcmio::ReceiveInfo&) { ++statuses; });
+    subscribed = true;
+    while (!done) bus.handleOnce(std::chrono::milliseconds(10));
+    bus.handlePending();
+  });
+  while (!subscribed) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  std::string output;
+  // 0.199 s of sim time at speed 2: about 0.1 s.
+  EXPECT_EQ(runCommand(kJoltLog + " play " + base_ + " --speed 2 --lcm-url '" + url + "'", &output),
+            0)
+      << output;
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  done = true;
+  listener.join();
+  EXPECT_NE(output.find("played 802 events, sim time 0.199 s"), std::string::npos) << output;
+  ASSERT_EQ(seqs.size(), static_cast<size_t>(kSteps));
+  for (int k = 0; k < kSteps; ++k) EXPECT_EQ(seqs[k], k);
+  EXPECT_EQ(statuses, kSteps);
+  std::string bad;
+  EXPECT_EQ(runCommand(kJoltLog + " play " + base_ + " --speed 0", &bad), 78) << bad;
+}
+
+// A run folder as tools/launch leaves it: config.yaml (the scenario with its fragments merged)
+// and lcmlog.00 with ROBOT_STATEs and the ROBOT_COMMANDs the real jolt-controller answered.
+// The commands come from a jolt-controller started here with the same config, so a replay of
+// the folder must reproduce them exactly (lock-step determinism is the oracle).
+class ReplayRunFolder : public ::testing::Test {
+ protected:
+  static constexpr int kStates = 40;
+  void SetUp() override {
+    run_ = tmp_.path() + "/run";
+    std::filesystem::create_directories(run_);
+    std::string config;
+    ASSERT_EQ(runCommand(kJoltLog + " config " + std::string(JOLT_SOURCE_DIR) + kPandaScenario +
+                             " > " + run_ + "/config.yaml",
+                         &config),
+              0)
+        << config;
+    ControllerProcess controller(ControllerProcess::Options{
+        std::string(JOLT_BINARY_DIR) + "/bin/jolt-controller", run_ + "/config.yaml", kRecordUrl,
+        tmp_.path() + "/recording_controller.log"});
+    lcmio::Bus bus(kRecordUrl);
+    LcmReplayController remote(bus, "ROBOT_STATE", "ROBOT_COMMAND",
+                               std::chrono::milliseconds(1000));
+    remote.expectStartup(std::chrono::milliseconds(20'000), [&controller]() {
+      return controller.running() ? std::string()
+                                  : "jolt-controller exited: " + controller.lastOutputLine();
+    });
+    logger::EventLogWriter writer(run_ + "/lcmlog", 0);
+    const Eigen::VectorXd ready = test_assets::readyPosture();
+    for (int k = 0; k < kStates; ++k) {
+      jolt_msgs::robot_state_t state{};
+      state.utime = 1000 * k;
+      state.seq = k;
+      state.num_joints = 7;
+      state.session_id = 42;
+      state.q.assign(ready.data(), ready.data() + 7);
+      state.q[0] = 0.001 * k;  // moving a little, so each command differs
+      state.qd = std::vector<double>(7, 0.0);
+      state.qd[0] = 1.0;
+      state.tau_measured = state.tau_commanded = std::vector<double>(7, 0.0);
+      put(writer, "ROBOT_STATE", state, 5'000'000 + 300 * k);
+      const std::optional<jolt_msgs::robot_command_t> command = remote.step(state);
+      ASSERT_TRUE(command.has_value()) << k;
+      put(writer, "ROBOT_COMMAND", *command, 5'000'000 + 300 * k + 100);
+    }
+  }
+  static constexpr const char* kRecordUrl = "udpm://239.255.76.67:7672?ttl=0";
+  TempDir tmp_;
+  std::string run_;
+};
+
+// Issue 15: `replay --lcm` without a running controller waited silently. It now starts its own
+// jolt-controller (the run's config, lock-step, a private URL) and reproduces the log; with a
+// changed controller config it FAILs; a controller that cannot start is said in one line.
+TEST_F(ReplayRunFolder, ReplayStartsItsOwnControllerAndReproducesTheRun) {
+  std::string output;
+  EXPECT_EQ(runCommand(kJoltLog + " replay " + run_ + " --lcm", &output), 0) << output;
+  EXPECT_NE(output.find("replay: started "), std::string::npos) << output;
+  EXPECT_NE(output.find("--lockstep on " + std::string(kReplayUrl)), std::string::npos) << output;
+  EXPECT_NE(output.find("replay: " + std::to_string(kStates) + " states, " +
+                        std::to_string(kStates) + " commands compared, 0 beyond tolerance"),
+            std::string::npos)
+      << output;
+  EXPECT_NE(output.find("max |difference| 0,"), std::string::npos) << output;
+  EXPECT_NE(output.find("0 inputs re-sent (TASK_TARGETS, OBJECT_POSE)"), std::string::npos)
+      << output;
+  EXPECT_NE(output.find("replay: PASS"), std::string::npos) << output;
+  EXPECT_NE(output.find("replay: jolt-controller stopped (status 0)"), std::string::npos) << output;
+
+  // Another end-effector gain (x stiffness 900 -> 400 1/s^2): the same states get other torques.
+  {
+    std::ifstream in(run_ + "/config.yaml");
+    std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string key = "frame: panda_contact\n        stiffness:\n          - 900\n";
+    const size_t at = yaml.find(key);
+    ASSERT_NE(at, std::string::npos) << "the ee_pose task's stiffness in the merged config";
+    yaml.replace(at, key.size(), "frame: panda_contact\n        stiffness:\n          - 400\n");
+    std::ofstream(tmp_.path() + "/changed.yaml") << yaml;
+  }
+  std::string changed;
+  EXPECT_EQ(
+      runCommand(kJoltLog + " replay " + run_ + " --lcm --config " + tmp_.path() + "/changed.yaml",
+                 &changed),
+      1)
+      << changed;
+  EXPECT_NE(changed.find("replay: FAIL"), std::string::npos) << changed;
+  EXPECT_NE(changed.find("tau_feedforward"), std::string::npos) << changed;
+
+  // A config the controller refuses: its exit and its message, in one line, at once.
+  {
+    std::ofstream(tmp_.path() + "/broken.yaml")
+        << "robot: panda\ncontroller: {law: qp, nosuch_key: 1}\n";
+  }
+  std::string broken;
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(
+      runCommand(kJoltLog + " replay " + run_ + " --lcm --config " + tmp_.path() + "/broken.yaml",
+                 &broken),
+      1)
+      << broken;
+  EXPECT_NE(broken.find("no controller answers: the replay's jolt-controller exited with status "
+                        "78 before answering: "),
+            std::string::npos)
+      << broken;
+  EXPECT_NE(broken.find("nosuch_key"), std::string::npos) << broken;
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(15));
+}
+
+// Told not to start one (--no-start), with nobody on the bus: one line after the timeout, exit 1.
+TEST_F(ReplayRunFolder, ReplayWithoutStartingSaysNoControllerAnswers) {
+  std::string output;
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(runCommand(kJoltLog + " replay " + run_ +
+                           " --lcm --no-start --timeout-ms 200 --lcm-url "
+                           "'udpm://239.255.76.67:7673?ttl=0'",
+                       &output),
+            1)
+      << output;
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  EXPECT_NE(output.find("jolt-log: no controller answers: nothing on ROBOT_COMMAND within 200 ms"),
+            std::string::npos)
+      << output;
+  EXPECT_EQ(output.find("replay: started"), std::string::npos) << output;
+  EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << output;
+  std::string usage;
+  EXPECT_EQ(runCommand(kJoltLog + " replay " + run_ + " --controller qp --no-start", &usage), 78)
+      << usage;
 }
 
 }  // namespace

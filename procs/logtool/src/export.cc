@@ -1,5 +1,6 @@
 #include "jolt/logtool/export.h"
 
+#include <jolt_msgs/camera_image_t.hpp>
 #include <jolt_msgs/control_status_t.hpp>
 #include <jolt_msgs/robot_state_t.hpp>
 #include <jolt_msgs/sim_truth_t.hpp>
@@ -12,6 +13,9 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -22,6 +26,9 @@
 namespace jolt::logtool {
 namespace {
 
+constexpr int kFrameIndexDigits = 6;  // frame_000042_<log_utime>.png
+constexpr const char* kFramesCsv = "frames.csv";
+
 std::string cell(double value) {
   if (std::isnan(value)) return "";
   char text[32];
@@ -29,26 +36,132 @@ std::string cell(double value) {
   return text;
 }
 
+// RFC 4180: a field with a comma, a quote or a line break is quoted, its quotes doubled.
+std::string textCell(const std::string& text) {
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"') quoted += '"';
+    quoted += c;
+  }
+  return quoted + "\"";
+}
+
+bool endsWith(const std::string& text, const std::string& suffix) {
+  return text.size() >= suffix.size() &&
+         text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// The image as a PNG (RGB8 stored as RGB, GRAY8 as grey). False, writing nothing, when the
+// data is not height x row_stride bytes, the rows are narrower than width pixels, the format is
+// unknown or the file cannot be written.
+bool writeFramePng(const jolt_msgs::camera_image_t& image, const std::string& path) {
+  const bool rgb = image.pixel_format == jolt_msgs::camera_image_t::FORMAT_RGB8;
+  const bool gray = image.pixel_format == jolt_msgs::camera_image_t::FORMAT_GRAY8;
+  if (!rgb && !gray) return false;
+  const int channels = rgb ? 3 : 1;
+  if (image.width <= 0 || image.height <= 0 || image.row_stride < image.width * channels ||
+      static_cast<int64_t>(image.data.size()) !=
+          static_cast<int64_t>(image.row_stride) * image.height) {
+    return false;
+  }
+  // A view of the message's bytes (no copy), then RGB -> OpenCV's BGR order for the encoder.
+  const cv::Mat view(image.height, image.width, rgb ? CV_8UC3 : CV_8UC1,
+                     const_cast<uint8_t*>(image.data.data()), image.row_stride);
+  cv::Mat ordered;
+  if (rgb) {
+    cv::cvtColor(view, ordered, cv::COLOR_RGB2BGR);
+  } else {
+    ordered = view;
+  }
+  try {
+    return cv::imwrite(path, ordered);
+  } catch (const cv::Exception&) {
+    return false;
+  }
+}
+
+std::string frameName(int64_t index, int64_t log_utime) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "frame_%0*lld_%lld.png", kFrameIndexDigits,
+                static_cast<long long>(index), static_cast<long long>(log_utime));
+  return text;
+}
+
 }  // namespace
 
 int64_t exportCsv(const std::vector<std::string>& files, const std::string& channel,
                   const std::string& csv_path, LogHealth* health) {
-  std::ofstream csv(csv_path);
-  if (!csv) throw std::runtime_error("jolt-log: cannot write '" + csv_path + "'");
-  LogHealth local;
-  LogHealth& counts = health ? *health : local;
+  const ExportResult result = exportChannel(files, channel, csv_path, health);
+  return result.rows;
+}
+
+ExportResult exportChannel(const std::vector<std::string>& files, const std::string& channel,
+                           const std::string& out, LogHealth* health) {
+  // Pass 1: the channel's type (the first message that flattens) and the union of its columns.
+  ExportResult result;
   std::vector<std::string> header;
   std::map<std::string, size_t> column_of;
   std::set<std::string> channels_seen;
-  std::string type;              // of the first row: the channel's type
   std::string unflattened_type;  // a type seen on the channel that export cannot flatten
-  int64_t rows = 0;
   Columns columns;
+  forEachEvent(files, [&](const Event& event) {
+    channels_seen.insert(event.channel);
+    if (event.channel != channel) return;
+    const std::string event_type = typeName(event.data, event.size);
+    if (!result.type.empty() && event_type != result.type) return;
+    if (!flatten(event_type, event.data, event.size, columns)) {
+      if (unflattened_type.empty()) {
+        unflattened_type = event_type.empty() ? "an unknown type" : event_type;
+      }
+      return;
+    }
+    result.type = event_type;
+    for (const Column& column : columns) {
+      if (column_of.emplace(column.name, header.size()).second) header.push_back(column.name);
+    }
+  });
+  if (result.type.empty() && !unflattened_type.empty()) {
+    std::string supported;
+    for (const std::string& t : flattenableTypes()) supported += " " + t;
+    throw std::runtime_error("jolt-log: channel '" + channel + "' carries " + unflattened_type +
+                             ", which export does not flatten (supported:" + supported + ")");
+  }
+  if (result.type.empty()) {
+    std::string known;
+    for (const std::string& c : channels_seen) known += " " + c;
+    throw std::runtime_error("jolt-log: no messages on channel '" + channel +
+                             "' (channels in the log:" + known + ")");
+  }
+  const bool frames = result.type == "camera_image_t";
+  std::string frames_dir;
+  if (frames) {
+    if (endsWith(out, ".csv")) {
+      throw std::invalid_argument("jolt-log export: channel '" + channel +
+                                  "' carries camera images (camera_image_t): give a folder for "
+                                  "the PNG frames and frames.csv, not '" +
+                                  out + "'");
+    }
+    frames_dir = out;
+    std::filesystem::create_directories(frames_dir);
+    result.csv = frames_dir + "/" + kFramesCsv;
+  } else {
+    result.csv = out;
+  }
+  std::ofstream csv(result.csv);
+  if (!csv) throw std::runtime_error("jolt-log: cannot write '" + result.csv + "'");
+  csv << (frames ? "index,file,log_utime,phase" : "log_utime,phase");
+  for (const std::string& name : header) csv << "," << textCell(name);
+  csv << "\n";
+
+  // Pass 2: the rows.
+  LogHealth local;
+  LogHealth& counts = health ? *health : local;
   std::string phase;  // the controller's sequencer phase at this point of the log
+  std::vector<std::string> row;
   forEachEvent(
       files,
       [&](const Event& event) {
-        channels_seen.insert(event.channel);
         const std::string event_type = typeName(event.data, event.size);
         if (event_type == "control_status_t") {
           jolt_msgs::control_status_t status;
@@ -56,51 +169,36 @@ int64_t exportCsv(const std::vector<std::string>& files, const std::string& chan
         }
         if (event.channel != channel) return;
         // One type per channel: the first flattenable one; anything else on it is skipped.
-        if (!type.empty() && event_type != type) {
+        if (event_type != result.type || !flatten(event_type, event.data, event.size, columns)) {
           ++counts.undecodable[channel];
           return;
         }
-        if (!flatten(event_type, event.data, event.size, columns)) {
-          if (unflattened_type.empty()) {
-            unflattened_type = event_type.empty() ? "an unknown type" : event_type;
+        row.assign(header.size(), "");
+        for (const Column& column : columns) {
+          row[column_of.at(column.name)] =
+              column.is_text ? textCell(column.text) : cell(column.value);
+        }
+        if (frames) {
+          jolt_msgs::camera_image_t image;
+          std::string file;
+          if (decodeAs(event.data, event.size, image)) {
+            file = frameName(result.rows, event.utime);
+            if (writeFramePng(image, frames_dir + "/" + file)) {
+              ++result.frames;
+            } else {
+              file.clear();
+              ++result.bad_frames;
+            }
           }
-          ++counts.undecodable[channel];
-          return;
+          csv << result.rows << "," << textCell(file) << ",";
         }
-        if (type.empty()) {
-          type = event_type;
-          csv << "log_utime,phase";
-          for (const auto& [name, value] : columns) {
-            column_of[name] = header.size();
-            header.push_back(name);
-            csv << "," << name;
-          }
-          csv << "\n";
-        }
-        std::vector<double> row(header.size(), NAN);
-        for (const auto& [name, value] : columns) {
-          const auto it = column_of.find(name);
-          if (it != column_of.end()) row[it->second] = value;
-        }
-        csv << event.utime << "," << phase;
-        for (double value : row) csv << "," << cell(value);
+        csv << event.utime << "," << textCell(phase);
+        for (const std::string& value : row) csv << "," << value;
         csv << "\n";
-        ++rows;
+        ++result.rows;
       },
       &counts);
-  if (rows == 0 && !unflattened_type.empty()) {
-    std::string supported;
-    for (const std::string& t : flattenableTypes()) supported += " " + t;
-    throw std::runtime_error("jolt-log: channel '" + channel + "' carries " + unflattened_type +
-                             ", which export does not flatten (supported:" + supported + ")");
-  }
-  if (rows == 0) {
-    std::string known;
-    for (const std::string& c : channels_seen) known += " " + c;
-    throw std::runtime_error("jolt-log: no messages on channel '" + channel +
-                             "' (channels in the log:" + known + ")");
-  }
-  return rows;
+  return result;
 }
 
 namespace {

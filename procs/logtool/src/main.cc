@@ -3,6 +3,7 @@
 #include <jolt/config/config.h>
 #include <jolt/lcmio/bus.h>
 #include <jolt/lcmio/process_args.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -12,28 +13,46 @@
 #include <string>
 #include <vector>
 
+#include "jolt/lcmio/channels.h"
+#include "jolt/logtool/controller_process.h"
 #include "jolt/logtool/export.h"
 #include "jolt/logtool/log_files.h"
+#include "jolt/logtool/player.h"
+#include "jolt/logtool/poses.h"
 #include "jolt/logtool/replay.h"
 #include "jolt/logtool/report.h"
 #include "jolt/logtool/verdicts.h"
 
 namespace {
 
-constexpr const char* kUsage = R"(commands:
+const std::string kUsage = R"(commands:
   LOG is a log file, a rotation base (BASE for BASE.00, BASE.01, ...) or a run folder.
   list   LOG                              channels, types, counts, rates
   config SCENARIO.yaml                    the scenario with its include: fragments merged
                                           (what tools/launch snapshots as config.yaml)
-  export LOG CHANNEL OUT.csv              flattened numeric fields, one row per message
+  export LOG CHANNEL OUT.csv              every field of every message type (numbers and
+                                          names), one row per message, with the phase;
+                                          a camera channel (camera_image_t): OUT is a folder of
+                                          PNG frames frame_<index>_<log_utime>.png + frames.csv
+  poses  LOG OUT_DIR [--frame F]          derived poses (with the run's config): ee_pose.csv
+                                          (FK of the logged q: the end-effector frame, default
+                                          the controller's pose-task frame) and objects.csv
+                                          (OBJECT_POSE vs SIM_TRUTH, position/angle errors)
+  play   LOG [--speed S] [--channel C]... [--lcm-url URL]
+                                          republishes the log paced by its sim time (ROBOT_STATE
+                                          / SIM_TRUTH utime), not by the wall-clock log stamps
   plot   LOG [--out DIR]                  PNGs: joint velocity/torque vs bounds, solve time,
                                           contact velocity, clearance (with the config), phases
                                           marked (default DIR: LOG's folder/plots)
   report LOG [--section NAME]...          the run report
-  replay LOG (--lcm | --controller NAME) [--tolerance T] [--timeout-ms MS]
+  replay LOG (--lcm [--no-start] | --controller NAME) [--tolerance T] [--timeout-ms MS]
              [--state-channel C] [--command-channel C] [--lcm-url URL]
                                           feeds the logged states to a controller and compares
-                                          its commands with the logged ones (exit 1 if differ)
+                                          its commands with the logged ones (exit 1 if differ);
+                                          --lcm starts its own jolt-controller --lockstep with
+                                          the run's config on a private URL (default )" +
+                           std::string(jolt::logtool::kReplayUrl) + R"();
+                                          --no-start: one already on the bus (--lcm-url)
   bounds for report/plot: --config SCENARIO.yaml (report.bounds, sim.qd_max/tau_max or the robot
   profile's velocity/effort limits; a run folder's config.yaml is used by default), or
   --qd-max a,b,... --tau-max a,b,...; the report's verdicts: the same file's expect: section
@@ -53,6 +72,9 @@ constexpr const char* kUsage = R"(commands:
 constexpr int kDefaultReplayTimeoutMs = 1000;
 constexpr int kLargestReplayTimeoutMs = 3'600'000;
 constexpr double kDefaultReplayTolerance = 1e-9;
+// How long the replay's own jolt-controller may take to answer its first state (model loading,
+// QP set-up; ~0.3 s for the Panda) before the replay gives up on it [ms].
+constexpr int kControllerStartupMs = 20'000;
 
 struct Args {
   std::string command;
@@ -68,17 +90,23 @@ struct Args {
   std::string lcm_url;
   double tolerance = kDefaultReplayTolerance;
   int timeout_ms = kDefaultReplayTimeoutMs;
-  std::string state_channel = "ROBOT_STATE";
-  std::string command_channel = "ROBOT_COMMAND";
+  std::string state_channel;    // "": the config's channels: ROBOT_STATE, else ROBOT_STATE
+  std::string command_channel;  // "": likewise ROBOT_COMMAND
+  bool no_start = false;
+  std::string frame;
+  double speed = 1.0;
+  std::vector<std::string> channels;
 };
 
 // Exits with the usage on --help (0) or a usage error (78).
 Args parseArgs(int argc, char** argv) {
   Args args;
   jolt::cli::ArgParser parser("jolt-log", "list, export, plot, report and replay jolt run logs");
-  parser.positional("COMMAND", &args.command, "list, config, export, plot, report, replay");
+  parser.positional("COMMAND", &args.command,
+                    "list, config, export, poses, plot, report, replay, play");
   parser.positional("LOG", &args.log, "a log file, a rotation base or a run folder");
-  parser.rest("ARG", &args.positional, "the command's own arguments (export: CHANNEL OUT.csv)");
+  parser.rest("ARG", &args.positional,
+              "the command's own arguments (export: CHANNEL OUT.csv, poses: OUT_DIR)");
   parser.option("--config", &args.config, "FILE", "the scenario (bounds, limits)");
   parser.option("--out", &args.out_dir, "DIR", "plot: output folder");
   parser.option("--qd-max", &args.qd_max, "A,B,...", "joint velocity bounds [rad/s]");
@@ -91,8 +119,17 @@ Args parseArgs(int argc, char** argv) {
                 jolt::cli::AtLeast(0.0));
   parser.option("--timeout-ms", &args.timeout_ms, "MS", "replay: wait per answer",
                 jolt::cli::Between(1, kLargestReplayTimeoutMs));
-  parser.option("--state-channel", &args.state_channel, "C", "replay: states channel");
-  parser.option("--command-channel", &args.command_channel, "C", "replay: commands channel");
+  parser.option("--state-channel", &args.state_channel, "C",
+                "replay: states channel (default: the config's ROBOT_STATE)");
+  parser.option("--command-channel", &args.command_channel, "C",
+                "replay: commands channel (default: the config's ROBOT_COMMAND)");
+  parser.flag("--no-start", &args.no_start,
+              "replay --lcm: do not start a controller, use one already on the bus");
+  parser.option("--frame", &args.frame, "F", "poses: the end-effector frame of the model");
+  parser.option("--speed", &args.speed, "S", "play: sim seconds per wall second",
+                jolt::cli::Between(jolt::logtool::PlayOptions::kMinSpeed,
+                                   jolt::logtool::PlayOptions::kMaxSpeed));
+  parser.repeated("--channel", &args.channels, "C", "play: only this channel (repeatable)");
   parser.exclusive({"--lcm", "--controller"});
   parser.epilog(kUsage);
   if (const int exit_code = parser.parseOrExitCode(argc, argv); exit_code >= 0) {
@@ -146,11 +183,66 @@ int run(const Args& args) {
     return 0;
   }
   if (args.command == "export") {
-    if (args.positional.size() != 2) usageError("export: give CHANNEL and OUT.csv");
-    const int64_t rows =
-        jolt::logtool::exportCsv(files, args.positional[0], args.positional[1], &health);
-    std::cout << "wrote " << rows << " rows to " << args.positional[1] << "\n";
+    if (args.positional.size() != 2) usageError("export: give CHANNEL and OUT.csv (or OUT_DIR)");
+    const jolt::logtool::ExportResult result =
+        jolt::logtool::exportChannel(files, args.positional[0], args.positional[1], &health);
+    if (result.type == "camera_image_t") {
+      std::cout << "wrote " << result.frames << " PNG frames to " << args.positional[1]
+                << " (index " << result.csv << ", " << result.rows << " rows"
+                << (result.bad_frames ? ", " + std::to_string(result.bad_frames) +
+                                            " images of inconsistent size or format not written"
+                                      : std::string())
+                << ")\n";
+    } else {
+      std::cout << "wrote " << result.rows << " rows to " << result.csv << "\n";
+    }
     printHealth(health);
+    return 0;
+  }
+  if (args.command == "poses") {
+    if (args.positional.size() != 1) usageError("poses: give OUT_DIR");
+    const std::string config = configFile(args);
+    if (config.empty())
+      usageError(
+          "poses: the robot model comes from the run's config: give "
+          "--config SCENARIO.yaml or a run folder with config.yaml");
+    const jolt::logtool::PosesResult result = jolt::logtool::exportPoses(
+        files, jolt::config::loadFile(config), args.positional[0], args.frame, &health);
+    std::cout << "wrote " << result.states << " end-effector poses (" << result.frame << ") to "
+              << result.ee_csv
+              << (result.skipped_states ? " (" + std::to_string(result.skipped_states) +
+                                              " states not matching the model skipped)"
+                                        : std::string())
+              << "\nwrote " << result.estimates << " object estimates to " << result.objects_csv
+              << " (" << result.compared << " against truth, max error "
+              << result.max_position_error_m << " m, " << result.max_angle_error_deg << " deg)\n";
+    printHealth(health);
+    return 0;
+  }
+  if (args.command == "play") {
+    if (!args.positional.empty()) usageError("play: no arguments after LOG");
+    jolt::lcmio::Bus bus(args.lcm_url);
+    jolt::logtool::PlayOptions options;
+    options.speed = args.speed;
+    options.channels = args.channels;
+    std::cout << "playing " << args.log << " on " << bus.url() << " at speed " << args.speed
+              << " (sim time)" << std::endl;
+    const jolt::logtool::PlayResult result = jolt::logtool::playLog(
+        files, options,
+        [&bus](const jolt::logtool::Event& event) {
+          bus.raw().publish(event.channel, event.data, static_cast<unsigned>(event.size));
+        },
+        jolt::logtool::steadyPlayClock());
+    std::cout << "played " << result.published << " events, "
+              << (result.paced_by_log_stamps ? "log-stamp" : "sim") << " time "
+              << result.sim_span_us * 1e-6 << " s in " << result.wall_us * 1e-6 << " s wall"
+              << (result.sim_restarts
+                      ? ", sim time restarted " + std::to_string(result.sim_restarts) + " times"
+                      : std::string())
+              << (result.paced_by_log_stamps ? " (no ROBOT_STATE/SIM_TRUTH: paced by log stamps)"
+                                             : std::string())
+              << "\n";
+    printHealth(result.health);
     return 0;
   }
   if (args.command == "plot") {
@@ -189,31 +281,95 @@ int run(const Args& args) {
     return judged->passed() ? 0 : jolt::logtool::kExitVerdictFail;
   }
   if (args.command == "replay") {
-    jolt::logtool::ReplayOptions options;
-    options.state_channel = args.state_channel;
-    options.command_channel = args.command_channel;
-    options.tolerance = args.tolerance;
-    std::unique_ptr<jolt::lcmio::Bus> bus;
-    std::unique_ptr<jolt::logtool::ReplayController> controller;
     if (args.lcm == !args.controller.empty()) {
       usageError("replay: give exactly one of --lcm or --controller NAME");
     }
+    if (args.no_start && !args.lcm) usageError("replay: --no-start goes with --lcm");
+    const std::string config = configFile(args);
+    const std::optional<jolt::config::Node> scenario =
+        config.empty() ? std::nullopt : std::optional(jolt::config::loadFile(config));
+    jolt::logtool::ReplayOptions options;
+    options.state_channel = !args.state_channel.empty() ? args.state_channel
+                            : scenario ? jolt::lcmio::channel(*scenario, "ROBOT_STATE")
+                                       : "ROBOT_STATE";
+    options.command_channel = !args.command_channel.empty() ? args.command_channel
+                              : scenario ? jolt::lcmio::channel(*scenario, "ROBOT_COMMAND")
+                                         : "ROBOT_COMMAND";
+    options.tolerance = args.tolerance;
+    // jolt-controller's other inputs, re-sent in log order between the states.
+    for (const char* input : {"TASK_TARGETS", "OBJECT_POSE"}) {
+      options.input_channels.push_back(scenario ? jolt::lcmio::channel(*scenario, input) : input);
+    }
+    std::unique_ptr<jolt::lcmio::Bus> bus;
+    std::unique_ptr<jolt::logtool::ControllerProcess> own;
+    std::string own_output;
+    std::unique_ptr<jolt::logtool::ReplayController> controller;
     if (args.lcm) {
-      bus = std::make_unique<jolt::lcmio::Bus>(args.lcm_url);
-      controller = std::make_unique<jolt::logtool::LcmReplayController>(
-          *bus, args.state_channel, args.command_channel,
+      std::string url = args.lcm_url;
+      if (!args.no_start) {
+        // The replay's own controller, unless it cannot be started (said in one line; then
+        // one already on the bus may answer, or the replay says none does).
+        const std::string binary = jolt::logtool::defaultControllerBinary();
+        if (!scenario) {
+          std::cout << "replay: cannot start a controller: no --config and no RUN/config.yaml; "
+                       "looking for one on the bus\n";
+        } else {
+          // A scenario's lcm.url wins in the child as in every process: the replay follows it.
+          const std::string configured = jolt::lcmio::lcmConfig(*scenario).url;
+          if (!configured.empty() && !url.empty() && configured != url) {
+            usageError("replay: " + config + " sets lcm.url " + configured +
+                       ", which its controller uses; --lcm-url " + url + " differs");
+          }
+          url = !configured.empty() ? configured : !url.empty() ? url : jolt::logtool::kReplayUrl;
+          own_output = (std::filesystem::temp_directory_path() /
+                        ("jolt-log-replay-controller-" + std::to_string(getpid()) + ".log"))
+                           .string();
+          try {
+            own = std::make_unique<jolt::logtool::ControllerProcess>(
+                jolt::logtool::ControllerProcess::Options{binary, config, url, own_output});
+            std::cout << "replay: started " << binary << " (pid " << own->pid() << ") --config "
+                      << config << " --lockstep on " << url << std::endl;
+          } catch (const std::runtime_error& error) {
+            std::cout << "replay: " << error.what() << "; looking for one on the bus\n";
+          }
+        }
+      }
+      bus = std::make_unique<jolt::lcmio::Bus>(url);
+      auto lcm_controller = std::make_unique<jolt::logtool::LcmReplayController>(
+          *bus, options.state_channel, options.command_channel,
           std::chrono::milliseconds(args.timeout_ms));
+      if (own) {
+        jolt::logtool::ControllerProcess* process = own.get();
+        lcm_controller->expectStartup(
+            std::chrono::milliseconds(kControllerStartupMs), [process, own_output]() {
+              if (process->running()) return std::string();
+              return "no controller answers: the replay's jolt-controller exited with status " +
+                     std::to_string(process->exitStatus()) +
+                     " before answering: " + process->lastOutputLine() + " (output: " + own_output +
+                     ")";
+            });
+      }
+      controller = std::move(lcm_controller);
     } else {
       controller = jolt::logtool::makeReplayController(args.controller, args.config);
     }
     const jolt::logtool::ReplayResult result =
         jolt::logtool::replayLog(files, *controller, options);
+    if (own) {
+      const int status = own->stop();
+      std::cout << "replay: jolt-controller stopped (status " << status << ")\n";
+      std::filesystem::remove(own_output);
+    }
     std::cout << "replay: " << result.states << " states, " << result.compared
               << " commands compared, " << result.mismatches << " beyond tolerance "
               << args.tolerance << ", max |difference| " << result.max_abs_difference
               << (result.worst_field.empty() ? "" : " at " + result.worst_field) << ", "
               << result.not_replayed << " logged commands not reproduced, " << result.not_in_log
-              << " extra\n";
+              << " extra; " << result.inputs << " inputs re-sent (";
+    for (size_t i = 0; i < options.input_channels.size(); ++i) {
+      std::cout << (i ? ", " : "") << options.input_channels[i];
+    }
+    std::cout << ")\n";
     for (const std::string& line : result.reports) std::cout << "  " << line << "\n";
     printHealth(result.health);
     std::cout << (result.passed() ? "replay: PASS\n" : "replay: FAIL\n");

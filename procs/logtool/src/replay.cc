@@ -1,5 +1,6 @@
 #include "jolt/logtool/replay.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -68,6 +69,12 @@ ReplayResult replayLog(const std::vector<std::string>& files, ReplayController& 
   forEachEvent(
       files,
       [&](const Event& event) {
+        if (std::find(options.input_channels.begin(), options.input_channels.end(),
+                      event.channel) != options.input_channels.end()) {
+          controller.input(event);
+          ++result.inputs;
+          return;
+        }
         if (event.channel != options.state_channel) return;
         jolt_msgs::robot_state_t state;
         if (!decodeAs(event.data, event.size, state)) return;
@@ -123,11 +130,30 @@ LcmReplayController::LcmReplayController(lcmio::Bus& bus, std::string state_chan
       });
 }
 
+void LcmReplayController::input(const Event& event) {
+  bus_.raw().publish(event.channel, event.data, static_cast<unsigned>(event.size));
+}
+
+void LcmReplayController::expectStartup(std::chrono::milliseconds startup,
+                                        std::function<std::string()> gone) {
+  startup_ = startup;
+  gone_ = std::move(gone);
+}
+
 std::optional<jolt_msgs::robot_command_t> LcmReplayController::step(
     const jolt_msgs::robot_state_t& state) {
-  bus_.publish(state_channel_, state);
-  const auto deadline = std::chrono::steady_clock::now() + timeout_;
+  // Before the first answer: up to the startup time, re-sending the state meanwhile.
+  const bool starting = !answered_ && startup_ > timeout_;
+  const auto now = std::chrono::steady_clock::now();
+  const auto deadline = now + (starting ? startup_ : timeout_);
+  const auto resend_period = std::chrono::milliseconds(kStartupResendMs);
+  auto next_send = now;
   while (std::chrono::steady_clock::now() < deadline) {
+    if (std::chrono::steady_clock::now() >= next_send) {
+      bus_.publish(state_channel_, state);
+      // Once running, each state is sent once; re-sent only while the controller starts.
+      next_send = starting ? next_send + resend_period : deadline;
+    }
     const auto it = received_->find(state.seq);
     if (it != received_->end()) {
       jolt_msgs::robot_command_t command = it->second;
@@ -135,13 +161,22 @@ std::optional<jolt_msgs::robot_command_t> LcmReplayController::step(
       answered_ = true;
       return command;
     }
+    if (!answered_ && gone_) {
+      const std::string why = gone_();
+      if (!why.empty()) throw std::runtime_error(why);
+    }
     bus_.handleOnce(std::chrono::milliseconds(5));
   }
   if (!answered_ && received_->empty()) {
+    const auto waited = starting ? startup_ : timeout_;
     throw std::runtime_error(
         "no controller answers: nothing on " + command_channel_ + " within " +
-        std::to_string(timeout_.count()) + " ms of the first " + state_channel_ +
-        " (start one on this bus: jolt-controller --lockstep --config RUN/config.yaml)");
+        std::to_string(waited.count()) + " ms of the first " + state_channel_ + " on " +
+        bus_.url() +
+        (gone_ ? std::string(" (the replay's own controller did not answer)")
+               : std::string(" (without --no-start the replay starts its own controller; or "
+                             "start one on this bus: jolt-controller --lockstep --config "
+                             "RUN/config.yaml)")));
   }
   return std::nullopt;
 }

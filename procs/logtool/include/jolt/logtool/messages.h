@@ -1,6 +1,7 @@
 // Knowing the jolt message types inside a log: identification by the lcm-gen fingerprint (the
 // first 8 bytes of every encoded message), so tools work whatever the channel names are, and
-// flattening to named numeric columns for CSV export.
+// flattening to named columns (numbers, and the few strings that identify a row: object, camera,
+// task, process names, messages) for CSV export.
 #pragma once
 
 #include <jolt/lcmio/decode.h>
@@ -27,11 +28,23 @@ bool decodeAs(const void* data, int32_t size, Msg& value) {
 // names. forEachEvent uses it to skip and count malformed messages before any tool sees them.
 bool decodesAs(const std::string& type, const void* data, int32_t size);
 
-using Columns = std::vector<std::pair<std::string, double>>;
+// One flattened field: a number, or a text (is_text; CSV-quoted by export).
+struct Column {
+  std::string name;
+  double value = 0.0;
+  std::string text;
+  bool is_text = false;
+};
+using Columns = std::vector<Column>;
 
-// Numeric fields of a message as (name, value): scalars by field name, arrays as name_<i>,
-// named entries (counters, tasks, processes) as prefix_<name>. Booleans are 0/1. Returns false
-// for types without a flattener (see flattenableTypes()).
+// The fields of a message as named columns: scalars by field name, arrays as name_<i>, named
+// entries (counters, tasks, processes, task targets, pose targets, objects) as
+// prefix_<name>_field, contacts as contact_<i>_field, the first impact that ended the step as
+// impact_field. Booleans are 0/1; strings are text columns (names, messages, procman output).
+// Authenticated types give their auth session, counter and time (not the MAC bytes);
+// camera_image_t gives its metadata (the pixels become PNG frames: export.h). Every type of
+// typeName() has a flattener (flattenableTypes()). Returns false if `data` does not decode as
+// `type` or the type is unknown.
 bool flatten(const std::string& type, const void* data, int32_t size, Columns& out);
 std::vector<std::string> flattenableTypes();
 

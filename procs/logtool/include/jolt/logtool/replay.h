@@ -32,6 +32,11 @@ class ReplayController {
   // Called for every logged state, in log order. Returns the command answering it, or nullopt
   // when the controller sends none for this state.
   virtual std::optional<jolt_msgs::robot_command_t> step(const jolt_msgs::robot_state_t& state) = 0;
+  // Called for every logged event on one of ReplayOptions::input_channels (the controller's
+  // other inputs: planner targets, vision poses), in log order between the states. The log order
+  // is the order the controller received them in (one socket, handled one message at a time),
+  // so a lock-step controller sees the same sequence again. Default: ignored.
+  virtual void input(const Event& /*event*/) {}
 };
 
 struct ReplayOptions {
@@ -39,6 +44,9 @@ struct ReplayOptions {
   std::string command_channel = "ROBOT_COMMAND";
   double tolerance = 1e-9;  // max |replayed - logged| per command value
   int max_mismatch_reports = 5;
+  // Logged channels passed to ReplayController::input (jolt-log: the config's TASK_TARGETS and
+  // OBJECT_POSE, what jolt-controller subscribes besides ROBOT_STATE).
+  std::vector<std::string> input_channels;
 };
 
 struct ReplayResult {
@@ -46,6 +54,7 @@ struct ReplayResult {
   int64_t compared = 0;
   int64_t not_in_log = 0;            // the controller answered a state the log has no command for
   int64_t not_replayed = 0;          // the log has a command the controller did not send again
+  int64_t inputs = 0;                // events passed to ReplayController::input
   int64_t mismatches = 0;            // compared commands differing beyond the tolerance
   double max_abs_difference = 0;     // over every compared value
   std::string worst_field;           // where max_abs_difference occurred, e.g. "tau_feedforward[3]"
@@ -72,12 +81,24 @@ class LcmReplayController : public ReplayController {
   LcmReplayController(lcmio::Bus& bus, std::string state_channel, std::string command_channel,
                       std::chrono::milliseconds timeout);
   std::optional<jolt_msgs::robot_command_t> step(const jolt_msgs::robot_state_t& state) override;
+  // Re-publishes the logged bytes on the event's channel.
+  void input(const Event& event) override;
+
+  // A controller that is still starting (the replay's own jolt-controller loading its model):
+  // the first state is re-published every kStartupResendMs (the controller answers a re-sent
+  // state with the same command, as in lock-step) for up to `startup` until it answers. `gone`
+  // is asked meanwhile: a non-empty answer ("jolt-controller exited with status 78: ...") means
+  // it will never answer, and step throws std::runtime_error with it at once.
+  void expectStartup(std::chrono::milliseconds startup, std::function<std::string()> gone);
+  static constexpr int kStartupResendMs = 100;
 
  private:
   lcmio::Bus& bus_;
   std::string state_channel_;
   std::chrono::milliseconds timeout_;
   std::string command_channel_;
+  std::chrono::milliseconds startup_{0};
+  std::function<std::string()> gone_;
   bool answered_ = false;  // a command came back at least once
   std::shared_ptr<std::map<int64_t, jolt_msgs::robot_command_t>> received_;
 };
