@@ -1469,10 +1469,11 @@ TEST_F(ReplayRunFolder, ReplayStartsItsOwnControllerAndReproducesTheRun) {
                  &broken),
       1)
       << broken;
-  EXPECT_NE(broken.find("no controller answers: the replay's jolt-controller exited with status "
-                        "78 before answering: "),
-            std::string::npos)
+  EXPECT_NE(
+      broken.find("no controller answers: the replay's jolt-controller exited with status 78: "),
+      std::string::npos)
       << broken;
+  EXPECT_NE(broken.find(") before answering"), std::string::npos) << broken;
   EXPECT_NE(broken.find("nosuch_key"), std::string::npos) << broken;
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(15));
 }

@@ -98,6 +98,11 @@ std::string ControllerProcess::lastOutputLine() const {
   return last;
 }
 
+std::string ControllerProcess::exitSummary() const {
+  return "exited with status " + std::to_string(exit_status_) + ": " + lastOutputLine() +
+         " (output: " + options_.output_file + ")";
+}
+
 int ControllerProcess::stop() {
   if (!running()) return exit_status_;
   kill(pid_, SIGTERM);

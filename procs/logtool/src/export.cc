@@ -29,24 +29,6 @@ namespace {
 constexpr int kFrameIndexDigits = 6;  // frame_000042_<log_utime>.png
 constexpr const char* kFramesCsv = "frames.csv";
 
-std::string cell(double value) {
-  if (std::isnan(value)) return "";
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.17g", value);
-  return text;
-}
-
-// RFC 4180: a field with a comma, a quote or a line break is quoted, its quotes doubled.
-std::string textCell(const std::string& text) {
-  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
-  std::string quoted = "\"";
-  for (char c : text) {
-    if (c == '"') quoted += '"';
-    quoted += c;
-  }
-  return quoted + "\"";
-}
-
 bool endsWith(const std::string& text, const std::string& suffix) {
   return text.size() >= suffix.size() &&
          text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -151,7 +133,7 @@ ExportResult exportChannel(const std::vector<std::string>& files, const std::str
   std::ofstream csv(result.csv);
   if (!csv) throw std::runtime_error("jolt-log: cannot write '" + result.csv + "'");
   csv << (frames ? "index,file,log_utime,phase" : "log_utime,phase");
-  for (const std::string& name : header) csv << "," << textCell(name);
+  for (const std::string& name : header) csv << "," << csvText(name);
   csv << "\n";
 
   // Pass 2: the rows.
@@ -176,7 +158,7 @@ ExportResult exportChannel(const std::vector<std::string>& files, const std::str
         row.assign(header.size(), "");
         for (const Column& column : columns) {
           row[column_of.at(column.name)] =
-              column.is_text ? textCell(column.text) : cell(column.value);
+              column.is_text ? csvText(column.text) : csvNumber(column.value);
         }
         if (frames) {
           jolt_msgs::camera_image_t image;
@@ -190,9 +172,9 @@ ExportResult exportChannel(const std::vector<std::string>& files, const std::str
               ++result.bad_frames;
             }
           }
-          csv << result.rows << "," << textCell(file) << ",";
+          csv << result.rows << "," << csvText(file) << ",";
         }
-        csv << event.utime << "," << textCell(phase);
+        csv << event.utime << "," << csvText(phase);
         for (const std::string& value : row) csv << "," << value;
         csv << "\n";
         ++result.rows;
@@ -222,7 +204,8 @@ struct Series {
       out << t[r];
       for (size_t j = 0; j < joints; ++j) {
         // NaN: gnuplot leaves a gap there.
-        out << " " << (j < rows[r].size() && !std::isnan(rows[r][j]) ? cell(rows[r][j]) : "NaN");
+        out << " "
+            << (j < rows[r].size() && !std::isnan(rows[r][j]) ? csvNumber(rows[r][j]) : "NaN");
       }
       out << "\n";
     }

@@ -1,4 +1,4 @@
-// jolt-log: list, export, plot, report and replay LCM logs of jolt runs. See docs/procman.md.
+// jolt-log: list, export, plot, report, replay and play LCM logs of jolt runs. See docs/procman.md.
 #include <jolt/cli/arg_parser.h>
 #include <jolt/config/config.h>
 #include <jolt/lcmio/bus.h>
@@ -50,8 +50,9 @@ const std::string kUsage = R"(commands:
                                           feeds the logged states to a controller and compares
                                           its commands with the logged ones (exit 1 if differ);
                                           --lcm starts its own jolt-controller --lockstep with
-                                          the run's config on a private URL (default )" +
-                           std::string(jolt::logtool::kReplayUrl) + R"();
+                                          the run's config on a private URL:
+                                          )" +
+                           std::string(jolt::logtool::kReplayUrl) + R"(
                                           --no-start: one already on the bus (--lcm-url)
   bounds for report/plot: --config SCENARIO.yaml (report.bounds, sim.qd_max/tau_max or the robot
   profile's velocity/effort limits; a run folder's config.yaml is used by default), or
@@ -101,7 +102,8 @@ struct Args {
 // Exits with the usage on --help (0) or a usage error (78).
 Args parseArgs(int argc, char** argv) {
   Args args;
-  jolt::cli::ArgParser parser("jolt-log", "list, export, plot, report and replay jolt run logs");
+  jolt::cli::ArgParser parser("jolt-log",
+                              "list, export, plot, report, replay and play jolt run logs");
   parser.positional("COMMAND", &args.command,
                     "list, config, export, poses, plot, report, replay, play");
   parser.positional("LOG", &args.log, "a log file, a rotation base or a run folder");
@@ -129,7 +131,7 @@ Args parseArgs(int argc, char** argv) {
   parser.option("--speed", &args.speed, "S", "play: sim seconds per wall second",
                 jolt::cli::Between(jolt::logtool::PlayOptions::kMinSpeed,
                                    jolt::logtool::PlayOptions::kMaxSpeed));
-  parser.repeated("--channel", &args.channels, "C", "play: only this channel (repeatable)");
+  parser.repeated("--channel", &args.channels, "C", "play: only this channel");
   parser.exclusive({"--lcm", "--controller"});
   parser.epilog(kUsage);
   if (const int exit_code = parser.parseOrExitCode(argc, argv); exit_code >= 0) {
@@ -162,6 +164,46 @@ jolt::logtool::Bounds bounds(const Args& args) {
 void printHealth(const jolt::logtool::LogHealth& health) {
   if (health.malformed() == 0 && health.truncated_files == 0) return;
   std::cout << "jolt-log: malformed events " << health.summary() << "\n";
+}
+
+// The replay's bus: a scenario's lcm.url (its controller uses it: a --lcm-url that differs is a
+// usage error), else --lcm-url, else kReplayUrl when the replay starts its own controller
+// (a private port) or the default bus when it looks for a running one (--no-start).
+std::string replayUrl(const Args& args, const std::string& config,
+                      const jolt::config::Node* scenario) {
+  const std::string configured = scenario ? jolt::lcmio::lcmConfig(*scenario).url : "";
+  if (!configured.empty() && !args.lcm_url.empty() && configured != args.lcm_url) {
+    usageError("replay: " + config + " sets lcm.url " + configured +
+               ", which its controller uses; --lcm-url " + args.lcm_url + " differs");
+  }
+  if (!configured.empty()) return configured;
+  if (!args.lcm_url.empty()) return args.lcm_url;
+  return args.no_start || !scenario ? "" : jolt::logtool::kReplayUrl;
+}
+
+// jolt-controller --config CONFIG --lockstep on `url`, or nullptr when it cannot be started
+// (said in one line; a controller already on the bus may answer, or the replay says none does).
+std::unique_ptr<jolt::logtool::ControllerProcess> startOwnController(const std::string& config,
+                                                                     const std::string& url) {
+  if (config.empty()) {
+    std::cout << "replay: cannot start a controller: no --config and no RUN/config.yaml; "
+                 "looking for one on the bus\n";
+    return nullptr;
+  }
+  const std::string binary = jolt::logtool::defaultControllerBinary();
+  const std::string output = (std::filesystem::temp_directory_path() /
+                              ("jolt-log-replay-controller-" + std::to_string(getpid()) + ".log"))
+                                 .string();
+  try {
+    auto own = std::make_unique<jolt::logtool::ControllerProcess>(
+        jolt::logtool::ControllerProcess::Options{binary, config, url, output});
+    std::cout << "replay: started " << binary << " (pid " << own->pid() << ") --config " << config
+              << " --lockstep on " << url << std::endl;
+    return own;
+  } catch (const std::runtime_error& error) {
+    std::cout << "replay: " << error.what() << "; looking for one on the bus\n";
+    return nullptr;
+  }
 }
 
 int run(const Args& args) {
@@ -302,52 +344,21 @@ int run(const Args& args) {
     }
     std::unique_ptr<jolt::lcmio::Bus> bus;
     std::unique_ptr<jolt::logtool::ControllerProcess> own;
-    std::string own_output;
     std::unique_ptr<jolt::logtool::ReplayController> controller;
     if (args.lcm) {
-      std::string url = args.lcm_url;
-      if (!args.no_start) {
-        // The replay's own controller, unless it cannot be started (said in one line; then
-        // one already on the bus may answer, or the replay says none does).
-        const std::string binary = jolt::logtool::defaultControllerBinary();
-        if (!scenario) {
-          std::cout << "replay: cannot start a controller: no --config and no RUN/config.yaml; "
-                       "looking for one on the bus\n";
-        } else {
-          // A scenario's lcm.url wins in the child as in every process: the replay follows it.
-          const std::string configured = jolt::lcmio::lcmConfig(*scenario).url;
-          if (!configured.empty() && !url.empty() && configured != url) {
-            usageError("replay: " + config + " sets lcm.url " + configured +
-                       ", which its controller uses; --lcm-url " + url + " differs");
-          }
-          url = !configured.empty() ? configured : !url.empty() ? url : jolt::logtool::kReplayUrl;
-          own_output = (std::filesystem::temp_directory_path() /
-                        ("jolt-log-replay-controller-" + std::to_string(getpid()) + ".log"))
-                           .string();
-          try {
-            own = std::make_unique<jolt::logtool::ControllerProcess>(
-                jolt::logtool::ControllerProcess::Options{binary, config, url, own_output});
-            std::cout << "replay: started " << binary << " (pid " << own->pid() << ") --config "
-                      << config << " --lockstep on " << url << std::endl;
-          } catch (const std::runtime_error& error) {
-            std::cout << "replay: " << error.what() << "; looking for one on the bus\n";
-          }
-        }
-      }
+      const std::string url = replayUrl(args, config, scenario ? &*scenario : nullptr);
+      if (!args.no_start) own = startOwnController(config, url);
       bus = std::make_unique<jolt::lcmio::Bus>(url);
       auto lcm_controller = std::make_unique<jolt::logtool::LcmReplayController>(
           *bus, options.state_channel, options.command_channel,
           std::chrono::milliseconds(args.timeout_ms));
       if (own) {
         jolt::logtool::ControllerProcess* process = own.get();
-        lcm_controller->expectStartup(
-            std::chrono::milliseconds(kControllerStartupMs), [process, own_output]() {
-              if (process->running()) return std::string();
-              return "no controller answers: the replay's jolt-controller exited with status " +
-                     std::to_string(process->exitStatus()) +
-                     " before answering: " + process->lastOutputLine() + " (output: " + own_output +
-                     ")";
-            });
+        lcm_controller->expectStartup(std::chrono::milliseconds(kControllerStartupMs), [process]() {
+          return process->running() ? std::string()
+                                    : "no controller answers: the replay's jolt-controller " +
+                                          process->exitSummary() + " before answering";
+        });
       }
       controller = std::move(lcm_controller);
     } else {
@@ -358,7 +369,7 @@ int run(const Args& args) {
     if (own) {
       const int status = own->stop();
       std::cout << "replay: jolt-controller stopped (status " << status << ")\n";
-      std::filesystem::remove(own_output);
+      std::filesystem::remove(own->outputFile());
     }
     std::cout << "replay: " << result.states << " states, " << result.compared
               << " commands compared, " << result.mismatches << " beyond tolerance "
@@ -378,6 +389,11 @@ int run(const Args& args) {
   usageError("unknown command '" + args.command + "'");
 }
 
+// "jolt-log: <message>", unless the library's message names jolt-log already.
+std::string prefixed(const std::string& message) {
+  return message.rfind("jolt-log", 0) == 0 ? message : "jolt-log: " + message;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -388,10 +404,10 @@ int main(int argc, char** argv) {
     std::cerr << "jolt-log: config error: " << error.what() << "\n";
     return jolt::lcmio::kExitConfigError;
   } catch (const std::invalid_argument& error) {  // a bad option value (--qd-max, --section)
-    std::cerr << "jolt-log: " << error.what() << "\n";
+    std::cerr << prefixed(error.what()) << "\n";
     return jolt::lcmio::kExitConfigError;
   } catch (const std::exception& error) {
-    std::cerr << "jolt-log: " << error.what() << "\n";
+    std::cerr << prefixed(error.what()) << "\n";
     return 1;
   }
 }

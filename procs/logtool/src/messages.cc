@@ -16,6 +16,7 @@
 #include <jolt_msgs/task_targets_t.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 // Every jolt_msgs type the tools recognise, for the per-type code below.
@@ -308,6 +309,23 @@ std::string typeName(const void* data, int32_t size) {
   JOLT_MESSAGE_TYPES(JOLT_TYPE)
 #undef JOLT_TYPE
   return "";
+}
+
+std::string csvNumber(double value) {
+  if (std::isnan(value)) return "";
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.17g", value);
+  return text;
+}
+
+std::string csvText(const std::string& text) {
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"') quoted += '"';
+    quoted += c;
+  }
+  return quoted + "\"";
 }
 
 bool decodesAs(const std::string& type, const void* data, int32_t size) {

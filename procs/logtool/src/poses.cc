@@ -23,19 +23,14 @@ namespace {
 
 constexpr double kRadToDeg = 180.0 / M_PI;
 
-std::string number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.17g", value);
-  return text;
-}
-
 // "x,y,z,qw,qx,qy,qz" of a pose (quaternion with w >= 0: one sign for the same rotation).
 std::string poseCells(const Eigen::Isometry3d& pose) {
   Eigen::Quaterniond q(pose.linear());
   if (q.w() < 0) q.coeffs() = -q.coeffs();
   const Eigen::Vector3d& p = pose.translation();
-  return number(p.x()) + "," + number(p.y()) + "," + number(p.z()) + "," + number(q.w()) + "," +
-         number(q.x()) + "," + number(q.y()) + "," + number(q.z());
+  return csvNumber(p.x()) + "," + csvNumber(p.y()) + "," + csvNumber(p.z()) + "," +
+         csvNumber(q.w()) + "," + csvNumber(q.x()) + "," + csvNumber(q.y()) + "," +
+         csvNumber(q.z());
 }
 
 constexpr const char* kEmptyPose = ",,,,,,";
@@ -47,17 +42,6 @@ Eigen::Isometry3d poseOf(const double (&position)[3], const double (&orientation
                       .normalized()
                       .toRotationMatrix();
   return pose;
-}
-
-// The phase text as a CSV cell (phase names are identifiers; quoted if ever not).
-std::string textCell(const std::string& text) {
-  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
-  std::string quoted = "\"";
-  for (char c : text) {
-    if (c == '"') quoted += '"';
-    quoted += c;
-  }
-  return quoted + "\"";
 }
 
 // The frame of the first pose target of a CONTROL_STATUS in the log, "" if none.
@@ -146,7 +130,7 @@ PosesResult exportPoses(const std::vector<std::string>& files, const config::Nod
             return;
           }
           model::forwardKinematics(model, data, q);
-          ee << event.utime << "," << textCell(phase) << "," << state.utime << "," << state.seq
+          ee << event.utime << "," << csvText(phase) << "," << state.utime << "," << state.seq
              << "," << poseCells(model::framePose(model, data, frame_id)) << "\n";
           ++result.states;
         } else if (type == "sim_truth_t") {
@@ -174,10 +158,10 @@ PosesResult exportPoses(const std::vector<std::string>& files, const config::Nod
     const jolt_msgs::object_pose_t& m = estimate.pose;
     const bool ok = m.status == jolt_msgs::object_pose_t::STATUS_OK;
     const Eigen::Isometry3d seen = poseOf(m.position, m.orientation);
-    objects << estimate.log_utime << "," << textCell(estimate.phase) << ","
-            << textCell(m.object_name) << "," << textCell(m.camera_name) << ","
-            << static_cast<int>(m.status) << "," << m.num_tags << "," << number(m.quality) << ","
-            << m.utime << "," << (ok ? poseCells(seen) : kEmptyPose) << ",";
+    objects << estimate.log_utime << "," << csvText(estimate.phase) << "," << csvText(m.object_name)
+            << "," << csvText(m.camera_name) << "," << static_cast<int>(m.status) << ","
+            << m.num_tags << "," << csvNumber(m.quality) << "," << m.utime << ","
+            << (ok ? poseCells(seen) : kEmptyPose) << ",";
     // The latest truth sample at or before the image time.
     const auto object = truth.find(m.object_name);
     const Eigen::Isometry3d* true_pose = nullptr;
@@ -194,7 +178,7 @@ PosesResult exportPoses(const std::vector<std::string>& files, const config::Nod
       const double position = (seen.translation() - true_pose->translation()).norm();
       const double angle =
           Eigen::AngleAxisd(seen.linear().transpose() * true_pose->linear()).angle() * kRadToDeg;
-      objects << number(position) << "," << number(angle);
+      objects << csvNumber(position) << "," << csvNumber(angle);
       ++result.compared;
       result.max_position_error_m = std::max(result.max_position_error_m, position);
       result.max_angle_error_deg = std::max(result.max_angle_error_deg, angle);

@@ -41,6 +41,9 @@ class ControllerProcess {
   int exitStatus() const { return exit_status_; }
   // The last non-empty line it printed ("" if none).
   std::string lastOutputLine() const;
+  // "exited with status 78: <last line> (output: FILE)", once it has exited.
+  std::string exitSummary() const;
+  const std::string& outputFile() const { return options_.output_file; }
   // SIGTERM, then SIGKILL after kStopTimeoutMs; reaps it. Returns the exit status.
   int stop();
   static constexpr int kStopTimeoutMs = 3000;

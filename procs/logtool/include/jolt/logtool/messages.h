@@ -37,6 +37,12 @@ struct Column {
 };
 using Columns = std::vector<Column>;
 
+// CSV cells as export writes them: a number with 17 significant digits (round-trips a double;
+// NaN: an empty cell), a text quoted per RFC 4180 when it holds a comma, a quote or a line
+// break (its quotes doubled).
+std::string csvNumber(double value);
+std::string csvText(const std::string& text);
+
 // The fields of a message as named columns: scalars by field name, arrays as name_<i>, named
 // entries (counters, tasks, processes, task targets, pose targets, objects) as
 // prefix_<name>_field, contacts as contact_<i>_field, the first impact that ended the step as
