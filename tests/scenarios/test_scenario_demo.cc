@@ -116,18 +116,13 @@ TEST(ScenarioDemo, TargetOutsideTheWorkspaceFailsItsVerdictsWithTheMeasuredValue
 
 // Replays the logged ROBOT_STATE stream of `run` into a fresh jolt-controller started with
 // `config` and returns jolt-log replay's exit status (0: every command matched the log).
+// jolt-log replay --lcm starts that controller itself (--lockstep, on its private URL).
 int replayInto(const LaunchResult& run, const fs::path& config, const std::string& tag) {
-  const std::string bin = std::string(JOLT_BINARY_DIR) + "/bin/";
-  const std::string out = run.folder.string() + "." + tag;
-  // Wait for the controller's start-up line (model loaded, bus open), then give it 0.2 s to
-  // subscribe before the first state goes out.
-  const std::string script =
-      bin + "jolt-controller --lockstep --config " + config.string() + " > " + out +
-      ".controller.out 2>&1 & pid=$!; for i in $(seq 100); do grep -q lcm " + out +
-      ".controller.out 2>/dev/null && break; sleep 0.05; done; sleep 0.2; " + bin +
-      "jolt-log replay " + run.folder.string() + " --lcm > " + out +
-      ".replay.out 2>&1; rc=$?; kill -INT $pid; wait $pid; exit $rc";
-  const int status = std::system(("bash -c '" + script + "'").c_str());
+  const std::string out = run.folder.string() + "." + tag + ".replay.out";
+  const std::string command = std::string(JOLT_BINARY_DIR) + "/bin/jolt-log replay " +
+                              run.folder.string() + " --lcm --config " + config.string() + " > " +
+                              out + " 2>&1";
+  const int status = std::system(command.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
