@@ -1336,36 +1336,47 @@ int runCommand(const std::string& command, std::string* output) {
 // arrives, byte for byte, in log order.
 TEST_F(LogtoolTest, PlayRepublishesTheLogOnLcm) {
   const std::string url = "udpm://239.255.76.67:7671?ttl=0";
+  // What arrives, raw; a deep queue and socket buffer so a descheduled listener loses nothing
+  // (LCM's default queue of 30 per subscription drops at the 4 kHz of this log).
+  constexpr int kQueue = 10'000;
+  constexpr int kSocketBuffer = 4 << 20;
   std::atomic<bool> done{false};
   std::atomic<bool> subscribed{false};
-  std::vector<int64_t> seqs;
-  int64_t statuses = 0;
+  std::vector<std::pair<std::string, std::vector<uint8_t>>> received;
   std::thread listener([&] {
-    lcmio::Bus bus(url);
-    bus.subscribe<jolt_msgs::robot_state_t>(
-        "ROBOT_STATE", [&](const jolt_msgs::robot_state_t& state, const lcmio::ReceiveInfo&) {
-          seqs.push_back(state.seq);
-        });
-    bus.subscribe<jolt_msgs::control_status_t>(
-        "CONTROL_STATUS",
-        [&](const jolt_msgs::control_status_t&, const lcmio::ReceiveInfo&) { ++statuses; });
+    lcmio::Bus bus(lcmio::withReceiveBuffer(url, kSocketBuffer));
+    bus.subscribeRaw(
+        "ROBOT_STATE|CONTROL_STATUS",
+        [&](const void* data, int size, const lcmio::ReceiveInfo& info) {
+          const auto* bytes = static_cast<const uint8_t*>(data);
+          received.emplace_back(info.channel, std::vector<uint8_t>(bytes, bytes + size));
+        },
+        kQueue);
     subscribed = true;
     while (!done) bus.handleOnce(std::chrono::milliseconds(10));
     bus.handlePending();
   });
   while (!subscribed) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   std::string output;
-  // 0.199 s of sim time at speed 2: about 0.1 s.
-  EXPECT_EQ(runCommand(kJoltLog + " play " + base_ + " --speed 2 --lcm-url '" + url + "'", &output),
-            0)
+  // 0.199 s of sim time at speed 1.
+  EXPECT_EQ(runCommand(kJoltLog + " play " + base_ + " --lcm-url '" + url + "'", &output), 0)
       << output;
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   done = true;
   listener.join();
   EXPECT_NE(output.find("played 802 events, sim time 0.199 s"), std::string::npos) << output;
-  ASSERT_EQ(seqs.size(), static_cast<size_t>(kSteps));
-  for (int k = 0; k < kSteps; ++k) EXPECT_EQ(seqs[k], k);
-  EXPECT_EQ(statuses, kSteps);
+  std::vector<std::pair<std::string, std::vector<uint8_t>>> logged;
+  forEachEvent(files_, [&](const Event& event) {
+    if (event.channel != "ROBOT_STATE" && event.channel != "CONTROL_STATUS") return;
+    const auto* bytes = static_cast<const uint8_t*>(event.data);
+    logged.emplace_back(event.channel, std::vector<uint8_t>(bytes, bytes + event.size));
+  });
+  ASSERT_EQ(logged.size(), static_cast<size_t>(2 * kSteps));
+  ASSERT_EQ(received.size(), logged.size());
+  for (size_t i = 0; i < logged.size(); ++i) {
+    EXPECT_EQ(received[i].first, logged[i].first) << i;
+    EXPECT_TRUE(received[i].second == logged[i].second) << "event " << i << " differs";
+  }
   std::string bad;
   EXPECT_EQ(runCommand(kJoltLog + " play " + base_ + " --speed 0", &bad), 78) << bad;
 }
