@@ -9,6 +9,7 @@
 #include <map>
 #include <string>
 
+#include "jolt/control/impact_identifier.h"
 #include "jolt/control/impact_model.h"
 #include "jolt/control/momentum_observer.h"
 #include "jolt/sim/simulator.h"
@@ -77,10 +78,18 @@ struct HitLog {
   int64_t first_detection_utime = -1;
   double max_free_motion_residual = 0.0;  // before the first contact of the pad with the box
   double max_residual = 0.0;
+  // The ImpactIdentifier's estimate of the first detected impact (begun at the detection).
+  ImpactIdentifier::Outcome identification = ImpactIdentifier::Outcome::kNone;
+  ObservedImpact identified;
 };
 
 constexpr double kObserverGain = 200.0;     // [1/s]
 constexpr double kObserverThreshold = 5.0;  // [Nm]
+
+// The contact frame moves from its pose at q_start along `direction` by `travel` at `speed`
+// (after a 0.3 s hold), `expected` the contact the identifier follows.
+HitLog hit(const Eigen::VectorXd& q_start, const Eigen::Vector3d& direction, double travel,
+           double speed, const ExpectedImpact& expected);
 
 HitLog hitTheBox(double speed) {
   const int frame = panda().frameId("panda_contact");
@@ -89,19 +98,54 @@ HitLog hitTheBox(double speed) {
   const Eigen::Matrix3d down = model::framePose(panda(), data, frame).rotation();
   const Eigen::Vector3d box_top(0.55, -0.1, 0.12);
   const Eigen::Vector3d start = box_top + Eigen::Vector3d(0, 0, 0.12);
-  const Eigen::VectorXd q_start = inverseKinematics(start, down, readyPosture());
+  // The expected contact: the pad centre (panda_contact) on the box top, normal up.
+  ExpectedImpact expected;
+  expected.contact = "box_top";
+  expected.frame = frame;
+  expected.normal = Eigen::Vector3d::UnitZ();
+  return hit(inverseKinematics(start, down, readyPosture()), -Eigen::Vector3d::UnitZ(), 0.17, speed,
+             expected);
+}
+
+// The wall experiment's geometry (configs/impact_wall.yaml): the pad pitched and rolled so that
+// its corner (+4, -4) cm leads, from the approach pose 3 cm into the static wall (x = 0.73).
+HitLog hitTheWallCorner(double speed) {
+  const Eigen::VectorXd q_start =
+      (Eigen::VectorXd(7) << -0.5627, -1.1486, 1.4909, -2.6080, 1.2976, 3.2010, 1.5544).finished();
+  ExpectedImpact expected;
+  expected.contact = "wall";
+  expected.frame = panda().frameId("panda_contact");
+  expected.offset = Eigen::Vector3d(0.04, -0.04, 0.0);
+  expected.normal = -Eigen::Vector3d::UnitX();
+  model::Data data(panda());
+  model::forwardKinematics(panda(), data, q_start);
+  const Eigen::Isometry3d pose = model::framePose(panda(), data, expected.frame);
+  const double distance = 0.73 - (pose * expected.offset).x();
+  return hit(q_start, Eigen::Vector3d::UnitX(), distance + 0.03, speed, expected);
+}
+
+HitLog hit(const Eigen::VectorXd& q_start, const Eigen::Vector3d& direction, double travel,
+           double speed, const ExpectedImpact& expected) {
+  const int frame = expected.frame;
+  model::Data data(panda());
+  model::forwardKinematics(panda(), data, q_start);
+  const Eigen::Matrix3d down = model::framePose(panda(), data, frame).rotation();
+  const Eigen::Vector3d start = model::framePose(panda(), data, frame).translation();
   sim::Simulator simulator(options(q_start));
   MomentumObserver observer(panda(), Eigen::VectorXd::Constant(7, kObserverGain),
                             kObserverThreshold);
+  ImpactIdentifierSettings identification;
+  identification.start_threshold = kObserverThreshold;
+  ImpactIdentifier identifier(panda(), Eigen::VectorXd::Constant(7, kObserverGain), identification);
   HitLog log;
   const double dt = simulator.timestep();
-  const double hold = 0.3, travel = 0.17 / speed;
+  const double hold = 0.3, duration = travel / speed;
   Eigen::VectorXd q_reference = q_start, q_reference_previous = q_start;
   bool in_contact = false;
-  for (int k = 0; k < static_cast<int>((hold + travel + 0.2) / dt); ++k) {
+  for (int k = 0; k < static_cast<int>((hold + duration + 0.2) / dt); ++k) {
     const double t = k * dt;
-    const double s = std::clamp((t - hold) * speed, 0.0, 0.17);
-    q_reference = inverseKinematics(start - Eigen::Vector3d(0, 0, s), down, q_reference);
+    const double s = std::clamp((t - hold) * speed, 0.0, travel);
+    q_reference = inverseKinematics(start + s * direction, down, q_reference);
     const Eigen::VectorXd qd_reference = (q_reference - q_reference_previous) / dt;
     q_reference_previous = q_reference;
     const Eigen::VectorXd q = toEigen(simulator.state().q);
@@ -114,9 +158,10 @@ HitLog hitTheBox(double speed) {
     simulator.step(apply(tau));
     const sim::RobotState& state = simulator.state();
     observer.update(toEigen(state.q), toEigen(state.qd), toEigen(state.tau_measured), dt);
+    ImpactIdentifier::Outcome outcome = identifier.update(
+        state.utime, toEigen(state.q), toEigen(state.qd), observer.residual(), dt);
     for (const sim::ContactInfo& c : simulator.truth().contacts) {
-      if ((c.body1 == "box" && c.body2 == "panda_hand") ||
-          (c.body1 == "panda_hand" && c.body2 == "box")) {
+      if ((c.body1 == "panda_hand") != (c.body2 == "panda_hand")) {
         in_contact = true;
       }
     }
@@ -127,6 +172,12 @@ HitLog hitTheBox(double speed) {
     log.max_residual = std::max(log.max_residual, observer.residualNorm());
     if (observer.exceeded() && log.first_detection_utime < 0) {
       log.first_detection_utime = state.utime;
+      outcome = identifier.begin(expected);
+    }
+    if (outcome != ImpactIdentifier::Outcome::kNone &&
+        log.identification == ImpactIdentifier::Outcome::kNone) {
+      log.identification = outcome;
+      log.identified = identifier.result();
     }
     for (const sim::ImpactRecord& record : simulator.truth().impacts) log.impacts.push_back(record);
   }
@@ -238,6 +289,41 @@ TEST(ImpactSim, MomentumObserverDetectsTheBoxImpactFromMeasuredSignalsOnly) {
   ASSERT_GE(log.first_detection_utime, 0);
   EXPECT_GE(log.first_detection_utime, record->utime_start - 1000);
   EXPECT_LE(log.first_detection_utime, record->utime_start + 5000);  // within 5 ms
+}
+
+// Online identification (issue 21): the ImpactIdentifier's restitution and phase duration from
+// the measured state and the observer residual only, against SIM_TRUTH's record of the same
+// hit (the same definition: docs/impact.md "Online identification"), on the wall experiment's
+// corner hit (a point contact on a static surface; on the free box, face-on, SIM_TRUTH's
+// relative velocity includes the box's recoil and the face contact's rotation stop).
+TEST(ImpactSim, IdentifierEstimatesRestitutionAndDurationFromMeasuredSignalsOnly) {
+  for (double speed : {0.2, 0.4}) {
+    SCOPED_TRACE(speed);
+    const HitLog log = hitTheWallCorner(speed);
+    const sim::ImpactRecord* record = nullptr;
+    for (const sim::ImpactRecord& r : log.impacts) {
+      if (r.body1 == "panda_hand" || r.body2 == "panda_hand") record = record ? record : &r;
+    }
+    ASSERT_NE(record, nullptr);
+    ASSERT_EQ(log.identification, ImpactIdentifier::Outcome::kIdentified);
+    const ObservedImpact& estimate = log.identified;
+    const double true_e = -record->normal_velocity_after / record->normal_velocity_before;
+    const double true_duration =
+        1e-6 * static_cast<double>(record->utime_end - record->utime_start);
+    std::printf(
+        "identifier at %.1f m/s: e %.3f (SIM_TRUTH %.3f), duration %.1f ms (%.1f), v_n- %.4f "
+        "(%.4f) m/s, start %+.1f ms, peak |tau_ext| %.1f Nm, |p_ext| %.3f N m s\n",
+        speed, estimate.restitution, true_e, 1e3 * estimate.impact_duration, 1e3 * true_duration,
+        estimate.normal_velocity_before, record->normal_velocity_before,
+        1e-3 * static_cast<double>(estimate.utime_start - record->utime_start),
+        estimate.peak_external_torque, estimate.generalized_impulse.norm());
+    EXPECT_EQ(estimate.contact, "wall");
+    EXPECT_NEAR(estimate.normal_velocity_before, record->normal_velocity_before,
+                0.05 * std::abs(record->normal_velocity_before));
+    EXPECT_NEAR(estimate.restitution, true_e, 0.05);
+    EXPECT_NEAR(estimate.impact_duration, true_duration, 1e-3 + 1e-9);
+    EXPECT_LE(std::abs(estimate.utime_start - record->utime_start), 1000);
+  }
 }
 
 }  // namespace

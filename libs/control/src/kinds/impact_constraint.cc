@@ -34,7 +34,8 @@ ImpactConstraint::ImpactConstraint(const model::Model& model, ExpectedContact co
     throw std::invalid_argument("impact bounds of '" + contact.name + "' must be > 0");
   }
   if (learning_.window < 1 || learning_.window > ImpactLearning::kMaxWindow ||
-      !(learning_.restitution_margin >= 0.0) || !(learning_.duration_margin >= 0.0)) {
+      !(learning_.restitution_margin >= 0.0) || !(learning_.duration_margin >= 0.0) ||
+      !(learning_.early_restitution_margin >= 0.0) || !(learning_.early_duration_margin >= 0.0)) {
     throw std::invalid_argument("impact learning of '" + contact.name +
                                 "': window in [1, 16], margins >= 0");
   }
@@ -322,15 +323,35 @@ bool ImpactConstraint::observeImpact(const ObservedImpact& impact) {
     return Eigen::Vector2d(std::min(widened[0], configured[0]),
                            std::max(widened[1], configured[1]));
   };
-  set.restitution = narrow(e_hull, learning_.restitution_margin, 0.0, 1.0, prior.restitution);
+  // Fewer estimates than the window: wider margins (ImpactLearning).
+  const double missing =
+      static_cast<double>(learning_.window - count) / static_cast<double>(learning_.window);
+  set.restitution =
+      narrow(e_hull, learning_.restitution_margin + missing * learning_.early_restitution_margin,
+             0.0, 1.0, prior.restitution);
   set.impact_duration =
-      narrow(duration_hull, learning_.duration_margin, ExpectedContactConfig::kMinImpactDuration,
-             ExpectedContactConfig::kMaxImpactDuration, prior.impact_duration);
+      narrow(duration_hull, learning_.duration_margin + missing * learning_.early_duration_margin,
+             ExpectedContactConfig::kMinImpactDuration, ExpectedContactConfig::kMaxImpactDuration,
+             prior.impact_duration);
   // The nominal (IMPACT_EVENT's prediction) follows the latest estimate, inside the new set.
   impact_model_.setImpactParameters(
       std::clamp(e_estimate, set.restitution[0], set.restitution[1]),
       std::clamp(duration, set.impact_duration[0], set.impact_duration[1]));
   impact_model_.setUncertainty(set);
+  return true;
+}
+
+bool ImpactConstraint::impactParameterSet(const std::string& contact,
+                                          ImpactParameterSet* set) const {
+  const ExpectedContact& model_contact = impact_model_.contact();
+  if (contact != model_contact.name) return false;
+  if (model_contact.uncertainty) {
+    set->restitution = model_contact.uncertainty->restitution;
+    set->impact_duration = model_contact.uncertainty->impact_duration;
+  } else {
+    set->restitution.setConstant(model_contact.restitution);
+    set->impact_duration.setConstant(model_contact.impact_duration);
+  }
   return true;
 }
 

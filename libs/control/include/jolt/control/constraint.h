@@ -74,16 +74,25 @@ struct ExpectedImpact {
 // observer residual's shape and the measured velocity jump; ImpactIdentifier), attributed to an
 // expected contact.
 struct ObservedImpact {
-  std::string contact;                  // the expected contact it was attributed to
-  int64_t utime_start = 0;              // first state sample carrying the contact torque [us]
-  int64_t utime_end = 0;                // the sample at which the impulsive phase had ended [us]
-  double restitution = 0.0;             // e = -v_n+ / v_n-
-  double impact_duration = 0.0;         // utime_end - utime_start [s]
+  std::string contact;       // the expected contact it was attributed to
+  int64_t utime_start = 0;   // first state sample carrying the contact torque [us]
+  int64_t utime_end = 0;     // the sample at which the impulsive phase had ended [us]
+  double restitution = 0.0;  // e = -v_n+ / v_n-
+  // The steps from the last pre-impact sample to utime_end [s] (utime_end - utime_start + one
+  // state period: the first step of the phase ends at utime_start).
+  double impact_duration = 0.0;
   double normal_velocity_before = 0.0;  // contact point along the normal [m/s] (< 0 approaching)
   double normal_velocity_after = 0.0;
   double peak_external_torque = 0.0;  // largest ||tau_ext|| sample of the phase [Nm]
   // Generalized impulse of the contact over the phase, from the residual [N m s].
   Eigen::VectorXd generalized_impulse;
+};
+
+// The restitution and impact-duration intervals the impact rows of a contact hold for now
+// (robust rows: the set, narrowed by observed impacts; nominal rows: [e, e] and [dt, dt]).
+struct ImpactParameterSet {
+  Eigen::Vector2d restitution = Eigen::Vector2d::Zero();
+  Eigen::Vector2d impact_duration = Eigen::Vector2d::Zero();  // [s]
 };
 
 class Constraint {
@@ -129,6 +138,11 @@ class Constraint {
   // An impact was observed with these estimates (every constraint hears every one; those that
   // model its contact may learn from it). Returns whether this constraint used it.
   virtual bool observeImpact(const ObservedImpact& /*impact*/) { return false; }
+  // The parameter set of `contact` if this constraint models it.
+  virtual bool impactParameterSet(const std::string& /*contact*/,
+                                  ImpactParameterSet* /*set*/) const {
+    return false;
+  }
 
  protected:
   std::vector<std::string> row_names_;

@@ -33,14 +33,20 @@ struct ImpactBounds {
 // `window` estimates widened by the margins, intersected with the configured set when every
 // estimate lies inside it (the stated range is a prior) and joined with it otherwise (the world
 // left the stated range: the rows must cover what was seen). The nominal values become the
-// latest estimate (clamped into the new set). Not finished (issue 21): no identifier in the
-// controller node produces ObservedImpact yet, so in a run nothing calls observeImpact.
+// latest estimate (clamped into the new set). The controller node's ImpactIdentifier
+// (jolt/control/impact_identifier.h) produces the estimates after each detected impact.
+// While fewer than `window` estimates are in, the hull says little about the spread from hit
+// to hit (after one estimate it is a point): the margins grow by early_* x (window - n) / window
+// with n the estimates in (safe limits: the next hit varies as much as e 0.14-0.23 and 6-8 ms
+// at the same approach in the wall experiment; docs/impact.md "Online identification").
 struct ImpactLearning {
   static constexpr int kMaxWindow = 16;
   bool enabled = false;
   double restitution_margin = 0.03;  // added on both sides of the estimates' hull
   double duration_margin = 0.001;    // [s], idem (the estimate's resolution: one state period)
   int window = 3;                    // estimates spanning the set, 1..kMaxWindow
+  double early_restitution_margin = 0.12;
+  double early_duration_margin = 0.003;  // [s]
 };
 
 // Impact-aware constraints of one expected contact, active only while its frame is inside the
@@ -91,6 +97,7 @@ class ImpactConstraint : public Constraint {
   // or when learning is off, and for an estimate that is not finite or out of physical range.
   bool observeImpact(const ObservedImpact& impact) override;
   int observedImpacts() const { return observed_; }
+  bool impactParameterSet(const std::string& contact, ImpactParameterSet* set) const override;
   // Estimates that fell outside the configured set (the set was widened to cover them).
   int estimatesOutsideConfiguredSet() const { return outside_configured_; }
 
@@ -186,6 +193,10 @@ struct ExpectedContactConfig {
                config::Range(0.0, kMaxImpactDuration));
       a->Visit("identification_window", &learning.window,
                config::Range(1, ImpactLearning::kMaxWindow));
+      a->Visit("early_restitution_margin", &learning.early_restitution_margin,
+               config::Range(0.0, kMaxMargin));
+      a->Visit("early_duration_margin", &learning.early_duration_margin,
+               config::Range(0.0, kMaxImpactDuration));
     }
   };
   std::optional<Robust> robust;
