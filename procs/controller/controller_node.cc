@@ -100,6 +100,10 @@ ControllerNode::ControllerNode(const config::Node& root, lcmio::Bus& bus)
     observer_ = std::make_unique<control::MomentumObserver>(
         *model_, Eigen::VectorXd::Constant(nv, config_.impact_detection->gain),
         config_.impact_detection->threshold);
+    control::ImpactIdentifierSettings identification;
+    identification.start_threshold = config_.impact_detection->threshold;
+    identifier_ = std::make_unique<control::ImpactIdentifier>(
+        *model_, Eigen::VectorXd::Constant(nv, config_.impact_detection->gain), identification);
   }
   if (config_.law == "qp") {
     scene_ = scene::sceneFromConfig(root);
@@ -285,6 +289,7 @@ void ControllerNode::fillPoseTargets() {
 }
 
 void ControllerNode::detectImpact(const jolt_msgs::robot_state_t& state) {
+  using Outcome = control::ImpactIdentifier::Outcome;
   const int nv = model_->nv();
   if (static_cast<int>(state.tau_measured.size()) != nv) return;  // no torque sensor
   for (int i = 0; i < nv; ++i) tau_measured_[i] = state.tau_measured[i];
@@ -292,44 +297,81 @@ void ControllerNode::detectImpact(const jolt_msgs::robot_state_t& state) {
       observer_utime_ >= 0 ? 1e-6 * static_cast<double>(state.utime - observer_utime_) : 0.0;
   observer_utime_ = state.utime;
   const Eigen::VectorXd& residual = observer_->update(q_, qd_, tau_measured_, dt);
+  // The identifier follows every sample (the phase start lies a few samples before detection).
+  Outcome identified = identifier_->update(state.utime, q_, qd_, residual, dt);
   const double norm = residual.norm();
   if (!impact_armed_) {
     impact_armed_ =
         norm < config_.impact_detection->rearm_fraction * config_.impact_detection->threshold;
-    return;
-  }
-  if (!observer_->exceeded()) return;
-  impact_armed_ = false;
-  ++impact_events_;
-  heartbeat_.count("impact_events");
-  jolt_msgs::impact_event_t event{};
-  event.utime = state.utime;
-  event.state_seq = state.seq;
-  event.residual_norm = norm;
-  event.threshold = config_.impact_detection->threshold;
-  event.num_joints = nv;
-  event.residual.assign(residual.data(), residual.data() + nv);
-  event.predicted_velocity_jump.assign(nv, 0.0);
-  // Attribute the impact to the expected contact nearest to its surface among those in their
-  // impact zone; its predicted jump is the one-step prediction of the previous cycle evaluated
-  // at the accelerations the QP chose then (docs/impact.md "Maps").
-  if (qp_) {
-    double nearest = control::kInfinity;
-    control::ExpectedImpact expected;
-    for (const auto& constraint : qp_->constraints()) {
-      if (!constraint->expectedImpact(qp_->result().qdd, &expected)) continue;
-      if (expected.surface_distance >= nearest) continue;
-      nearest = expected.surface_distance;
-      event.contact = expected.contact;
+  } else if (observer_->exceeded()) {
+    impact_armed_ = false;
+    ++impact_events_;
+    heartbeat_.count("impact_events");
+    jolt_msgs::impact_event_t event{};
+    event.utime = state.utime;
+    event.state_seq = state.seq;
+    event.residual_norm = norm;
+    event.threshold = config_.impact_detection->threshold;
+    event.num_joints = nv;
+    event.residual.assign(residual.data(), residual.data() + nv);
+    event.predicted_velocity_jump.assign(nv, 0.0);
+    // Attribute the impact to the expected contact nearest to its surface among those in their
+    // impact zone; its predicted jump is the one-step prediction of the previous cycle evaluated
+    // at the accelerations the QP chose then (docs/impact.md "Maps").
+    bool attributed = false;
+    if (qp_) {
+      double nearest = control::kInfinity;
+      control::ExpectedImpact expected;
+      for (const auto& constraint : qp_->constraints()) {
+        if (!constraint->expectedImpact(qp_->result().qdd, &expected)) continue;
+        if (expected.surface_distance >= nearest) continue;
+        nearest = expected.surface_distance;
+        attributed_ = expected;
+        attributed = true;
+      }
+    }
+    if (attributed) {
+      event.contact = attributed_.contact;
       event.predicted_velocity_jump.assign(
-          expected.joint_velocity_jump.data(),
-          expected.joint_velocity_jump.data() + expected.joint_velocity_jump.size());
+          attributed_.joint_velocity_jump.data(),
+          attributed_.joint_velocity_jump.data() + attributed_.joint_velocity_jump.size());
+      // Identify it from the measured signals (the phase may already be over).
+      identified = identifier_->begin(attributed_);
+    }
+    last_impact_event_ = event;
+    bus_.publish(impact_channel_, event);
+    if (sequencer_) {
+      sequencer_->notifyImpact(1e-6 * static_cast<double>(state.utime - first_utime_));
     }
   }
-  last_impact_event_ = event;
-  bus_.publish(impact_channel_, event);
-  if (sequencer_) {
-    sequencer_->notifyImpact(1e-6 * static_cast<double>(state.utime - first_utime_));
+  if (identified == Outcome::kIdentified) {
+    learnFrom(identifier_->result());
+  } else if (identified == Outcome::kRejected) {
+    ++status_.impacts_rejected;
+    heartbeat_.count("impacts_unidentified");
+  }
+}
+
+void ControllerNode::learnFrom(const control::ObservedImpact& impact) {
+  bool learned = false;
+  for (const auto& constraint : qp_->constraints()) learned |= constraint->observeImpact(impact);
+  ++status_.impacts_identified;
+  heartbeat_.count("impacts_identified");
+  status_.identified_contact = impact.contact;
+  status_.identified_utime_start = impact.utime_start;
+  status_.identified_utime_end = impact.utime_end;
+  status_.identified_restitution = impact.restitution;
+  status_.identified_impact_duration = impact.impact_duration;
+  status_.identified_normal_velocity_before = impact.normal_velocity_before;
+  status_.identified_learned = learned;
+  control::ImpactParameterSet set;
+  for (const auto& constraint : qp_->constraints()) {
+    if (!constraint->impactParameterSet(impact.contact, &set)) continue;
+    for (int k = 0; k < 2; ++k) {
+      status_.restitution_set[k] = set.restitution[k];
+      status_.impact_duration_set[k] = set.impact_duration[k];
+    }
+    break;
   }
 }
 
@@ -367,6 +409,7 @@ void ControllerNode::resynchronise(const jolt_msgs::robot_state_t& state) {
   // Nothing carries over from the other stream: no torque-rate reference, no observer history.
   has_previous_command_ = false;
   if (observer_) observer_->reset();
+  if (identifier_) identifier_->reset();
   observer_utime_ = -1;
   if (new_session && first_utime_ >= 0) {
     // The new session's clock starts again: keep the sequencer's time continuous, and drop the

@@ -20,6 +20,7 @@
 
 #include "jolt/config/archive.h"
 #include "jolt/config/config.h"
+#include "jolt/control/impact_identifier.h"
 #include "jolt/control/joint_hold.h"
 #include "jolt/control/momentum_observer.h"
 #include "jolt/control/qp_controller.h"
@@ -112,6 +113,8 @@ class ControllerNode {
   const control::Sequencer* sequencer() const { return sequencer_.get(); }
   // Impact detection (nullptr when `impact_detection` is absent).
   const control::MomentumObserver* observer() const { return observer_.get(); }
+  // Online identification (with impact_detection): nullptr otherwise.
+  const control::ImpactIdentifier* identifier() const { return identifier_.get(); }
   // IMPACT_EVENTs published so far and the last one.
   int64_t impactEventCount() const { return impact_events_; }
   const jolt_msgs::impact_event_t& lastImpactEvent() const { return last_impact_event_; }
@@ -142,6 +145,9 @@ class ControllerNode {
   // Feeds the observer with `state`; on a new detection publishes IMPACT_EVENT and tells the
   // sequencer. Runs before the QP cycle of the same state.
   void detectImpact(const jolt_msgs::robot_state_t& state);
+  // An identified impact (ImpactIdentifier): every constraint hears it (those whose contact it
+  // is may narrow their set) and CONTROL_STATUS carries it with the contact's set.
+  void learnFrom(const control::ObservedImpact& impact);
 
   lcmio::Bus& bus_;
   std::string state_channel_, command_channel_, status_channel_, targets_channel_, object_channel_,
@@ -154,6 +160,8 @@ class ControllerNode {
   std::unique_ptr<control::QpController> qp_;
   std::unique_ptr<control::Sequencer> sequencer_;
   std::unique_ptr<control::MomentumObserver> observer_;
+  std::unique_ptr<control::ImpactIdentifier> identifier_;
+  control::ExpectedImpact attributed_;  // scratch: the contact a detection is attributed to
   bool impact_armed_ = true;
   int64_t observer_utime_ = -1;  // utime of the last state the observer saw
   int64_t impact_events_ = 0;
