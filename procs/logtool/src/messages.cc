@@ -168,6 +168,18 @@ void flattenStatus(const jolt_msgs::control_status_t& m, Columns& out) {
     addArray(out, prefix + "orientation", target.orientation);
     addNumber(out, prefix + "active", target.active);
   }
+  // Online impact identification (docs/impact.md "Online identification").
+  addNumber(out, "impacts_identified", m.impacts_identified);
+  addNumber(out, "impacts_rejected", m.impacts_rejected);
+  addText(out, "identified_contact", m.identified_contact);
+  addNumber(out, "identified_utime_start", m.identified_utime_start);
+  addNumber(out, "identified_utime_end", m.identified_utime_end);
+  addNumber(out, "identified_restitution", m.identified_restitution);
+  addNumber(out, "identified_impact_duration", m.identified_impact_duration);
+  addNumber(out, "identified_normal_velocity_before", m.identified_normal_velocity_before);
+  addNumber(out, "identified_learned", m.identified_learned);
+  addArray(out, "restitution_set", m.restitution_set);
+  addArray(out, "impact_duration_set", m.impact_duration_set);
 }
 
 void flattenHeartbeat(const jolt_msgs::heartbeat_t& m, Columns& out) {

@@ -243,28 +243,67 @@ class Impacts : public ReportSection {
  public:
   std::string title() const override { return "Impacts (SIM_TRUTH)"; }
   void consume(const Event& event, const std::string& type) override {
+    if (type == "control_status_t") {
+      // The controller's online identification (measured signals only), one per estimate.
+      jolt_msgs::control_status_t m;
+      if (!decodeAs(event.data, event.size, m)) return;
+      if (m.impacts_identified > identified_count_) {
+        identified_count_ = m.impacts_identified;
+        identified_.push_back(m);
+      }
+      return;
+    }
     if (type != "sim_truth_t") return;
     jolt_msgs::sim_truth_t m;
     if (!decodeAs(event.data, event.size, m)) return;
     for (const auto& impact : m.impacts) impacts_.push_back(impact);
   }
   void print(std::ostream& out) const override {
-    if (impacts_.empty()) return;
+    if (impacts_.empty() && identified_.empty()) return;
     char line[256];
-    std::snprintf(line, sizeof(line), "  %-28s %9s %11s %11s %10s %10s\n", "bodies", "t_s",
-                  "v_before", "v_after", "peak_N", "impulse_Ns");
+    std::snprintf(line, sizeof(line), "  %-28s %9s %11s %11s %10s %10s %7s %6s\n", "bodies", "t_s",
+                  "v_before", "v_after", "peak_N", "impulse_Ns", "e", "ph_ms");
     out << line;
     for (const auto& impact : impacts_) {
       const std::string bodies = impact.body1 + "/" + impact.body2;
-      std::snprintf(line, sizeof(line), "  %-28s %9.4f %11.4f %11.4f %10.2f %10.4f\n",
+      const double e = impact.normal_velocity_before != 0.0
+                           ? -impact.normal_velocity_after / impact.normal_velocity_before
+                           : NAN;
+      std::snprintf(line, sizeof(line), "  %-28s %9.4f %11.4f %11.4f %10.2f %10.4f %7.3f %6.1f\n",
                     bodies.c_str(), impact.utime_start * 1e-6, impact.normal_velocity_before,
-                    impact.normal_velocity_after, impact.peak_force, impact.impulse_normal);
+                    impact.normal_velocity_after, impact.peak_force, impact.impulse_normal, e,
+                    (impact.utime_end - impact.utime_start) * 1e-3);
+      out << line;
+    }
+    if (identified_.empty()) return;
+    // Against the SIM_TRUTH record that starts at the same state time (the same definition of
+    // e and of the phase, on the measured state: docs/impact.md "Online identification").
+    out << "  identified by the controller (measured signals only) vs SIM_TRUTH:\n";
+    std::snprintf(line, sizeof(line), "  %-12s %9s %7s %7s %6s %6s %-6s %-15s %-15s\n", "contact",
+                  "t_s", "e_est", "e_sim", "dt_est", "dt_sim", "learn", "e set", "dt set ms");
+    out << line;
+    for (const auto& m : identified_) {
+      double e_truth = NAN, phase_truth = NAN;
+      for (const auto& impact : impacts_) {
+        if (impact.utime_start != m.identified_utime_start) continue;
+        e_truth = -impact.normal_velocity_after / impact.normal_velocity_before;
+        phase_truth = (impact.utime_end - impact.utime_start) * 1e-3;
+      }
+      std::snprintf(line, sizeof(line),
+                    "  %-12s %9.4f %7.3f %7.3f %6.1f %6.1f %-6s [%.2f, %.2f]   [%.1f, %.1f]\n",
+                    m.identified_contact.c_str(), m.identified_utime_start * 1e-6,
+                    m.identified_restitution, e_truth, 1e3 * m.identified_impact_duration,
+                    phase_truth, m.identified_learned ? "yes" : "no", m.restitution_set[0],
+                    m.restitution_set[1], 1e3 * m.impact_duration_set[0],
+                    1e3 * m.impact_duration_set[1]);
       out << line;
     }
   }
 
  private:
   std::vector<jolt_msgs::impact_record_t> impacts_;
+  std::vector<jolt_msgs::control_status_t> identified_;
+  int32_t identified_count_ = 0;
 };
 
 // How many states behind the newest one each command answers (0 = the newest: lock-step).
