@@ -14,3 +14,11 @@ jolt_add_test(NAME test_impact_sweep
   LABELS integration
   TIMEOUT 300)
 add_dependencies(test_impact_sweep jolt_assets)
+# The 3-impact recovery experiment with online identification (issue 21, docs/impact.md
+# "Online identification").
+jolt_add_test(NAME test_impact_identify
+  SOURCES test_impact_identify.cc
+  LIBS jolt_controller_node jolt_sim_node mujoco::mujoco
+  LABELS integration
+  TIMEOUT 300)
+add_dependencies(test_impact_identify jolt_assets)
