@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "jolt/control/impact_identifier.h"
 #include "jolt/control/impact_model.h"
 #include "jolt/control/kinds/impact_constraint.h"
 #include "jolt/qp/problem.h"
@@ -730,6 +731,116 @@ TEST(RobustImpactRows, ObservedImpactsNarrowTheSetWithinTheConfiguredOne) {
   impact.impact_duration = 0.007;
   EXPECT_FALSE(fixed.observeImpact(impact));
   EXPECT_TRUE(fixed.uncertainty()->restitution.isApprox(contact.uncertainty->restitution));
+}
+
+}  // namespace
+}  // namespace jolt::control
+
+namespace jolt::control {
+namespace {
+
+// ImpactIdentifier on synthetic signals (residual given directly): joint 2 moves the pad frame
+// at unit joint speed with contact-point velocity v; the surface normal is -v / |v|, so the
+// normal velocity is -|v| qd_2.
+struct SyntheticHit {
+  ExpectedImpact contact;
+  double normal_speed_per_joint_speed = 0.0;
+  Eigen::VectorXd direction = Eigen::VectorXd::Zero(7);
+};
+
+SyntheticHit syntheticHit() {
+  SyntheticHit hit;
+  hit.contact.contact = "surface";
+  hit.contact.frame = panda().frameId("panda_contact");
+  hit.direction[1] = 1.0;
+  model::Data data(panda());
+  model::forwardKinematics(panda(), data, readyPosture(), hit.direction);
+  const Eigen::Vector3d v = model::frameVelocity(panda(), data, hit.contact.frame).head<3>();
+  hit.normal_speed_per_joint_speed = v.norm();
+  hit.contact.normal = -v.normalized();
+  return hit;
+}
+
+constexpr int64_t kPeriodUs = 1000;
+constexpr double kPeriod = 1e-3;
+constexpr double kGain = 200.0;
+
+// Feeds one sample per normal velocity of `v_n`, the residual `residual` on joint 1.
+ImpactIdentifier::Outcome feed(ImpactIdentifier& identifier, const SyntheticHit& hit, int64_t* seq,
+                               const std::vector<double>& v_n, double residual) {
+  ImpactIdentifier::Outcome outcome = ImpactIdentifier::Outcome::kNone;
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(7);
+  r[0] = residual;
+  for (double v : v_n) {
+    const Eigen::VectorXd qd = -v / hit.normal_speed_per_joint_speed * hit.direction;
+    const auto step = identifier.update(kPeriodUs * (*seq)++, readyPosture(), qd, r, kPeriod);
+    if (step != ImpactIdentifier::Outcome::kNone) outcome = step;
+  }
+  return outcome;
+}
+
+TEST(ImpactIdentifier, EstimatesRestitutionAndDurationOfASyntheticHit) {
+  const SyntheticHit hit = syntheticHit();
+  ImpactIdentifier identifier(panda(), Eigen::VectorXd::Constant(7, kGain));
+  int64_t seq = 1;
+  EXPECT_EQ(feed(identifier, hit, &seq, std::vector<double>(10, -0.3), 0.0),
+            ImpactIdentifier::Outcome::kNone);
+  // The contact torque from seq 11 on (the residual steps to 50 Nm: tau_ext (1) = 250 Nm in the
+  // first sample, then 50), the velocity rising to +0.06 and staying there.
+  EXPECT_EQ(feed(identifier, hit, &seq, {-0.1}, 50.0), ImpactIdentifier::Outcome::kNone);
+  EXPECT_EQ(identifier.begin(hit.contact), ImpactIdentifier::Outcome::kNone);
+  EXPECT_TRUE(identifier.following());
+  EXPECT_EQ(feed(identifier, hit, &seq, {0.0, 0.04, 0.06, 0.06}, 50.0),
+            ImpactIdentifier::Outcome::kIdentified);
+  const ObservedImpact& estimate = identifier.result();
+  EXPECT_EQ(estimate.contact, "surface");
+  EXPECT_NEAR(estimate.normal_velocity_before, -0.3, 1e-9);
+  EXPECT_NEAR(estimate.restitution, 0.2, 1e-9);
+  EXPECT_EQ(estimate.utime_start, 11 * kPeriodUs);
+  EXPECT_EQ(estimate.utime_end, 15 * kPeriodUs);
+  EXPECT_NEAR(estimate.impact_duration, 5 * kPeriod, 1e-12);  // steps 10 -> 15
+  // Generalized impulse: sum of (1) over the phase's steps 11..15: 250 + 4 x 50 Nm x 1 ms.
+  EXPECT_NEAR(estimate.generalized_impulse[0], 0.45, 1e-9);
+  EXPECT_NEAR(estimate.peak_external_torque, 250.0, 1e-9);
+  EXPECT_FALSE(identifier.following());
+}
+
+TEST(ImpactIdentifier, GivesNoEstimateForWhatIsNoImpact) {
+  const SyntheticHit hit = syntheticHit();
+  EXPECT_THROW(ImpactIdentifier(panda(), Eigen::VectorXd::Constant(6, kGain)),
+               std::invalid_argument);
+  ImpactIdentifierSettings bad;
+  bad.max_duration = 0.0;
+  EXPECT_THROW(ImpactIdentifier(panda(), Eigen::VectorXd::Constant(7, kGain), bad),
+               std::invalid_argument);
+  using Outcome = ImpactIdentifier::Outcome;
+  {
+    ImpactIdentifier identifier(panda(), Eigen::VectorXd::Constant(7, kGain));
+    EXPECT_EQ(identifier.begin(hit.contact), Outcome::kRejected);  // no history
+    int64_t seq = 1;
+    feed(identifier, hit, &seq, std::vector<double>(5, -0.3), 0.0);
+    EXPECT_EQ(identifier.begin(hit.contact), Outcome::kRejected);  // no contact torque
+  }
+  {
+    // Moving away from the surface when the torque appears: not an impact on it.
+    ImpactIdentifier identifier(panda(), Eigen::VectorXd::Constant(7, kGain));
+    int64_t seq = 1;
+    feed(identifier, hit, &seq, std::vector<double>(5, 0.2), 0.0);
+    feed(identifier, hit, &seq, {0.2}, 50.0);
+    EXPECT_EQ(identifier.begin(hit.contact), Outcome::kRejected);
+  }
+  {
+    // A phase that never ends (still approaching): no estimate after max_duration.
+    ImpactIdentifierSettings settings;
+    settings.max_duration = 0.01;
+    ImpactIdentifier identifier(panda(), Eigen::VectorXd::Constant(7, kGain), settings);
+    int64_t seq = 1;
+    feed(identifier, hit, &seq, std::vector<double>(5, -0.3), 0.0);
+    feed(identifier, hit, &seq, {-0.25}, 50.0);
+    EXPECT_EQ(identifier.begin(hit.contact), Outcome::kNone);
+    EXPECT_EQ(feed(identifier, hit, &seq, std::vector<double>(12, -0.2), 50.0), Outcome::kRejected);
+    EXPECT_FALSE(identifier.following());
+  }
 }
 
 }  // namespace
