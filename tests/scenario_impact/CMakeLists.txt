@@ -22,3 +22,10 @@ jolt_add_test(NAME test_impact_identify
   LABELS integration
   TIMEOUT 300)
 add_dependencies(test_impact_identify jolt_assets)
+# The effective-mass posture (issue 21, docs/impact.md "Effective-mass posture").
+jolt_add_test(NAME test_impact_posture
+  SOURCES test_impact_posture.cc
+  LIBS jolt_controller_node jolt_sim_node mujoco::mujoco
+  LABELS integration
+  TIMEOUT 300)
+add_dependencies(test_impact_posture jolt_assets)

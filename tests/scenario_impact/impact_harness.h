@@ -105,6 +105,9 @@ struct RunResult {
   // carried_flags = joints flagged carried (the average over the resilience bound).
   double carried_load_ratio = 0.0, carried_peak_ratio = 0.0;
   double true_restitution = 0.0;  // -v_n after / v_n before of the impact record
+  // n^T Lambda_t n of the contact point at the pre-impact state [kg] (the sticking impulse
+  // n^T I = (1 + e) lambda_n |v_n|; lowered by the effective-mass posture, issue 21).
+  double normal_inertia = 0.0;
   int64_t carried_flags = 0;
   int64_t velocity_flags = 0, torque_flags = 0, position_flags = 0;
   double task_time = 0.0;      // approach start -> retreat done [s]
@@ -326,6 +329,8 @@ inline RunResult run(const std::string& config, Kind kind, double v_ref, bool wr
         control::ImpactModel impact(model, contact);
         impact.update(data, 0.0);
         const Eigen::VectorXd predicted = impact.maps().joint_velocity_jump.offset;
+        result.normal_inertia =
+            model::directionalInertia(model, data, impact.contactJacobian(), contact.normal);
         result.jump_measured = measured_jump.norm();
         result.jump_predicted = predicted.norm();
         result.jump_error = (predicted - measured_jump).norm() / measured_jump.norm();

@@ -43,8 +43,10 @@ void DirectionalInertiaTask::update(const ControlContext& context) {
   lambda_h_ = shaping_.directionalInertiaGradient(direction_, gradient_);
   const double lambda_error =
       config_.mode == InertiaMode::kTrack ? lambda_h_ - config_.lambda_star : 0.0;
-  // Seed 000 §6: s = grad lambda_h (maximise) or -grad lambda_h (lambda_h - lambda*) (track).
+  // Seed 000 §6: s = grad lambda_h (maximise) or -grad lambda_h (lambda_h - lambda*) (track);
+  // issue 21: -grad lambda_h (minimise).
   if (config_.mode == InertiaMode::kTrack) gradient_ *= -lambda_error;
+  if (config_.mode == InertiaMode::kMinimise) gradient_ = -gradient_;
   field_.noalias() = config_.beta2 * gradient_;
   if (has_posture_) field_.noalias() += config_.beta1 * (posture_ - context.q());
   hitting::nullSpaceProjector(shaping_.jacobian(), projector_, workspace_);

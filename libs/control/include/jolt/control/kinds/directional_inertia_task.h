@@ -4,6 +4,10 @@
 //   u = clamp(N [b1 (q_m - q) + b2 s(q)], max_joint_speed)     reference null-space velocity
 //   maximise:  s = grad_q lambda_h                              (seed: maximise lambda_h)
 //   track:     s = -grad_q lambda_h (lambda_h - lambda*)        (seed: hold lambda*)
+//   minimise:  s = -grad_q lambda_h                             (issue 21: before an impact
+//              along the surface normal h = n the sticking impulse n^T I = (1 + e) lambda_h
+//              |v_n| shrinks with lambda_h, so the impact rows admit a higher contact speed;
+//              docs/impact.md "Effective-mass posture")
 // tracked at acceleration level, N qdd ~ desired = Kd (u - N qd) (Ndot qd neglected: N varies
 // slowly against Kd). In the weighted QP the hitting task's larger weight keeps the priority of
 // the seed's velocity-level law. lambda_h = h^T Lambda_t h along the horizontal direction h from
@@ -12,8 +16,9 @@
 // measured q when the phase begins. Errors: <name>.lambda_h_kg, <name>.lambda_error_kg
 // (lambda_h - lambda*; 0 in maximise mode).
 //
-// YAML: {type: directional_inertia, frame, offset, object, mode: maximise|track,
-//        lambda_star (kg), beta1 (1/s), beta2, posture [nv], direction [3], damping (1/s),
+// YAML: {type: directional_inertia, frame, offset, object,
+//        mode: maximise|track|minimise, lambda_star (kg), beta1 (1/s), beta2, posture [nv],
+//        direction [3], damping (1/s),
 //        max_joint_speed (rad/s), weight (1 or nv; default 0)}
 // Phase setting: target [gx, gy, gz] (the goal: h from the object's centre towards it).
 #pragma once
@@ -27,7 +32,7 @@
 
 namespace jolt::control {
 
-enum class InertiaMode { kMaximise, kTrack };
+enum class InertiaMode { kMaximise, kTrack, kMinimise };
 
 struct DirectionalInertiaTaskConfig {
   static constexpr double kDefaultDamping = 10.0;       // [1/s]
@@ -50,7 +55,9 @@ struct DirectionalInertiaTaskConfig {
     a->Visit("offset", &offset);
     a->Visit("object", &object, config::NonEmpty());
     a->VisitChoice("mode", &mode,
-                   {{"maximise", InertiaMode::kMaximise}, {"track", InertiaMode::kTrack}});
+                   {{"maximise", InertiaMode::kMaximise},
+                    {"track", InertiaMode::kTrack},
+                    {"minimise", InertiaMode::kMinimise}});
     a->Visit("lambda_star", &lambda_star, config::Range(1e-3, 1e3));
     a->Visit("beta1", &beta1, config::Range(0.0, 1e3));
     a->Visit("beta2", &beta2, config::Range(0.0, 1e3));
