@@ -18,9 +18,20 @@ jolt_add_test(NAME test_hitting_experiment SOURCES test_hitting_experiment.cc
 add_dependencies(test_hitting_experiment jolt_assets)
 
 add_executable(jolt-hitting-sweep hitting_sweep.cc)
-target_link_libraries(jolt-hitting-sweep PRIVATE jolt_hitting_experiment jolt::lcmio)
+target_link_libraries(jolt-hitting-sweep PRIVATE jolt_hitting_experiment jolt::lcmio jolt::cli)
 target_compile_definitions(jolt-hitting-sweep PRIVATE JOLT_BINARY_DIR="${CMAKE_BINARY_DIR}")
 
 jolt_add_test(NAME test_hitting_kinds SOURCES test_hitting_kinds.cc LIBS jolt::control_yaml
               LABELS unit TIMEOUT 60)
 add_dependencies(test_hitting_kinds jolt_assets)
+
+# tools/experiment hitting -- --goals 2 runs the sweep's code into a run folder: the per-run CSV
+# (header + 4 options x 2 goals) and the sweep's PASS verdict land there.
+add_test(NAME test_experiment_hitting
+         COMMAND bash -c
+                 "dir=${CMAKE_BINARY_DIR}/test-runs/experiment_hitting; rm -rf $dir; mkdir -p $dir; \
+                  JOLT_BUILD_DIR=${CMAKE_BINARY_DIR} ${JOLT_SOURCE_DIR}/tools/experiment hitting --run-dir $dir -- --goals 2 > $dir.out 2>&1 && \
+                  test \$(wc -l < $dir/hitting_runs.csv) = 9 && \
+                  grep -q '^option,goal_x_m,goal_y_m' $dir/hitting_runs.csv && \
+                  grep -q 'verdict: PASS (2 checks)' $dir/output.txt && test -s $dir/versions.txt")
+set_tests_properties(test_experiment_hitting PROPERTIES LABELS integration TIMEOUT 120)

@@ -511,4 +511,58 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
   return out;
 }
 
+std::vector<logtool::Verdict> judgeSweep(const std::vector<HitResult>& runs) {
+  std::vector<logtool::Verdict> out;
+  int struck = 0, flagged = 0;
+  std::string missed;
+  const HitResult* worst = nullptr;  // the run with the most flagged samples
+  for (const HitResult& r : runs) {
+    if (r.start_ok && r.impacted) {
+      ++struck;
+    } else {
+      missed += (missed.empty() ? "; missed: " : ", ") + hitName(r) +
+                (r.start_ok ? " (no impact)" : " (no start posture)");
+    }
+    if (r.bound_violations > 0) ++flagged;
+    if (!worst || r.bound_violations > worst->bound_violations) worst = &r;
+  }
+  const std::string total = std::to_string(runs.size());
+  out.push_back(verdictOf("hits", !runs.empty() && struck == static_cast<int>(runs.size()),
+                          std::to_string(struck) + " of " + total + " struck the box" + missed,
+                          "all, >= 1"));
+  std::string measured = std::to_string(flagged) + " of " + total + " runs with a bound flag";
+  if (worst && worst->bound_violations > 0) {
+    measured += "; worst " + hitName(*worst) + ": " + std::to_string(worst->bound_violations) +
+                " samples (requested " + std::to_string(worst->bounds.requested) + ", carried " +
+                std::to_string(worst->bounds.carried) + ", motion " +
+                std::to_string(worst->bounds.motion) + ")";
+  }
+  out.push_back(verdictOf("bounds", !runs.empty() && flagged == 0, measured,
+                          "0 flagged SIM_TRUTH samples per run"));
+  return out;
+}
+
+void writeRunsCsv(std::ostream& out, const std::vector<HitResult>& runs) {
+  out << "option,goal_x_m,goal_y_m,start_ok,impacted,error_m,lateral_m,distance_m,travel_m,"
+         "lambda_h_kg,lambda_h_min_kg,lambda_h_max_kg,contact_speed_mps,ds_speed_mps,"
+         "box_speed_predicted_mps,box_speed_measured_mps,bound_samples,bounds_requested,"
+         "bounds_carried,bounds_motion,qp_fallbacks,approach_s,pad_tilt_deg,launch_deg\n";
+  for (const HitResult& r : runs) {
+    double lo = r.lambda_h.empty() ? 0.0 : r.lambda_h.front(), hi = lo;
+    for (const double l : r.lambda_h) lo = std::min(lo, l), hi = std::max(hi, l);
+    char row[512];
+    std::snprintf(
+        row, sizeof(row),
+        "%s,%.4f,%.4f,%d,%d,%.5f,%.5f,%.5f,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%lld,"
+        "%lld,%lld,%lld,%d,%.4f,%.3f,%.3f\n",
+        optionName(r.option), r.goal.x(), r.goal.y(), r.start_ok ? 1 : 0, r.impacted ? 1 : 0,
+        r.error, r.lateral_error, r.distance_error, r.travel, r.lambda_h_impact, lo, hi,
+        r.contact_speed, r.commanded_speed, r.predicted_box_speed, r.measured_box_speed,
+        static_cast<long long>(r.bound_violations), static_cast<long long>(r.bounds.requested),
+        static_cast<long long>(r.bounds.carried), static_cast<long long>(r.bounds.motion),
+        r.qp_fallbacks, r.approach_time, r.pad_tilt_deg, r.launch_angle_deg);
+    out << row;
+  }
+}
+
 }  // namespace jolt::hitting_experiment

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -89,5 +90,15 @@ class Experiment {
 // n/a. Print them with logtool::printVerdicts.
 std::vector<logtool::Verdict> judge(const logtool::ExpectConfig& expect,
                                     const std::vector<HitResult>& hits);
+
+// The sweep's verdicts (issue 20, judged on every run whatever its goal): "hits" (every run
+// found its start posture and struck the box) and "bounds" (no run has a SIM_TRUTH sample with a
+// bound flag: requested, carried or motion). The goal error of the far goals is a measurement,
+// not judged (docs/hitting.md "Results"). Print them with logtool::printVerdicts.
+std::vector<logtool::Verdict> judgeSweep(const std::vector<HitResult>& runs);
+
+// One CSV row per run (header first): option, goal, errors, lambda_h, speeds, bound samples by
+// kind, fallbacks, the lambda_h range along the approach, pad tilt and launch angle.
+void writeRunsCsv(std::ostream& out, const std::vector<HitResult>& runs);
 
 }  // namespace jolt::hitting_experiment

@@ -94,5 +94,40 @@ TEST(HittingExperiment, WrongBoxMassFailsItsVerdictsWithTheMeasuredValues) {
   EXPECT_NE(text.find("verdict: FAIL"), std::string::npos) << text;
 }
 
+// The sweep's verdicts (jolt-hitting-sweep, tools/experiment hitting) on made-up runs: a run
+// that missed the box and a run with a bound flag each FAIL with the run named; clean runs PASS.
+TEST(HittingSweepVerdicts, FailNamesAMissedRunAndAFlaggedRun) {
+  HitResult clean;
+  clean.start_ok = clean.impacted = true;
+  clean.goal = Eigen::Vector3d(1.05, 0.0, 0.06);
+  const std::string pass = printed(judgeSweep({clean, clean}));
+  EXPECT_NE(pass.find(verdictLine("PASS", "hits") + "2 of 2 struck the box"), std::string::npos)
+      << pass;
+  EXPECT_NE(pass.find(verdictLine("PASS", "bounds") + "0 of 2 runs with a bound flag"),
+            std::string::npos)
+      << pass;
+
+  HitResult missed = clean;
+  missed.option = Option::kStein;
+  missed.impacted = false;
+  HitResult flagged = clean;
+  flagged.option = Option::kTrack;
+  flagged.bound_violations = 3;
+  flagged.bounds.motion = 3;
+  const std::vector<logtool::Verdict> verdicts = judgeSweep({clean, missed, flagged});
+  const std::string fail = printed(verdicts);
+  EXPECT_FALSE(passed(verdicts));
+  EXPECT_NE(fail.find(verdictLine("FAIL", "hits") +
+                      "2 of 3 struck the box; missed: stein goal (1.050, 0.000) (no impact)"),
+            std::string::npos)
+      << fail;
+  EXPECT_NE(fail.find(verdictLine("FAIL", "bounds") +
+                      "1 of 3 runs with a bound flag; worst track goal (1.050, 0.000): 3 "
+                      "samples (requested 0, carried 0, motion 3)"),
+            std::string::npos)
+      << fail;
+  EXPECT_FALSE(passed(judgeSweep({})));  // nothing run: nothing confirmed
+}
+
 }  // namespace
 }  // namespace jolt::hitting_experiment
