@@ -6,6 +6,7 @@ add_library(jolt_logtool
   src/messages.cc
   src/report.cc
   src/export.cc
+  src/plot.cc
   src/poses.cc
   src/player.cc
   src/controller_process.cc

@@ -8,8 +8,10 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iomanip>
@@ -17,6 +19,7 @@
 #include <sstream>
 
 #include "controller_node.h"
+#include "jolt/logtool/plot.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/test_assets/clearance.h"
 #include "jolt/test_assets/experiment.h"
@@ -32,6 +35,8 @@ const std::string kConfig = std::getenv("JOLT_GOVERNOR_CONFIG")
                                 : std::string(JOLT_SOURCE_DIR) + "/configs/governor.yaml";
 constexpr double kDuration = 6.0;         // [s] of sim time per run
 constexpr double kReachTolerance = 0.01;  // [m]
+constexpr int kPlotPeriod = 10;           // control cycles between plotted samples
+constexpr double kMm = 1000.0;            // [mm/m]
 
 struct RunMetrics {
   std::string name;
@@ -50,6 +55,8 @@ struct RunMetrics {
   std::vector<double> torques;  // for the determinism check
   std::string last_tick;
   Eigen::Vector3d final_position = Eigen::Vector3d::Zero(), final_com = Eigen::Vector3d::Zero();
+  // Every kPlotPeriod cycles: t [s], sphere clearance, CoM margin, end-effector error [m].
+  std::vector<std::array<double, 4>> series;
 
   double solvePercentile(double p) const {
     if (solve_us.empty()) return 0.0;
@@ -125,8 +132,13 @@ RunMetrics run(const std::string& mode, double duration = kDuration,
     if (metrics.reach_time_s < 0 && error < kReachTolerance) metrics.reach_time_s = time;
     metrics.min_com_margin = std::min(
         metrics.min_com_margin, com_offset - com_normal.dot(model::centerOfMass(model, data, q)));
-    metrics.min_distance = std::min(
-        metrics.min_distance, test_assets::obstacleClearance(simulator.model(), simulator.data()));
+    const double clearance = test_assets::obstacleClearance(simulator.model(), simulator.data());
+    metrics.min_distance = std::min(metrics.min_distance, clearance);
+    if (step % kPlotPeriod == 0) {
+      metrics.series.push_back({time, clearance,
+                                com_offset - com_normal.dot(model::centerOfMass(model, data, q)),
+                                error});
+    }
   }
   metrics.bound_flags = simulator.truth().total_bound_violations;
   {
@@ -181,6 +193,52 @@ void printTable(const std::vector<RunMetrics>& runs) {
       << out.str();
 }
 
+// governor.png in the experiment's folder: clearance to the sphere, CoM margin and end-effector
+// error over time for both variants (the expect: limits in red; dotted: each variant's first QP
+// failure and the time it reached the goal), with the series as governor_<variant>.dat.
+void plotRuns(const std::vector<RunMetrics>& runs) {
+  namespace plot = logtool::plot;
+  const std::string dir = test_assets::experimentOutputDir("scenario_governor");
+  std::vector<plot::PhaseMark> marks;
+  std::vector<std::string> data;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    const RunMetrics& r = runs[i];
+    const std::string variant = i == 0 ? "reactive" : "governed";
+    data.push_back(dir + "/governor_" + variant + ".dat");
+    std::ofstream out(data.back());
+    out << "# t_s clearance_mm com_margin_mm ee_error_mm\n";
+    for (const auto& [t, clearance, com, error] : r.series) {
+      out << t << " " << kMm * clearance << " " << kMm * com << " " << kMm * error << "\n";
+    }
+    if (r.first_failure_s >= 0) marks.push_back({r.first_failure_s, variant + ": 1st QP failure"});
+    if (r.reach_time_s >= 0) marks.push_back({r.reach_time_s, variant + ": reached"});
+  }
+  const char* styles[] = {plot::kSecondDataStyle, plot::kDataStyle};
+  auto panel = [&](const std::string& title, const std::string& unit, int column, double bound,
+                   const std::string& bound_name) {
+    std::ostringstream s;
+    s << plot::phaseMarkers(marks) << "set title '" << title << "'\nset ylabel '" << unit
+      << "'\nplot ";
+    for (size_t i = 0; i < data.size(); ++i) {
+      s << "'" << data[i] << "' using 1:" << column << " " << styles[i % 2] << " title '"
+        << runs[i].name << "', ";
+    }
+    s << bound << " " << plot::kBoundStyle << " title '" << bound_name << "'\n";
+    return s.str();
+  };
+  std::ostringstream s;
+  s << "set terminal pngcairo size 1400,1100 noenhanced\nset output '" << dir
+    << "/governor.png'\nset multiplot layout 3,1 title 'governor experiment "
+       "(configs/governor.yaml, seed 000 Fig. 3, lock-step): reactive QP vs MPC governor'\n"
+    << "set grid\nset xlabel 't [s]'\n"
+    << plot::kKeyOffData << plot::kBoundsInView
+    << panel("clearance, robot geoms to the sphere (MuJoCo)", "mm", 2, 0.0, "expect: >= 0")
+    << panel("CoM margin behind the plane x_com <= 0.22 m", "mm", 3, 0.0, "expect: >= 0")
+    << panel("end-effector distance to the goal", "mm", 4, kMm * kReachTolerance, "reached: 10 mm")
+    << "unset multiplot\n";
+  plot::runGnuplot(dir + "/governor.gp", s.str());
+}
+
 // Tuning aid: JOLT_GOVERNOR_PROBE=1 runs the governed loop without the CoM plane too.
 TEST(ScenarioGovernor, Probe) {
   if (!std::getenv("JOLT_GOVERNOR_PROBE")) GTEST_SKIP();
@@ -204,6 +262,9 @@ TEST(ScenarioGovernor, GovernedLoopStaysFeasibleWhereTheReactiveQpFails) {
   const RunMetrics reactive = run("passthrough");
   const RunMetrics governed = run("governor");
   printTable({reactive, governed});
+  plotRuns({reactive, governed});
+  EXPECT_TRUE(std::filesystem::is_regular_file(
+      test_assets::experimentOutputDir("scenario_governor") + "/governor.png"));
 
   // Governed: zero QP failures, distance and CoM margin never negative, target reached.
   EXPECT_EQ(governed.qp_failures, 0) << governed.first_failure_message;

@@ -4,7 +4,7 @@
 # error static and while the box is pushed).
 jolt_add_test(NAME test_scenario_vision
   SOURCES test_scenario_vision.cc
-  LIBS jolt_controller_node jolt_sim_node jolt_vision_node mujoco::mujoco
+  LIBS jolt_controller_node jolt_sim_node jolt_vision_node jolt::logtool mujoco::mujoco
   LABELS integration
   TIMEOUT 300)
 if(TARGET jolt_assets)

@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,7 @@
 #include "jolt/control/impact_model.h"
 #include "jolt/control/kinds/impact_constraint.h"
 #include "jolt/lcmio/bus.h"
+#include "jolt/logtool/plot.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/sim/camera.h"
 #include "jolt/test_assets/experiment.h"
@@ -298,6 +300,46 @@ StrikeRun runStrike(const Placement& placement) {
   return run;
 }
 
+// The limits the plot draws in red [mm]: docs/vision.md's static target and the config's
+// expect.vision.max_position_error (both asserted by VisionErrorStaticAndWhilePushed).
+constexpr double kStaticLimitMm = 3.0;
+constexpr double kMovingLimitMm = 5.0;
+
+// vision_error.png in the experiment's folder: one panel per strike, the vision position error
+// against SIM_TRUTH at each image time, the limits in red, dotted: the phase of the first image
+// in each phase; the series as vision_error_<k>.dat.
+void plotVisionError(const std::vector<StrikeRun>& runs) {
+  namespace plot = logtool::plot;
+  constexpr int kColumns = 2;
+  const int rows = static_cast<int>((runs.size() + kColumns - 1) / kColumns);
+  std::ostringstream s;
+  s << "set terminal pngcairo size 1400," << 300 * rows << " noenhanced\nset output '" << kOutputDir
+    << "/vision_error.png'\nset multiplot layout " << rows << "," << kColumns
+    << " title 'vision-guided strike (configs/vision_strike.yaml): |p_vision - p_truth| at the "
+       "image time (red: 3 mm static target, 5 mm expect)'\n"
+    << "set grid\nset xlabel 't [s]'\nset ylabel 'mm'\n"
+    << plot::kKeyOffData << plot::kBoundsInView;
+  for (size_t k = 0; k < runs.size(); ++k) {
+    const std::string data = kOutputDir + "/vision_error_" + std::to_string(k) + ".dat";
+    std::ofstream out(data);
+    out << "# t_s position_error_mm orientation_error_deg\n";
+    std::vector<plot::PhaseMark> phases;
+    for (const VisionSample& sample : runs[k].samples) {
+      out << sample.time << " " << sample.position_error_mm << " " << sample.orientation_error_deg
+          << "\n";
+      if (phases.empty() || phases.back().second != sample.phase) {
+        phases.push_back({sample.time, sample.phase});
+      }
+    }
+    s << plot::phaseMarkers(phases) << "set title '" << runs[k].label << "'\nplot '" << data
+      << "' using 1:2 " << plot::kDataStyle << " title 'position error', " << kStaticLimitMm << " "
+      << plot::kBoundStyle << " title 'static 3 mm', " << kMovingLimitMm << " " << plot::kBoundStyle
+      << " dt 2 title 'moving 5 mm'\n";
+  }
+  s << "unset multiplot\n";
+  plot::runGnuplot(kOutputDir + "/vision_error.gp", s.str());
+}
+
 class VisionStrike : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -306,6 +348,7 @@ class VisionStrike : public ::testing::Test {
     // range (0.69 +- 0.03, -0.10 +- 0.06, +-15 deg) where the reach is tightest.
     for (uint64_t seed : {4, 6, 7, 10}) runs_.push_back(runStrike({seed}));
     for (const Placement& corner : kCorners) runs_.push_back(runStrike(corner));
+    plotVisionError(runs_);
     std::printf(
         "\n%-32s  box x, y [m]  yaw [deg] | hit (box frame) [mm]    v_c [m/s] impulse [Ns] "
         "(predicted) | travel [mm] tilt [deg] | end\n",
@@ -399,6 +442,11 @@ TEST_F(VisionStrike, PadHitsTheAimedFaceWhereVisionSaidItWas) {
   }
 }
 
+TEST_F(VisionStrike, WritesTheVisionErrorPlot) {
+  EXPECT_TRUE(std::filesystem::is_regular_file(kOutputDir + "/vision_error.png"));
+  EXPECT_TRUE(std::filesystem::is_regular_file(kOutputDir + "/vision_error_0.dat"));
+}
+
 TEST_F(VisionStrike, NoHardwareBoundIsExceeded) {
   for (const StrikeRun& run : runs_) EXPECT_EQ(run.violations, 0) << run.label;
 }
@@ -429,10 +477,10 @@ TEST_F(VisionStrike, VisionErrorStaticAndWhilePushed) {
         " / %.2f deg\n",
         run.label.c_str(), static_position, static_angle, moving, moving_position, moving_angle);
     // The box stands ~0.9 m from cam_front (docs/vision.md targets: 3 mm / 1 deg within 1 m).
-    EXPECT_LT(static_position, 3.0) << run.label;
+    EXPECT_LT(static_position, kStaticLimitMm) << run.label;
     EXPECT_LT(static_angle, 1.0) << run.label;
     EXPECT_GE(moving, 3) << run.label << ": the pushed box was hardly seen moving";
-    EXPECT_LT(moving_position, 5.0) << run.label;
+    EXPECT_LT(moving_position, kMovingLimitMm) << run.label;
     EXPECT_LT(moving_angle, 2.0) << run.label;
   }
 }

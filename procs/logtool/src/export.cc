@@ -22,6 +22,7 @@
 
 #include "jolt/control/yaml/clearance_monitor.h"
 #include "jolt/logtool/messages.h"
+#include "jolt/logtool/plot.h"
 
 namespace jolt::logtool {
 namespace {
@@ -212,24 +213,10 @@ struct Series {
   }
 };
 
-// Plot styles: the data in blue, bounds in a strong red (thick, solid), phase markers grey.
-constexpr const char* kDataStyle = "with lines lw 1.5 lc rgb '#1f77b4'";
-constexpr const char* kBoundStyle = "with lines lw 3 lc rgb '#e00000'";
-constexpr const char* kPhaseColour = "#606060";
-
-// gnuplot commands drawing a dotted vertical line at each phase entry [s] with the phase name
-// written up along it (per panel: arrows and labels belong to the plot that follows).
-std::string phaseMarkers(const std::vector<std::pair<double, std::string>>& phases) {
-  std::ostringstream s;
-  s << "unset arrow\nunset label\n";
-  for (const auto& [t, name] : phases) {
-    s << "set arrow from " << t << ", graph 0 to " << t << ", graph 1 nohead dt 3 lc rgb '"
-      << kPhaseColour << "'\n"
-      << "set label '" << name << "' at " << t << ", graph 0.97 rotate by 90 right offset 1,0 "
-      << "font ',8' tc rgb '" << kPhaseColour << "'\n";
-  }
-  return s.str();
-}
+using plot::kBoundStyle;
+using plot::kDataStyle;
+using plot::phaseMarkers;
+using plot::runGnuplot;
 
 // A multiplot with one panel per joint, the value and its +-bound, the phases marked.
 std::string jointPlotScript(const std::string& data, const std::string& png,
@@ -253,22 +240,6 @@ std::string jointPlotScript(const std::string& data, const std::string& png,
   }
   s << "unset multiplot\n";
   return s.str();
-}
-
-void runGnuplot(const std::string& script_path, const std::string& script) {
-  std::ofstream(script_path) << script;
-  const std::string command = "gnuplot " + script_path + " 2>&1";
-  std::FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) throw std::runtime_error("jolt-log: cannot run gnuplot");
-  std::string output;
-  char buffer[1024];
-  size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) output.append(buffer, n);
-  const int status = pclose(pipe);
-  if (status != 0) {
-    throw std::runtime_error("jolt-log: gnuplot failed on " + script_path + ": " + output +
-                             " (is gnuplot-nox installed?)");
-  }
 }
 
 }  // namespace
