@@ -3,6 +3,20 @@
 # not hold, written once: datasheet limits, collision capsules, self-collision pairs.
 name: panda
 urdf: panda.urdf
+# The simulated robot, read by every scene the scenario declares (jolt/scene/scene.h Robot):
+# the MJCF sim/models generates from the URDF at build time, and the body pairs whose contacts
+# MuJoCo ignores.
+mujoco:
+  model: panda_robot.xml
+  exclude_contacts:
+    # The link1 capsule reaches below the mounting plane; the base is bolted to the table.
+    - [world, panda_link1]
+    # MuJoCo's parent-child filter skips pairs whose parent is welded to the world.
+    - [panda_link0, panda_link1]
+    # The link1 and link3 capsules (franka_description) intersect for |q2| > 1.287 rad and are
+    # 16 mm apart at the ready pose; the real links cannot touch (link2 sits between them; the
+    # Panda SRDF disables the pair as "Never"). self_collision_pairs leaves it out too.
+    - [panda_link1, panda_link3]
 # Datasheet (Franka Control Interface limits; the URDF holds position, velocity and effort).
 acceleration_limits: [15, 7.5, 10, 12.5, 15, 20, 20]       # [rad/s^2]
 torque_rate_limits: [1000, 1000, 1000, 1000, 1000, 1000, 1000]  # [Nm/s]

@@ -2,6 +2,7 @@
 # 0.12 m box that slides on a low-friction table (mu 0.1, the hitting_sim setting) towards a
 # goal (schema: libs/scene/include/jolt/scene/scene.h). configs/hitting.yaml includes it:
 #   scene: {include: scenes/panda_hitting_scene.yaml}
+# The robot is the scenario's (`robot: panda`: configs/robots/panda.yaml, its `mujoco:` section).
 # World frame = robot base frame; the table top is the plane z = 0. No wall, no obstacle, no
 # floor: the box slides up to 1.3 m from the base. Contact model as in panda_scene.yaml: the
 # impact partners (pad, box: `impact: true`) use solref "0.004 0.5" (restitution ~0.16 in the
@@ -9,14 +10,6 @@
 # table and box both say 0.1. tests/scene: this declaration compiles to the mjModel of the
 # former hand-written panda_hitting_scene.xml bit for bit.
 name: panda_hitting_scene
-
-robot:
-  model: panda_robot.xml    # generated from urdf/panda.urdf at build time (sim/models)
-  # The same pairs as panda_scene.yaml (the reasons are there).
-  exclude_contacts:
-    - [world, panda_link1]
-    - [panda_link0, panda_link1]
-    - [panda_link1, panda_link3]
 
 physics:
   njmax: 2000

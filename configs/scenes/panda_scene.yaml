@@ -7,6 +7,8 @@
 # ones it names), vision takes the tagged box from it. The build writes the same MJCF to
 # build/assets/panda_scene.xml for the tests and benches that load a scene file.
 #
+# The robot is the scenario's (`robot: panda`: configs/robots/panda.yaml, its `mujoco:` section
+# names the MJCF and the excluded contacts); a scene declares no robot of its own.
 # World frame = robot base frame (panda_link0); the table top is the plane z = 0.
 # Contact model (docs/model.md): every geom defaults to solref "0.004 1" (time constant 4 ms,
 # critically damped, no bounce); the impact partners (`impact: true`: the box, the wall, and the
@@ -14,18 +16,6 @@
 # 0.5, i.e. restitution ~ exp(-pi*0.5/sqrt(1-0.25)) = 0.16 in the linear spring-damper
 # idealisation. MuJoCo averages the two geoms' solref, so box-table gets "0.004 0.75".
 name: panda_scene
-
-robot:
-  model: panda_robot.xml    # generated from urdf/panda.urdf at build time (sim/models)
-  exclude_contacts:
-    # The link1 capsule reaches below the mounting plane; the base is bolted to the table.
-    - [world, panda_link1]
-    # MuJoCo's parent-child filter skips pairs whose parent is welded to the world.
-    - [panda_link0, panda_link1]
-    # The link1 and link3 capsules (franka_description) intersect for |q2| > 1.287 rad and are
-    # 16 mm apart at the ready pose; the real links cannot touch (link2 sits between them; the
-    # Panda SRDF disables the pair as "Never").
-    - [panda_link1, panda_link3]
 
 physics:
   njmax: 2000

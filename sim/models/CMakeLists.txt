@@ -58,8 +58,9 @@ set(scene_declaration ${CMAKE_SOURCE_DIR}/configs/scenes/panda_scene.yaml)
 add_custom_command(
   OUTPUT ${JOLT_ASSETS_DIR}/panda_scene.xml
   COMMAND ${CMAKE_COMMAND} -E env JOLT_ASSETS_DIR=${JOLT_ASSETS_DIR} $<TARGET_FILE:jolt-scene>
-          ${scene_declaration} --out ${JOLT_ASSETS_DIR}/panda_scene.xml
-  DEPENDS jolt-scene ${scene_declaration} ${JOLT_ASSETS_DIR}/panda_robot.xml ${texture_files}
+          ${scene_declaration} --robot panda --out ${JOLT_ASSETS_DIR}/panda_scene.xml
+  DEPENDS jolt-scene ${scene_declaration} ${CMAKE_SOURCE_DIR}/configs/robots/panda.yaml
+          ${JOLT_ASSETS_DIR}/panda_robot.xml ${texture_files}
   COMMENT "Generating panda_scene.xml from configs/scenes/panda_scene.yaml")
 
 add_custom_target(jolt_assets ALL DEPENDS ${copied_files} ${JOLT_ASSETS_DIR}/panda_robot.xml

@@ -62,7 +62,16 @@ std::string writeFile(const fs::path& path, const std::string& text) {
   return path.string();
 }
 
-Scene pandaScene() { return jolt::config::load<Scene>(jolt::config::loadFile(kSceneFile)); }
+// The robot profile node a scene fragment stands around (`robot: panda`).
+jolt::config::Node pandaProfileNode() {
+  return jolt::config::loadString("robot: panda\n", "panda_profile")["robot"];
+}
+
+Scene sceneFragment(const std::string& file) {
+  return jolt::scene::sceneFromFragment(jolt::config::loadFile(file), pandaProfileNode());
+}
+
+Scene pandaScene() { return sceneFragment(kSceneFile); }
 
 // The frozen hand-written file `handwritten` (tests/scene/data), loaded the way it always was:
 // next to panda_robot.xml and textures/ (symlinked into a scratch folder); the declaration
@@ -106,8 +115,8 @@ TEST(SceneMjcf, PandaSceneDeclarationCompilesToTheHandWrittenModelBitForBit) {
 // floor, the 0.5 kg box on mu 0.1) is main's former hand-written panda_hitting_scene.xml bit
 // for bit, so the hitting experiment's results did not move with the conversion.
 TEST(SceneMjcf, HittingSceneDeclarationCompilesToTheHandWrittenModelBitForBit) {
-  const Scene scene = jolt::config::load<Scene>(jolt::config::loadFile(
-      std::string(JOLT_SOURCE_DIR) + "/configs/scenes/panda_hitting_scene.yaml"));
+  const Scene scene =
+      sceneFragment(std::string(JOLT_SOURCE_DIR) + "/configs/scenes/panda_hitting_scene.yaml");
   const ModelPtr handwritten =
       expectSameModel("panda_hitting_scene_handwritten.xml", scene, "panda_hitting_scene");
   ASSERT_TRUE(handwritten);
@@ -119,6 +128,7 @@ TEST(SceneMjcf, HittingSceneDeclarationCompilesToTheHandWrittenModelBitForBit) {
 TEST(SceneMjcf, AnAddedObjectBecomesTheDeclaredBody) {
   const fs::path dir = scratch("added");
   const std::string config = writeFile(dir / "my_scenario.yaml", R"(
+robot: panda
 scene:
   include: )" + kSceneFile + R"(
   objects:
@@ -183,7 +193,7 @@ TEST(SceneMjcf, LookAtCameraLooksAtItsTarget) {
 TEST(SceneConfig, BadDeclarationsNameTheKey) {
   auto error = [](const std::string& yaml) -> std::string {
     try {
-      jolt::scene::sceneFromConfig(jolt::config::loadString(yaml, "bad.yaml"));
+      jolt::scene::sceneFromConfig(jolt::config::loadString("robot: panda\n" + yaml, "bad.yaml"));
     } catch (const jolt::config::ConfigError& e) {
       return e.what();
     }
@@ -205,6 +215,37 @@ TEST(SceneConfig, BadDeclarationsNameTheKey) {
   EXPECT_NE(error("scene: {cameras: {c: {position: [1, 0, 0]}}}").find("give exactly one of"),
             std::string::npos);
   EXPECT_EQ(error("scene: {objects: {b: {type: box, position: [0, 0, 0], size: [1, 1, 1]}}}"), "");
+}
+
+// Regression (issue 15, "robots declared once"): the scene fragments and the robot profile
+// both declared the robot (MJCF, excluded contacts), twice over (panda_scene.yaml,
+// panda_hitting_scene.yaml). Now the profile alone does; a scene's `robot:` says where it went.
+TEST(SceneConfig, TheRobotIsDeclaredOnceByTheScenariosProfile) {
+  const std::string include = "scene: {include: " + kSceneFile + "}\n";
+  const std::optional<Scene> scene =
+      jolt::scene::sceneFromConfig(jolt::config::loadString("robot: panda\n" + include, "ok"));
+  ASSERT_TRUE(scene);
+  const jolt::scene::Robot profile = jolt::scene::robotFromProfile(pandaProfileNode());
+  EXPECT_EQ(scene->robot.model, "panda_robot.xml");
+  EXPECT_EQ(scene->robot.model, profile.model);
+  EXPECT_EQ(scene->robot.exclude_contacts, profile.exclude_contacts);
+  EXPECT_EQ(scene->robot.exclude_contacts.size(), 3u);
+  auto error = [](const std::string& yaml) -> std::string {
+    try {
+      jolt::scene::sceneFromConfig(jolt::config::loadString(yaml, "bad.yaml"));
+    } catch (const jolt::config::ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string twice =
+      error("robot: panda\nscene: {include: " + kSceneFile + ", robot: {model: other.xml}}\n");
+  EXPECT_NE(twice.find("scene.robot"), std::string::npos) << twice;
+  EXPECT_NE(twice.find("declared once"), std::string::npos) << twice;
+  const std::string none = error(include);
+  EXPECT_NE(none.find("robot profile"), std::string::npos) << none;
+  EXPECT_NE(error("robot: {name: arm, urdf: panda.urdf}\n" + include).find("'mujoco'"),
+            std::string::npos);
 }
 
 TEST(SceneConfig, TaggedBoxGivesVisionItsTags) {

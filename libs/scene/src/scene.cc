@@ -89,7 +89,6 @@ void Object::Serialize(config::Archive* a) {
 
 void Scene::Serialize(config::Archive* a) {
   a->Visit("name", &name, config::NonEmpty());
-  a->Visit("robot", &robot);
   a->Visit("physics", &physics);
   a->Visit("render", &render);
   a->Visit("floor", &floor);

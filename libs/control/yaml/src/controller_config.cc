@@ -277,7 +277,9 @@ config::Node nodeAtField(const config::Node& node, const std::string& field) {
 }
 
 model::RobotProfile robotProfileFromConfig(const config::Node& root) {
-  return config::load<model::RobotProfile>(root["robot"]);
+  // The profile's `mujoco:` section is the simulator's robot, read by the scene
+  // (scene::robotFromProfile); the controller does not need it.
+  return config::load<model::RobotProfile>(root["robot"], {}, {scene::kRobotProfileKey});
 }
 
 ScenarioRobot scenarioRobotFromConfig(const config::Node& root) {

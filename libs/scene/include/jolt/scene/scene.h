@@ -1,7 +1,7 @@
 // The scene of a scenario, declared once (top-level `scene:` of a scenario config, usually an
-// `include:` of a fragment in configs/scenes/): the robot, the objects (tables, walls, boxes with
-// AprilTags, spheres), the cameras and the lights. Everything that needs the scene reads this
-// one declaration:
+// `include:` of a fragment in configs/scenes/): the objects (tables, walls, boxes with
+// AprilTags, spheres), the cameras and the lights, around the scenario's robot. Everything that
+// needs the scene reads this one declaration:
 //   - the simulator: sim/scene (jolt::scene_mjcf) generates the MuJoCo MJCF from it;
 //   - the controller: the kind `collision` avoids the objects marked `obstacle: true` (or the
 //     ones its `obstacles:` entries name), with the geometry declared here (scene::obstacles);
@@ -14,7 +14,6 @@
 // YAML (every key of a struct below is listed in its Serialize; unknown keys are errors):
 //   scene:
 //     name: panda_scene               # the MJCF model name
-//     robot: {model: panda_robot.xml, exclude_contacts: [[world, panda_link1], ...]}
 //     physics: {njmax, nconmax, contact: {solref, solimp, friction},
 //               impact_contact: {solref, solimp}}
 //     render: {offscreen: [w, h], shadow_size, headlight: {ambient, diffuse}}
@@ -26,6 +25,10 @@
 // Objects and cameras are maps keyed by name, in file order, so a scenario overrides one field
 // of an included scene by name: `scene: {include: scenes/panda_scene.yaml,
 // objects: {wall: {obstacle: false}}}`.
+//
+// The robot is not part of the scene's YAML: it is declared once, by the scenario's robot
+// profile (`robot: panda` -> configs/robots/panda.yaml), whose `mujoco:` section names its
+// MJCF and the contacts MuJoCo ignores (Robot below; scene_config.h fills it in).
 #pragma once
 
 #include <Eigen/Core>
@@ -88,14 +91,16 @@ struct Render {
   }
 };
 
-// The robot: its MJCF (generated from the URDF by sim/models: an asset path) and the body pairs
-// whose contacts MuJoCo must ignore. Its base is the world origin (the controller's model has
-// its base there too; place the objects around it).
+// The robot in the simulator: its MJCF (generated from the profile's URDF by sim/models: an
+// asset path) and the body pairs whose contacts MuJoCo must ignore. Its base is the world origin
+// (the controller's model has its base there too; place the objects around it). Read from the
+// robot profile's `mujoco:` section (kRobotProfileKey), never from the scene's YAML.
+inline constexpr const char* kRobotProfileKey = "mujoco";
 struct Robot {
-  std::string model = "panda_robot.xml";
+  std::string model;
   std::vector<std::pair<std::string, std::string>> exclude_contacts;
   void Serialize(config::Archive* a) {
-    a->Visit("model", &model, config::NonEmpty());
+    a->Visit("model", &model, config::Required().nonEmpty());
     a->Visit("exclude_contacts", &exclude_contacts);
   }
 };
@@ -174,7 +179,7 @@ struct Object {
 
 struct Scene {
   std::string name = "scene";
-  Robot robot;
+  Robot robot;  // from the robot profile (scene_config.h), not visited by Serialize
   Physics physics;
   Render render;
   std::optional<Floor> floor;
