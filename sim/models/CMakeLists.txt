@@ -25,13 +25,16 @@ target_link_libraries(jolt_make_tag_textures PRIVATE jolt::cli PkgConfig::JOLT_A
 target_include_directories(jolt_make_tag_textures PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 set(source_dir ${CMAKE_CURRENT_SOURCE_DIR})
-set(copied_files ${JOLT_ASSETS_DIR}/panda.urdf ${JOLT_ASSETS_DIR}/mobile_dual_arm.urdf)
+set(copied_files ${JOLT_ASSETS_DIR}/panda.urdf ${JOLT_ASSETS_DIR}/mobile_dual_arm.urdf
+                 ${JOLT_ASSETS_DIR}/mobile_yumi.urdf)
 add_custom_command(
   OUTPUT ${copied_files}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${JOLT_ASSETS_DIR}
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${source_dir}/urdf/panda.urdf
-          ${source_dir}/urdf/mobile_dual_arm.urdf ${JOLT_ASSETS_DIR}/
+          ${source_dir}/urdf/mobile_dual_arm.urdf ${source_dir}/urdf/mobile_yumi.urdf
+          ${JOLT_ASSETS_DIR}/
   DEPENDS ${source_dir}/urdf/panda.urdf ${source_dir}/urdf/mobile_dual_arm.urdf
+          ${source_dir}/urdf/mobile_yumi.urdf
   COMMENT "Copying robot assets")
 
 add_custom_command(

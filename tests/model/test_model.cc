@@ -223,14 +223,19 @@ class RobotComparison {
   std::vector<int> dof_, qpos_, frame_body_;
 };
 
+// Every robot asset: the Panda, the branching test robot and the mobile YuMi (18 DoF).
 class BothRobots : public ::testing::TestWithParam<std::string> {};
 
+std::string robotTestName(const std::string& urdf) {
+  if (urdf == "panda.urdf") return "Panda";
+  if (urdf == "mobile_dual_arm.urdf") return "MobileDualArm";
+  return "MobileYumi";
+}
+
 INSTANTIATE_TEST_SUITE_P(Robots, BothRobots,
-                         ::testing::Values("panda.urdf", "mobile_dual_arm.urdf"),
-                         [](const auto& info) {
-                           return info.param == "panda.urdf" ? std::string("Panda")
-                                                             : std::string("MobileDualArm");
-                         });
+                         ::testing::Values("panda.urdf", "mobile_dual_arm.urdf",
+                                           "mobile_yumi.urdf"),
+                         [](const auto& info) { return robotTestName(info.param); });
 
 TEST_P(BothRobots, MatchesMujocoAtRandomStates) {
   RobotComparison robot(kAssets + GetParam());
@@ -305,7 +310,9 @@ TEST_P(BothRobots, SolveAndTaskInertiasMatchDenseAlgebra) {
   VectorXd q, qd;
   Matrix6Xd J(6, model.nv());
   MatrixUpTo6d lambda;
-  const int frame = model.frameId(GetParam() == "panda.urdf" ? "panda_contact" : "left_ee");
+  const int frame = model.frameId(GetParam() == "panda.urdf"             ? "panda_contact"
+                                  : GetParam() == "mobile_dual_arm.urdf" ? "left_ee"
+                                                                         : "yumi_contact_l");
   for (int sample = 0; sample < 100; ++sample) {
     robot.RandomState(rng, q, qd);
     update(model, data, q, qd);
@@ -446,6 +453,43 @@ TEST(ModelParsing, MobileDualArmIsABranchingTree) {
   massMatrix(model, data, VectorXd::Zero(12));
   // Left and right arm joints do not couple.
   EXPECT_EQ(data.mass_matrix(model.jointId("left_joint2"), model.jointId("right_joint3")), 0.0);
+}
+
+// The mobile YuMi of seed 003 §2: q = [base x, y, yaw, torso, right arm 7, left arm 7] (the
+// seed stacks the torso last; a tree's depth-first order puts it before the arms it carries),
+// the arms' joints as yumi_description names them, the arms mirror images about the x-z plane.
+TEST(ModelParsing, MobileYumiHasTheSeedsEighteenJoints) {
+  const Model model = Model::fromUrdfFile(kAssets + "mobile_yumi.urdf");
+  ASSERT_EQ(model.nv(), 18);
+  EXPECT_EQ(model.joints()[model.jointId("base_x_joint")].type, JointType::kPrismatic);
+  EXPECT_EQ(model.joints()[model.jointId("base_yaw_joint")].type, JointType::kContinuous);
+  EXPECT_EQ(model.jointId("torso_joint"), 3);
+  const int torso = model.jointId("torso_joint");
+  EXPECT_EQ(model.joints()[model.jointId("yumi_joint_1_r")].parent, torso);
+  EXPECT_EQ(model.joints()[model.jointId("yumi_joint_1_l")].parent, torso);
+  // yumi_description's limits: joint 2 in [-143.5, 43.5] deg, joint 4 at 400 deg/s.
+  const JointLimits& shoulder = model.joints()[model.jointId("yumi_joint_2_l")].limits;
+  EXPECT_NEAR(shoulder.lower, -143.5 * M_PI / 180, 1e-9);
+  EXPECT_NEAR(shoulder.upper, 43.5 * M_PI / 180, 1e-9);
+  EXPECT_NEAR(model.joints()[model.jointId("yumi_joint_4_r")].limits.velocity, 400 * M_PI / 180,
+              1e-9);
+  // At q = 0 the wrist contact frames mirror each other about the x-z plane (joint 1's origin
+  // rpy differs by the description's 4-digit rounding: 2 mm).
+  Data data(model);
+  forwardKinematics(model, data, VectorXd::Zero(18));
+  const Eigen::Vector3d right =
+      framePose(model, data, model.frameId("yumi_contact_r")).translation();
+  const Eigen::Vector3d left = framePose(model, data, model.frameId("yumi_contact_l")).translation();
+  EXPECT_NEAR(right.x(), left.x(), 2e-3);
+  EXPECT_NEAR(right.y(), -left.y(), 2e-3);
+  EXPECT_NEAR(right.z(), left.z(), 2e-3);
+  // The right arm's shoulder on the robot's right (-y).
+  EXPECT_LT(framePose(model, data, model.frameId("yumi_link_1_r")).translation().y(), -0.07);
+  // Left and right arm joints do not couple in the mass matrix; the base couples with both.
+  massMatrix(model, data, VectorXd::Zero(18));
+  EXPECT_EQ(data.mass_matrix(model.jointId("yumi_joint_2_l"), model.jointId("yumi_joint_3_r")),
+            0.0);
+  EXPECT_NE(data.mass_matrix(model.jointId("base_x_joint"), model.jointId("yumi_joint_2_r")), 0.0);
 }
 
 TEST(ModelParsing, UnknownFrameListsKnownNames) {
