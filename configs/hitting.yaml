@@ -36,18 +36,19 @@ hitting:
 # `bounds`, `max_fallbacks`): judged by the experiment itself over every option x goal below
 # (build/bin/test_hitting_experiment prints each check PASS/FAIL with the measured value; the
 # 20-goal sweep is a measurement, not judged). Measured 2026-12 (lock-step, deterministic) over
-# the 8 hits: worst goal error 202.9 mm (maximise, 0.6 m at 20 deg: the pad stops ~0.12 m
-# short, 0.16 m beside the line), lowest contact speed 0.780 of the DS speed (stein, same
-# goal), worst launch-speed prediction 4.2% (track, same goal), no bound flag, no fallback.
-# Margins: ~10% of the measured value on the error (17 mm), 0.03 on the speed fraction, 1.8
-# points on the prediction: room for a harmless change of the QP or the IK start, not for a
-# worse hit (the wrong-box-mass variant, tests/hitting/data, FAILs the speed checks).
+# the 8 hits: worst goal error 210.2 mm (stein, 0.6 m at 20 deg: the box stops ~0.16 m short,
+# 0.14 m beside the line), lowest contact speed 0.761 of the DS speed (stein, same goal),
+# worst launch-speed prediction 3.0% (maximise, same goal), no bound flag, no fallback.
+# Margins (set at 202.9 mm, 0.780, 4.2% before the table rows of `collision` bounded the pad's
+# descent): 10 mm on the error, 0.011 on the speed fraction, 3 points on the prediction: room
+# for a harmless change of the QP or the IK start, not for a worse hit (the wrong-box-mass
+# variant, tests/hitting/data, FAILs the speed checks).
 expect:
   hitting:
     goals: [{distance: 0.4, angle_deg: 0}, {distance: 0.6, angle_deg: 20}]
-    max_goal_error: 0.22            # [m] measured 0.203
-    min_contact_speed_fraction: 0.75  # measured 0.780
-    max_box_speed_error: 0.06       # measured 0.042
+    max_goal_error: 0.22            # [m] measured 0.210
+    min_contact_speed_fraction: 0.75  # measured 0.761
+    max_box_speed_error: 0.06       # measured 0.030
   bounds: {requested: 0, carried: 0, motion: 0}   # the impact-aware rows keep them
   max_fallbacks: 0
 
@@ -125,6 +126,21 @@ controller:
       joint_position: {margin: 0.05, gain: 3}
       joint_velocity: {scale: 0.9}
       torque: {scale: 0.95}
+      # Table clearance: the hitting posture carries link7 and the hand 2 cm above the table
+      # (flange horizontal at the box centre's 6 cm); the pad sinks ~1 cm during the approach
+      # (near the line the DS's pull back onto it, (1 - alpha) A (x - x_v), is weak) and more
+      # while braking (the brake damps velocity, holds no height): without these rows link7
+      # and the hand hit the table after the strike (95 / 115 Nm on joint 2 against 87: the
+      # sweep's former `bounds` FAIL, docs/hitting.md). The influence covers the whole strike (rows on from the
+      # start: no step when they switch on); the pad is the impact tool, not a capsule here
+      # (the profile's pad capsule over-covers the 8 cm pad and would reach below the table).
+      collision:
+        influence: 0.05
+        safety: 0.005
+        gain_distance: 100
+        gain_velocity: 20
+        capsule_names: [panda_link5, panda_link6, panda_link7, panda_hand]
+        obstacles: [{name: table}]
       # Impact-aware constraints on the box face the pad strikes (the box's -x face: the
       # experiment yaws the box to face the hitting direction); the box pose is given each
       # cycle. object_mass: the two-body impact with the free box (a rigid-surface model

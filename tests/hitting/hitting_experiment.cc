@@ -18,6 +18,7 @@
 #include "jolt/control/qp_controller.h"
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/model/algorithms.h"
+#include "jolt/scene/scene_config.h"
 #include "jolt/sim/scene_mjcf.h"
 #include "jolt/sim/simulator.h"
 #include "jolt/test_assets/panda.h"
@@ -40,6 +41,7 @@ constexpr double kIkDamping = 1e-3;
 constexpr double kMaxIkStep = 0.2;   // [rad]
 constexpr double kIkCentring = 0.1;  // null-space gain towards mid-range per iteration
 constexpr double kDegrees = M_PI / 180.0;
+constexpr const char* kWorldBody = "world";  // MuJoCo's world body: the table top's geom
 
 // The experiment's `hitting:` section.
 struct Section {
@@ -294,6 +296,7 @@ Experiment::Experiment(const std::string& config_path, const std::string& assets
   std::optional<std::string> mjcf = sim::mjcfFromConfig(root_);
   if (!mjcf) root_.fail("the hitting experiment needs a `scene:` declaration");
   scene_xml_ = std::move(*mjcf);
+  scene_ = scene::sceneFromConfig(root_);
   expect_ = logtool::expectFromConfig(root_);
   box_centre_ = section.box_centre;
   box_half_size_ = section.box_half_size;
@@ -395,7 +398,8 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
   control::JointHoldGains gains{toEigen(controller_section["joint_hold"].getVector("stiffness")),
                                 toEigen(controller_section["joint_hold"].getVector("damping"))};
   auto controller = control::buildQpController(m, controller_section["qp"], gains,
-                                               control::robotProfileFromConfig(root_));
+                                               control::robotProfileFromConfig(root_),
+                                               scene_ ? &*scene_ : nullptr);
   const double dt = options.timestep;
 
   // Start: every task holds the start posture; then the hitting phase's weights.
@@ -497,6 +501,10 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
     sim.step(decision);
     time += dt;
     out.bounds.add(time, boundFlags(sim.truth()));
+    for (const sim::ImpactRecord& impact : sim.truth().impacts) {
+      const bool robot = !impact.carried_torque_average.empty();  // robot pairs only
+      out.table_impacts += robot && (impact.body1 == kWorldBody || impact.body2 == kWorldBody);
+    }
   }
   const sim::ObjectState& box = boxState(sim);
   out.box_final = Eigen::Vector3d(box.position[0], box.position[1], box.position[2]);
@@ -546,7 +554,8 @@ void writeRunsCsv(std::ostream& out, const std::vector<HitResult>& runs) {
   out << "option,goal_x_m,goal_y_m,start_ok,impacted,error_m,lateral_m,distance_m,travel_m,"
          "lambda_h_kg,lambda_h_min_kg,lambda_h_max_kg,contact_speed_mps,ds_speed_mps,"
          "box_speed_predicted_mps,box_speed_measured_mps,bound_samples,bounds_requested,"
-         "bounds_carried,bounds_motion,qp_fallbacks,approach_s,pad_tilt_deg,launch_deg\n";
+         "bounds_carried,bounds_motion,qp_fallbacks,approach_s,pad_tilt_deg,launch_deg,"
+         "table_impacts\n";
   for (const HitResult& r : runs) {
     double lo = r.lambda_h.empty() ? 0.0 : r.lambda_h.front(), hi = lo;
     for (const double l : r.lambda_h) lo = std::min(lo, l), hi = std::max(hi, l);
@@ -554,13 +563,13 @@ void writeRunsCsv(std::ostream& out, const std::vector<HitResult>& runs) {
     std::snprintf(
         row, sizeof(row),
         "%s,%.4f,%.4f,%d,%d,%.5f,%.5f,%.5f,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%lld,"
-        "%lld,%lld,%lld,%d,%.4f,%.3f,%.3f\n",
+        "%lld,%lld,%lld,%d,%.4f,%.3f,%.3f,%d\n",
         optionName(r.option), r.goal.x(), r.goal.y(), r.start_ok ? 1 : 0, r.impacted ? 1 : 0,
         r.error, r.lateral_error, r.distance_error, r.travel, r.lambda_h_impact, lo, hi,
         r.contact_speed, r.commanded_speed, r.predicted_box_speed, r.measured_box_speed,
         static_cast<long long>(r.bound_violations), static_cast<long long>(r.bounds.requested),
         static_cast<long long>(r.bounds.carried), static_cast<long long>(r.bounds.motion),
-        r.qp_fallbacks, r.approach_time, r.pad_tilt_deg, r.launch_angle_deg);
+        r.qp_fallbacks, r.approach_time, r.pad_tilt_deg, r.launch_angle_deg, r.table_impacts);
     out << row;
   }
 }

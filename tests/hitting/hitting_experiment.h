@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "jolt/config/config.h"
 #include "jolt/logtool/verdicts.h"
 #include "jolt/model/model.h"
+#include "jolt/scene/scene.h"
 
 namespace jolt::hitting_experiment {
 
@@ -49,6 +51,10 @@ struct HitResult {
   int64_t bound_violations = 0;  // SIM_TRUTH samples with any bound flag
   logtool::BoundCounts bounds;   // the same flags by kind (requested, carried, motion)
   int qp_fallbacks = 0;          // cycles the controller fell back to the joint hold
+  // Impacts of a robot body with the world (the table top) on SIM_TRUTH: none is expected (the
+  // `collision` constraint keeps the arm off the table; the pad-box impact is the only one
+  // the impact-aware rows model).
+  int table_impacts = 0;
   std::vector<double> lambda_h;  // [kg] along the approach, every kSamplePeriod cycles
 };
 
@@ -75,6 +81,8 @@ class Experiment {
   config::Node root_;
   std::string assets_dir_;
   std::string scene_xml_;  // the MJCF of the config's `scene:`
+  // The same declaration for the controller's kinds (the `collision` constraint's table).
+  std::optional<scene::Scene> scene_;
   logtool::ExpectConfig expect_;
   Eigen::Vector3d box_centre_;
   double box_half_size_, approach_distance_, lateral_offset_, settle_speed_, max_slide_time_,
@@ -98,7 +106,8 @@ std::vector<logtool::Verdict> judge(const logtool::ExpectConfig& expect,
 std::vector<logtool::Verdict> judgeSweep(const std::vector<HitResult>& runs);
 
 // One CSV row per run (header first): option, goal, errors, lambda_h, speeds, bound samples by
-// kind, fallbacks, the lambda_h range along the approach, pad tilt and launch angle.
+// kind, fallbacks, the lambda_h range along the approach, pad tilt, launch angle and the robot's
+// impacts on the table.
 void writeRunsCsv(std::ostream& out, const std::vector<HitResult>& runs);
 
 }  // namespace jolt::hitting_experiment

@@ -94,6 +94,24 @@ TEST(HittingExperiment, WrongBoxMassFailsItsVerdictsWithTheMeasuredValues) {
   EXPECT_NE(text.find("verdict: FAIL"), std::string::npos) << text;
 }
 
+// Defect (the 20-goal sweep's `bounds` FAIL, docs/hitting.md "Results"): `track` at the 0.8 m,
+// 30 deg goal carried 95 Nm (link7 on the table) and then 115 Nm (the hand on the table) on
+// joint 2, bound 87 Nm, 60-75 ms after the box hit. Not the box impact (its carried torques
+// were inside the bounds, as the impact-aware rows predict): the pad sank 1.1 cm during the
+// approach (the DS pulls back onto its line only weakly near it) and 0.8 cm more while braking
+// (the brake damps velocity, holds no height), until link7's and the hand's capsules, 2 cm
+// above the table at the start, touched it; nothing in the controller kept the arm off the
+// table. Fixed by the `collision` constraint on the table (configs/hitting.yaml). The run must
+// strike the box, touch nothing else and carry no flag.
+TEST(Regression_HittingArmStruckTheTable, TrackAtThe30DegreeGoalStaysOffTheTable) {
+  const HitResult r = experiment().run(Option::kTrack, experiment().goal(0.8, 30.0));
+  print(r);
+  EXPECT_TRUE(r.start_ok && r.impacted);
+  EXPECT_EQ(r.table_impacts, 0);
+  EXPECT_EQ(r.bounds.carried, 0);
+  EXPECT_EQ(r.bound_violations, 0);
+}
+
 // The sweep's verdicts (jolt-hitting-sweep, tools/experiment hitting) on made-up runs: a run
 // that missed the box and a run with a bound flag each FAIL with the run named; clean runs PASS.
 TEST(HittingSweepVerdicts, FailNamesAMissedRunAndAFlaggedRun) {
