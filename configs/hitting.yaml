@@ -31,6 +31,15 @@ hitting:
   settle_speed: 0.002             # [m/s] the box has stopped below this
   max_slide_time: 8.0             # [s] after the impact
   max_approach_time: 3.0          # [s]
+  # The posture phase before the approach (docs/hitting.md "Posture phase"): the pad holds its
+  # start pose for posture_time [s] while the null-space option shapes the arm's inertia (0:
+  # none, the DS starts at once); free_roll frees the pad's roll about h in it and in the
+  # approach; null_space_weights: the option's weight (maximise, track, stein) against the
+  # DS's 100. Off here: the option's posture costs the CI goals' contact speed (the variant
+  # configs/hitting_posture.yaml has it on).
+  posture_time: 0.0
+  free_roll: false
+  null_space_weights: [1, 1, 1]
 
 # What the experiment must show (procs/logtool/include/jolt/logtool/verdicts.h `hitting`,
 # `bounds`, `max_fallbacks`): judged by the experiment itself over every option x goal below
@@ -80,6 +89,13 @@ controller:
         frame: panda_contact
         stiffness: [0, 0, 0, 900, 900, 900]
         selection: [0, 0, 0, 1, 1, 1]
+        weight: 0
+      # The posture phase (hitting.posture_time): the pad holds its start pose (rows in the
+      # pad's axes, z = h; the roll row off with hitting.free_roll).
+      pad_hold:
+        type: ee_pose
+        frame: panda_contact
+        stiffness: 400
         weight: 0
       # After the hit: brake the pad to rest.
       brake:

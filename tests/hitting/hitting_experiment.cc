@@ -33,8 +33,9 @@ constexpr double kImpactSpeed = 0.05;  // [m/s] box speed that marks the impact 
 constexpr double kSettleTime = 0.1;    // [s] below settle_speed to count as stopped
 constexpr double kDsWeight = 100.0;    // the hitting task: the priority of seed 000 §6
 constexpr double kOrientationWeight = 100.0;
-constexpr double kNullSpaceWeight = 1.0;  // the inertia option, below the DS
 constexpr double kBrakeWeight = 100.0;
+constexpr double kPadHoldWeight = 100.0;  // the posture phase: the pad holds its start pose
+constexpr int kRollRow = 5;               // the pad_hold row of the rotation about h (task z)
 constexpr int kIkIterations = 300;
 constexpr double kIkTolerance = 1e-6;  // [m, rad]
 constexpr double kIkDamping = 1e-3;
@@ -51,7 +52,14 @@ struct Section {
   Eigen::Vector2d goal_angles_deg = Eigen::Vector2d(-30.0, 30.0);
   double settle_speed = 0.002, max_slide_time = 8.0, max_approach_time = 3.0;
   int sweep_distances = 5, sweep_angles = 4;  // the sweep's goal grid (20 goals)
+  double posture_time = 0.0;                  // [s] the posture phase before the approach
+  bool free_roll = false;  // the pad's roll about h is free (posture phase and approach)
+  // The inertia option's weight (maximise, track, stein) against the DS's kDsWeight.
+  Eigen::Vector3d null_space_weights = Eigen::Vector3d::Ones();
   void Serialize(config::Archive* a) {
+    a->Visit("posture_time", &posture_time, config::Range(0.0, 60.0));
+    a->Visit("free_roll", &free_roll);
+    a->Visit("null_space_weights", &null_space_weights, config::Range(0.0, 1e3));
     a->Visit("sweep_distances", &sweep_distances, config::Range(1, 100));
     a->Visit("sweep_angles", &sweep_angles, config::Range(1, 100));
     a->Visit("box_centre", &box_centre, config::Required());
@@ -305,6 +313,9 @@ Experiment::Experiment(const std::string& config_path, const std::string& assets
   settle_speed_ = section.settle_speed;
   max_slide_time_ = section.max_slide_time;
   max_approach_time_ = section.max_approach_time;
+  posture_time_ = section.posture_time;
+  free_roll_ = section.free_roll;
+  null_space_weights_ = section.null_space_weights;
   distances_ = section.goal_distances;
   angles_ = section.goal_angles_deg;
   sweep_distances_ = section.sweep_distances;
@@ -413,10 +424,11 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
   auto* max_inertia = controller->taskAs<control::DirectionalInertiaTask>("max_inertia");
   auto* track_inertia = controller->taskAs<control::DirectionalInertiaTask>("track_inertia");
   auto* stein = controller->taskAs<control::InertiaSteinTask>("stein");
-  if (!hit || !orientation || !max_inertia || !track_inertia || !stein) {
+  auto* pad_hold = controller->taskAs<control::EndEffectorPoseTask>("pad_hold");
+  if (!hit || !orientation || !max_inertia || !track_inertia || !stein || !pad_hold) {
     throw std::runtime_error(
         "configs/hitting.yaml: tasks hit, orientation, max_inertia, "
-        "track_inertia, stein are required");
+        "track_inertia, stein, pad_hold are required");
   }
   hit->setLine(box_centre_, goal);
   control::PoseReference pad_reference;
@@ -425,21 +437,64 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
   orientation->setReference(pad_reference);
   max_inertia->setDirection(h);
   track_inertia->setDirection(h);
+  // q_m of the seed's b1 (q_m - q): the start posture (the largest joint-limit margin).
+  max_inertia->setPosture(q0);
+  track_inertia->setPosture(q0);
   stein->setDirection(h);
-  hit->setWeight(kDsWeight);
-  orientation->setWeight(kOrientationWeight);
-  if (option == Option::kMaximise) max_inertia->setWeight(kNullSpaceWeight);
-  if (option == Option::kTrack) track_inertia->setWeight(kNullSpaceWeight);
-  if (option == Option::kStein) stein->setWeight(kNullSpaceWeight);
+  // The posture phase (hitting.posture_time > 0): the pad holds its start pose (rows in the
+  // pad's axes, z = h) and the null-space option has the arm's spare DoF to itself; the DS
+  // starts after it. With free_roll the pad's roll about h is free in both phases (the pad's
+  // face stays normal to h: the strike does not depend on the roll), 2 spare DoF instead of 1.
+  pad_hold->setReference(pad_reference);
+  pad_hold->setTaskAxes(pad);
+  if (free_roll_) {
+    orientation->setTaskAxes(pad);
+    Eigen::VectorXd selection = Eigen::VectorXd::Ones(6);
+    selection[kRollRow] = 0.0;
+    pad_hold->setSelection(selection);
+    selection.head<3>().setZero();  // the orientation task: angular rows only
+    orientation->setSelection(selection);
+  }
+  bool approaching = posture_time_ <= 0.0;
+  if (approaching) {
+    hit->setWeight(kDsWeight);
+    orientation->setWeight(kOrientationWeight);
+  } else {
+    pad_hold->setWeight(kPadHoldWeight);
+  }
+  if (option == Option::kMaximise) max_inertia->setWeight(null_space_weights_[0]);
+  if (option == Option::kTrack) track_inertia->setWeight(null_space_weights_[1]);
+  if (option == Option::kStein) stein->setWeight(null_space_weights_[2]);
 
   const double mass = controller_section["qp"]["tasks"]["hit"].get<double>("object_mass");
   const double restitution = controller_section["qp"]["tasks"]["hit"].get<double>("restitution");
   Eigen::VectorXd tau_previous = Eigen::VectorXd::Zero(m.nv());
   double lambda_before = 0.0, contact_before = 0.0, speed_before = 0.0, tilt_before = 0.0;
-  double time = 0.0, impact_time = -1.0, still_since = -1.0;
+  double time = 0.0, impact_time = -1.0, still_since = -1.0, approach_start = 0.0;
   const Eigen::Vector3d box_start = box_centre_;
+  control::hitting::InertiaShaping inertia(m, m.frameId("panda_contact"));
+  model::Data inertia_data(m);
+  auto lambdaAt = [&](const sim::RobotState& state) {
+    model::update(m, inertia_data, toEigen(state.q), toEigen(state.qd));
+    inertia.update(inertia_data);
+    return inertia.directionalInertia(h);
+  };
+  out.lambda_h_start = lambdaAt(sim.state());
+  out.lambda_h_posture = out.lambda_h_start;  // no posture phase: the start posture
   for (int cycle = 0;; ++cycle) {
     const sim::RobotState& state = sim.state();
+    if (!approaching && time >= posture_time_) {
+      // The approach: the DS and the pad orientation it reached (its roll kept).
+      approaching = true;
+      approach_start = time;
+      out.lambda_h_posture = lambdaAt(state);
+      model::Data data(m);
+      model::forwardKinematics(m, data, toEigen(state.q));
+      orientation->hold(m, data, toEigen(state.q));
+      pad_hold->setWeight(0.0);
+      hit->setWeight(kDsWeight);
+      orientation->setWeight(kOrientationWeight);
+    }
     const sim::ObjectState& box = boxState(sim);
     const Eigen::Vector3d box_velocity(box.linear_velocity[0], box.linear_velocity[1],
                                        box.linear_velocity[2]);
@@ -450,7 +505,7 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
     if (!out.impacted && box_velocity.norm() > kImpactSpeed) {
       out.impacted = true;
       impact_time = time;
-      out.approach_time = time;
+      out.approach_time = time - approach_start;
       out.lambda_h_impact = lambda_before;
       out.contact_speed = contact_before;
       out.commanded_speed = speed_before;
@@ -480,13 +535,15 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
         still_since = -1.0;
       }
       if (time - impact_time > max_slide_time_) break;
-    } else if (time > max_approach_time_) {
+    } else if (approaching && time - approach_start > max_approach_time_) {
       break;
     }
     const control::ControlResult& result =
         controller->compute(time, toEigen(state.q), toEigen(state.qd), tau_previous);
     if (result.fallback_active) ++out.qp_fallbacks;
-    if (!out.impacted) {
+    if (!approaching) {
+      if (cycle % kSamplePeriod == 0) out.lambda_h.push_back(lambdaAt(state));
+    } else if (!out.impacted) {
       lambda_before = hit->errorValues()[1];
       speed_before = hit->errorValues()[2];
       contact_before = hit->errorValues()[3];
@@ -555,21 +612,22 @@ void writeRunsCsv(std::ostream& out, const std::vector<HitResult>& runs) {
          "lambda_h_kg,lambda_h_min_kg,lambda_h_max_kg,contact_speed_mps,ds_speed_mps,"
          "box_speed_predicted_mps,box_speed_measured_mps,bound_samples,bounds_requested,"
          "bounds_carried,bounds_motion,qp_fallbacks,approach_s,pad_tilt_deg,launch_deg,"
-         "table_impacts\n";
+         "table_impacts,lambda_h_start_kg,lambda_h_posture_kg\n";
   for (const HitResult& r : runs) {
     double lo = r.lambda_h.empty() ? 0.0 : r.lambda_h.front(), hi = lo;
     for (const double l : r.lambda_h) lo = std::min(lo, l), hi = std::max(hi, l);
-    char row[512];
+    char row[640];
     std::snprintf(
         row, sizeof(row),
         "%s,%.4f,%.4f,%d,%d,%.5f,%.5f,%.5f,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%lld,"
-        "%lld,%lld,%lld,%d,%.4f,%.3f,%.3f,%d\n",
+        "%lld,%lld,%lld,%d,%.4f,%.3f,%.3f,%d,%.4f,%.4f\n",
         optionName(r.option), r.goal.x(), r.goal.y(), r.start_ok ? 1 : 0, r.impacted ? 1 : 0,
         r.error, r.lateral_error, r.distance_error, r.travel, r.lambda_h_impact, lo, hi,
         r.contact_speed, r.commanded_speed, r.predicted_box_speed, r.measured_box_speed,
         static_cast<long long>(r.bound_violations), static_cast<long long>(r.bounds.requested),
         static_cast<long long>(r.bounds.carried), static_cast<long long>(r.bounds.motion),
-        r.qp_fallbacks, r.approach_time, r.pad_tilt_deg, r.launch_angle_deg, r.table_impacts);
+        r.qp_fallbacks, r.approach_time, r.pad_tilt_deg, r.launch_angle_deg, r.table_impacts,
+        r.lambda_h_start, r.lambda_h_posture);
     out << row;
   }
 }

@@ -3,8 +3,10 @@
 // and the QP controller of configs/hitting.yaml step together at 1 kHz, no LCM. One run: the box is
 // placed at `hitting.box_centre`, yawed so that its -x face faces the goal; the arm starts at an
 // inverse-kinematics posture with the pad `approach_distance` behind that face (and
-// `lateral_offset` beside the line), pad normal along h; the hitting_ds task (+ the pad
-// orientation, + one null-space option) drives the pad through the box; once the box moves
+// `lateral_offset` beside the line), pad normal along h; with `hitting.posture_time` > 0 the
+// pad first holds that pose (task pad_hold) while the null-space option alone moves the arm
+// (the posture phase, docs/hitting.md); then the hitting_ds task (+ the pad orientation, + the
+// option) drives the pad through the box; once the box moves
 // (SIM_TRUTH speed > kImpactSpeed) the pad brakes to rest and the run waits for the box to stop.
 // Impact-aware constraints get the box pose from SIM_TRUTH each cycle (a stand-in for vision: the
 // vision-aimed variant is not built). The config's `expect:` section (jolt/logtool/verdicts.h:
@@ -35,7 +37,9 @@ struct HitResult {
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();
   bool start_ok = false;  // the inverse kinematics found the start posture
   bool impacted = false;
-  double approach_time = 0.0;        // [s] start -> impact
+  double approach_time = 0.0;        // [s] start of the approach (the DS) -> impact
+  double lambda_h_start = 0.0;       // [kg] at the start posture (inverse kinematics)
+  double lambda_h_posture = 0.0;     // [kg] when the approach starts (after the posture phase)
   double lambda_h_impact = 0.0;      // [kg] at the last cycle before the impact
   double contact_speed = 0.0;        // [m/s] h^T v of the pad, same cycle
   double commanded_speed = 0.0;      // [m/s] the DS speed v_h, same cycle
@@ -55,7 +59,8 @@ struct HitResult {
   // `collision` constraint keeps the arm off the table; the pad-box impact is the only one
   // the impact-aware rows model).
   int table_impacts = 0;
-  std::vector<double> lambda_h;  // [kg] along the approach, every kSamplePeriod cycles
+  // [kg] along the posture phase and the approach, every kSamplePeriod cycles
+  std::vector<double> lambda_h;
 };
 
 inline constexpr int kSamplePeriod = 10;  // cycles between lambda_h samples
@@ -86,7 +91,9 @@ class Experiment {
   logtool::ExpectConfig expect_;
   Eigen::Vector3d box_centre_;
   double box_half_size_, approach_distance_, lateral_offset_, settle_speed_, max_slide_time_,
-      max_approach_time_;
+      max_approach_time_, posture_time_ = 0.0;
+  bool free_roll_ = false;
+  Eigen::Vector3d null_space_weights_ = Eigen::Vector3d::Ones();
   Eigen::Vector2d distances_, angles_;
   int sweep_distances_ = 1, sweep_angles_ = 1;
 };

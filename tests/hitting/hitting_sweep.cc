@@ -50,19 +50,34 @@ void printRun(const HitResult& r) {
   std::fflush(stdout);
 }
 
+// Mean, min and max of one quantity over runs.
+struct Spread {
+  double sum = 0.0, lo = 1e300, hi = -1e300;
+  int n = 0;
+  void add(double v) { sum += v, lo = std::min(lo, v), hi = std::max(hi, v), ++n; }
+  double mean() const { return n ? sum / n : 0.0; }
+};
+
 void printSummary(Option option, const std::vector<HitResult>& runs) {
-  double sum = 0.0, worst = 0.0;
-  int count = 0, total = 0;
+  Spread error, start, posture, impact;
+  int total = 0;
   for (const HitResult& r : runs) {
     if (r.option != option) continue;
     ++total;
     if (!r.start_ok || !r.impacted) continue;
-    sum += r.error;
-    worst = std::max(worst, r.error);
-    ++count;
+    error.add(r.error);
+    start.add(r.lambda_h_start);
+    posture.add(r.lambda_h_posture);
+    impact.add(r.lambda_h_impact);
   }
-  std::printf("== %s: %d/%d hits, box error mean %.4f m, max %.4f m\n", optionName(option), count,
-              total, count ? sum / count : 0.0, worst);
+  std::printf("== %s: %d/%d hits, box error mean %.4f m, max %.4f m\n", optionName(option), error.n,
+              total, error.mean(), error.n ? error.hi : 0.0);
+  if (impact.n == 0) return;
+  std::printf(
+      "== %s: lambda_h mean (min..max) [kg]: start %.2f (%.2f..%.2f), after the posture phase "
+      "%.2f (%.2f..%.2f), at impact %.2f (%.2f..%.2f)\n",
+      optionName(option), start.mean(), start.lo, start.hi, posture.mean(), posture.lo, posture.hi,
+      impact.mean(), impact.lo, impact.hi);
 }
 
 }  // namespace

@@ -112,6 +112,36 @@ TEST(Regression_HittingArmStruckTheTable, TrackAtThe30DegreeGoalStaysOffTheTable
   EXPECT_EQ(r.bound_violations, 0);
 }
 
+// The posture phase (configs/hitting_posture.yaml, docs/hitting.md "Posture phase"): before
+// the approach the option alone moves the arm's spare DoF with the pad held, so seed 000
+// figure 9's ordering holds at the second CI goal (0.6 m, 20 deg): maximise raises lambda_h in
+// the phase and strikes with the highest lambda_h, the baseline keeps its start posture's, and
+// track reaches lambda* = 6.5 kg and holds it through the approach within 10% at the impact
+// (where the baseline is 14% below it). Without the phase (configs/hitting.yaml) all three
+// strike within 1% of each other.
+TEST(HittingExperiment, PosturePhaseOrdersLambdaHAsSeedFigure9) {
+  const Experiment posture(std::string(JOLT_SOURCE_DIR) + "/configs/hitting_posture.yaml", kAssets);
+  const Eigen::Vector3d goal = posture.expectGoals().back();
+  const HitResult baseline = posture.run(Option::kBaseline, goal);
+  const HitResult maximise = posture.run(Option::kMaximise, goal);
+  const HitResult track = posture.run(Option::kTrack, goal);
+  for (const HitResult* r : {&baseline, &maximise, &track}) {
+    print(*r);
+    std::printf("  lambda_h start %.3f kg, after the posture phase %.3f kg\n", r->lambda_h_start,
+                r->lambda_h_posture);
+    EXPECT_TRUE(r->start_ok && r->impacted);
+    EXPECT_EQ(r->bound_violations, 0);
+    EXPECT_EQ(r->table_impacts, 0);
+  }
+  constexpr double kLambdaStar = 6.5, kHoldTolerance = 0.1;  // configs/hitting_posture.yaml
+  EXPECT_NEAR(baseline.lambda_h_posture, baseline.lambda_h_start, 0.01);
+  EXPECT_GT(maximise.lambda_h_posture, baseline.lambda_h_posture + 1.0);
+  EXPECT_GT(maximise.lambda_h_impact, track.lambda_h_impact);
+  EXPECT_GT(track.lambda_h_impact, baseline.lambda_h_impact);
+  EXPECT_NEAR(track.lambda_h_impact, kLambdaStar, kHoldTolerance * kLambdaStar);
+  EXPECT_LT(baseline.lambda_h_impact, (1.0 - kHoldTolerance) * kLambdaStar);  // not by chance
+}
+
 // The sweep's verdicts (jolt-hitting-sweep, tools/experiment hitting) on made-up runs: a run
 // that missed the box and a run with a bound flag each FAIL with the run named; clean runs PASS.
 TEST(HittingSweepVerdicts, FailNamesAMissedRunAndAFlaggedRun) {
