@@ -508,7 +508,7 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
   command.utime = state.utime;
   command.state_seq = state.seq;
   command.num_joints = nv;
-  command.mode = jolt_msgs::robot_command_t::MODE_TORQUE;
+  command.mode.assign(nv, int8_t{jolt_msgs::robot_command_t::MODE_TORQUE});
   command.tau_feedforward.assign(tau.data(), tau.data() + nv);
   command.q_desired.assign(nv, 0.0);
   command.qd_desired.assign(nv, 0.0);

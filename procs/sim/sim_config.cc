@@ -15,6 +15,7 @@
 
 #include "jolt/config/yaml_archive.h"
 #include "jolt/lcmio/channels.h"
+#include "jolt/model/robot_profile.h"
 #include "jolt/sim/scene_mjcf.h"
 #include "sim_node.h"
 
@@ -308,6 +309,21 @@ void CameraConfig::Serialize(config::Archive* a) {
   a->Visit("render", &section);
 }
 
+// The robot profile's velocity servos (a mobile base), checked against the scene's joints by
+// the Simulator (their names, one acceleration limit each).
+void velocityServos(const config::Node& robot, sim::SimOptions* s) {
+  if (!robot.isMap() || !robot.has("velocity_servo")) return;
+  const model::VelocityServoSpec spec =
+      config::load<model::VelocityServoSpec>(robot["velocity_servo"]);
+  if (spec.acceleration_limits.size() != spec.joints.size()) {
+    robot["velocity_servo"]["acceleration_limits"].fail(
+        "needs one value per joint (" + std::to_string(spec.joints.size()) + " joints)");
+  }
+  s->velocity_servo.joints = spec.joints;
+  s->velocity_servo.bandwidth = spec.bandwidth;
+  s->velocity_servo.acceleration_limits = spec.acceleration_limits;
+}
+
 SimNodeConfig parseConfig(const config::Node& root) {
   const config::Node node = root["sim"];
   if (!node.isDefined()) root.fail("missing section 'sim'");
@@ -319,6 +335,7 @@ SimNodeConfig parseConfig(const config::Node& root) {
     c.sim.object_placements.push_back(entry.place(&c.placement_notes));
   }
   driveBounds(node, root["robot"], &c.sim);
+  velocityServos(root["robot"], &c.sim);
   // Lock-step session id: the same scenario gives the same id (sessionId).
   c.config_digest = fnv1a64(YAML::Dump(node.yaml()));
   for (CameraConfig& camera : c.cameras) {

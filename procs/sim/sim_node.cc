@@ -162,7 +162,7 @@ jolt_msgs::camera_image_t toMessage(const sim::CameraImage& image, int64_t seq) 
 sim::JointCommand fromMessage(const jolt_msgs::robot_command_t& msg) {
   sim::JointCommand command;
   command.state_seq = msg.state_seq;
-  command.mode = msg.mode;
+  command.mode = msg.mode;  // per joint
   command.tau_feedforward = msg.tau_feedforward;
   command.q_desired = msg.q_desired;
   command.qd_desired = msg.qd_desired;
@@ -189,7 +189,7 @@ SimNode::SimNode(SimNodeConfig config, lcmio::Bus& bus)
   policy.max_damping = config_.max_damping;
   policy.timestep = sim_->timestep();
   policy.reflexes = config_.reflexes;
-  gate_ = std::make_unique<sim::CommandGate>(sim_->limits(), policy);
+  gate_ = std::make_unique<sim::CommandGate>(sim_->limits(), policy, sim_->velocityServos());
   session_id_ = sim_node::sessionId(config_);
 
   // Validate camera names now (clear error at start-up, not in the render thread).

@@ -109,6 +109,7 @@ class Campaign {
                                     [this](jolt_msgs::robot_command_t& m, int64_t seq) {
                                       m.num_joints = kJoints;
                                       m.state_seq = fuzzer_.rng().chance(50) ? seq : m.state_seq;
+                                      m.mode.resize(kJoints);
                                       for (auto* a : {&m.tau_feedforward, &m.q_desired,
                                                       &m.qd_desired, &m.stiffness, &m.damping}) {
                                         *a = absurdArray();

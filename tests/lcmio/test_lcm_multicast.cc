@@ -21,7 +21,7 @@ TEST(Multicast, RoundTripBetweenTwoEndpoints) {
       [&](const jolt_msgs::robot_command_t& msg, const ReceiveInfo&) { received.push_back(msg); });
   jolt_msgs::robot_command_t command{};
   command.num_joints = 7;
-  command.mode = jolt_msgs::robot_command_t::MODE_TORQUE;
+  command.mode.assign(7, int8_t{jolt_msgs::robot_command_t::MODE_TORQUE});
   for (auto* field : {&command.tau_feedforward, &command.q_desired, &command.qd_desired,
                       &command.stiffness, &command.damping}) {
     field->assign(7, 0.0);

@@ -73,7 +73,7 @@ class PdController : public ReplayController {
     command.utime = s.utime;
     command.state_seq = s.seq;
     command.num_joints = s.num_joints;
-    command.mode = jolt_msgs::robot_command_t::MODE_TORQUE;
+    command.mode.assign(s.num_joints, int8_t{jolt_msgs::robot_command_t::MODE_TORQUE});
     // Every array must hold num_joints values, or encoding reads past them.
     const std::vector<double> zeros(s.num_joints, 0.0);
     command.q_desired = command.qd_desired = command.stiffness = command.damping = zeros;

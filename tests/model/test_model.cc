@@ -20,6 +20,7 @@
 #include "jolt/model/algorithms.h"
 #include "jolt/model/inverse_kinematics.h"
 #include "jolt/model/model.h"
+#include "jolt/model/robot_profile.h"
 
 // Heap allocation counter for the allocation-free test: counts only while enabled.
 namespace {
@@ -479,7 +480,8 @@ TEST(ModelParsing, MobileYumiHasTheSeedsEighteenJoints) {
   forwardKinematics(model, data, VectorXd::Zero(18));
   const Eigen::Vector3d right =
       framePose(model, data, model.frameId("yumi_contact_r")).translation();
-  const Eigen::Vector3d left = framePose(model, data, model.frameId("yumi_contact_l")).translation();
+  const Eigen::Vector3d left =
+      framePose(model, data, model.frameId("yumi_contact_l")).translation();
   EXPECT_NEAR(right.x(), left.x(), 2e-3);
   EXPECT_NEAR(right.y(), -left.y(), 2e-3);
   EXPECT_NEAR(right.z(), left.z(), 2e-3);
@@ -490,6 +492,29 @@ TEST(ModelParsing, MobileYumiHasTheSeedsEighteenJoints) {
   EXPECT_EQ(data.mass_matrix(model.jointId("yumi_joint_2_l"), model.jointId("yumi_joint_3_r")),
             0.0);
   EXPECT_NE(data.mass_matrix(model.jointId("base_x_joint"), model.jointId("yumi_joint_2_r")), 0.0);
+}
+
+// The profile's velocity servos must name joints of the model, one acceleration limit each.
+TEST(ModelParsing, VelocityServoOfTheProfileNamesModelJoints) {
+  const Model model = Model::fromUrdfFile(kAssets + "mobile_yumi.urdf");
+  jolt::model::RobotProfile profile;
+  profile.name = "mobile_yumi";
+  profile.velocity_servo = jolt::model::VelocityServoSpec{};
+  profile.velocity_servo->joints = {"base_x_joint", "base_yaw_joint"};
+  profile.velocity_servo->acceleration_limits = {1.0, 1.5};
+  EXPECT_NO_THROW(profile.validate(model));
+  profile.velocity_servo->joints[1] = "base_pitch_joint";
+  try {
+    profile.validate(model);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("velocity_servo names no joint of the model: "
+                                         "'base_pitch_joint'"),
+              std::string::npos)
+        << e.what();
+  }
+  profile.velocity_servo->acceleration_limits.pop_back();
+  EXPECT_THROW(profile.validate(model), std::invalid_argument);
 }
 
 TEST(ModelParsing, UnknownFrameListsKnownNames) {

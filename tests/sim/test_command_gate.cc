@@ -22,7 +22,34 @@ JointLimits twoJointLimits() {
 JointCommand torque(int64_t seq, std::vector<double> tau) {
   JointCommand command;
   command.state_seq = seq;
+  command.mode.assign(2, JointCommand::kModeTorque);  // twoJointLimits' joints
   command.tau_feedforward = std::move(tau);
+  return command;
+}
+
+// Joint 0 a velocity servo (a base axis: 5 kg at 2 Hz, 1 m/s^2: 5 N at full acceleration,
+// inside twoJointLimits' 10 N), joint 1 a torque motor.
+constexpr double kServoMass = 5.0;  // [kg]
+VelocityServos baseServo() {
+  VelocityServos servos;
+  servos.joints = {0};
+  servos.gain = {kServoMass * 2.0 * M_PI * 2.0};
+  servos.acceleration_limit = {1.0};
+  return servos;
+}
+
+// twoJointLimits with room to travel (a base axis covers metres).
+JointLimits servoLimits() {
+  JointLimits limits = twoJointLimits();
+  limits.q_min[0] = -10.0;
+  limits.q_max[0] = 10.0;
+  return limits;
+}
+
+JointCommand baseVelocity(int64_t seq, double velocity, double tau1) {
+  JointCommand command = torque(seq, {0.0, tau1});
+  command.mode = {JointCommand::kModeVelocity, JointCommand::kModeTorque};
+  command.qd_desired = {velocity, 0.0};
   return command;
 }
 
@@ -45,9 +72,9 @@ TEST(CommandGate, RejectsEachBadCommandWithItsReason) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   JointCommand bad_mode = torque(5, {0, 0});
-  bad_mode.mode = 7;
+  bad_mode.mode = {0, 7};
   JointCommand negative_gain = torque(5, {0, 0});
-  negative_gain.mode = JointCommand::kModeJointImpedance;
+  negative_gain.mode.assign(2, JointCommand::kModeJointImpedance);
   negative_gain.q_desired = {0, 0};
   negative_gain.qd_desired = {0, 0};
   negative_gain.stiffness = {10, -1};
@@ -61,7 +88,7 @@ TEST(CommandGate, RejectsEachBadCommandWithItsReason) {
       {"too many joints", torque(5, {0, 0, 0}), kReasonJointCount, "has 3 entries, expected 2"},
       {"nan", torque(5, {0, nan}), kReasonNonFinite, "tau_feedforward[1] = nan"},
       {"inf", torque(5, {inf, 0}), kReasonNonFinite, "tau_feedforward[0] = inf"},
-      {"mode", bad_mode, kReasonBadMode, "mode = 7"},
+      {"mode", bad_mode, kReasonBadMode, "mode[1] = 7"},
       {"gain", negative_gain, kReasonBadGain, "stiffness[1] = -1"},
       {"impedance arrays", impedance_short, kReasonJointCount, "stiffness has 1 entries"},
   };
@@ -93,7 +120,7 @@ TEST(CommandGate, ClampsTorqueAtTheEffortLimitAndCountsIt) {
 TEST(CommandGate, ImpedanceModeComputesTheSpringDamperTorque) {
   CommandGate gate(twoJointLimits(), GatePolicy{});
   JointCommand command = torque(0, {1.0, 0.0});
-  command.mode = JointCommand::kModeJointImpedance;
+  command.mode.assign(2, JointCommand::kModeJointImpedance);
   command.q_desired = {0.5, 0.0};
   command.qd_desired = {0.0, 0.0};
   command.stiffness = {4.0, 0.0};
@@ -102,6 +129,69 @@ TEST(CommandGate, ImpedanceModeComputesTheSpringDamperTorque) {
   const DriveDecision decision = gate.decide(0, {0.25, 0.0}, {0.5, -1.0});
   EXPECT_DOUBLE_EQ(decision.tau_applied[0], 1.0 + 4.0 * 0.25 - 2.0 * 0.5);
   EXPECT_DOUBLE_EQ(decision.tau_applied[1], 1.0);
+}
+
+// Issue 16: a mode per joint; a joint takes only the modes its drive has.
+TEST(CommandGate, RejectsAModeTheJointsDriveDoesNotAccept) {
+  CommandGate gate(twoJointLimits(), GatePolicy{}, baseServo());
+  const auto torque_on_servo = gate.offer(torque(0, {1.0, 1.0}), 0);
+  ASSERT_TRUE(torque_on_servo.has_value());
+  EXPECT_NE(torque_on_servo->find(kReasonModeMismatch), std::string::npos) << *torque_on_servo;
+  EXPECT_NE(torque_on_servo->find("mode[0] = torque: joint 0 accepts velocity only"),
+            std::string::npos)
+      << *torque_on_servo;
+  JointCommand velocity_on_motor = baseVelocity(0, 0.1, 0.0);
+  velocity_on_motor.mode[1] = JointCommand::kModeVelocity;
+  const auto rejection = gate.offer(velocity_on_motor, 0);
+  ASSERT_TRUE(rejection.has_value());
+  EXPECT_NE(rejection->find("mode[1] = velocity: joint 1 accepts torque or joint impedance"),
+            std::string::npos)
+      << *rejection;
+  EXPECT_EQ(gate.counter(kReasonModeMismatch), 2);
+  EXPECT_EQ(gate.decide(0, {0, 0}, {0, 0}).state, DriveState::kBraking);
+  JointCommand short_modes = baseVelocity(0, 0.1, 0.0);
+  short_modes.mode.pop_back();
+  EXPECT_TRUE(gate.offer(short_modes, 0).has_value());
+  EXPECT_EQ(gate.counter(kReasonJointCount), 1);
+  // Without servos (an arm) velocity mode is refused on every joint.
+  CommandGate arm(twoJointLimits(), GatePolicy{});
+  EXPECT_TRUE(arm.offer(baseVelocity(0, 0.1, 0.0), 0).has_value());
+  EXPECT_EQ(arm.counter(kReasonModeMismatch), 1);
+  // Mixed modes are fine: the servo joint follows its velocity, the motor takes its torque.
+  ASSERT_EQ(gate.offer(baseVelocity(1, 0.1, 2.0), 1), std::nullopt);
+  const DriveDecision decision = gate.decide(1, {0, 0}, {0, 0});
+  EXPECT_EQ(decision.state, DriveState::kOk);
+  EXPECT_DOUBLE_EQ(decision.tau_applied[1], 2.0);
+  // One step of the reference at 1 m/s^2 from rest: qd_ref = 1e-3 m/s, tau = gain qd_ref.
+  EXPECT_NEAR(decision.tau_applied[0], baseServo().gain[0] * 1e-3, 1e-12);
+}
+
+// The servo follows its velocity reference, which is rate-limited to the acceleration limit:
+// integrated on a 5 kg point mass the joint reaches the commanded velocity as a first-order lag
+// of 2 Hz behind a 1 m/s^2 ramp, never faster than the limit.
+TEST(CommandGate, VelocityServoFollowsTheCommandWithinItsAccelerationLimit) {
+  CommandGate gate(servoLimits(), GatePolicy{}, baseServo());
+  const double mass = kServoMass, dt = 1e-3, commanded = 0.5;  // [kg], [s], [m/s]
+  double x = 0.0, v = 0.0, max_acceleration = 0.0, max_lag = 0.0;
+  for (int64_t seq = 0; seq < 3000; ++seq) {
+    ASSERT_EQ(gate.offer(baseVelocity(seq, commanded, 0.0), seq), std::nullopt);
+    const DriveDecision decision = gate.decide(seq, {x, 0}, {v, 0});
+    const double a = decision.tau_applied[0] / mass;
+    max_acceleration = std::max(max_acceleration, std::abs(a));
+    const double reference = std::min(commanded, (seq + 1) * dt * 1.0);
+    max_lag = std::max(max_lag, reference - v);
+    v += a * dt;
+    x += v * dt;
+  }
+  EXPECT_NEAR(v, commanded, 1e-3);
+  EXPECT_LE(max_acceleration, 1.0 + 1e-9);
+  // A first-order lag of time constant T = 1 / (2 pi 2 Hz) behind a ramp of slope 1 m/s^2
+  // trails it by 1 m/s^2 x T = 0.0796 m/s in steady state.
+  EXPECT_NEAR(max_lag, 1.0 / (2.0 * M_PI * 2.0), 0.005);
+  // After a brake the reference restarts from the measured velocity (no jump).
+  EXPECT_EQ(gate.decide(5000, {x, 0}, {v, 0}).state, DriveState::kBraking);
+  ASSERT_EQ(gate.offer(baseVelocity(5001, commanded, 0.0), 5001), std::nullopt);
+  EXPECT_NEAR(gate.decide(5001, {x, 0}, {0.2, 0}).tau_applied[0], baseServo().gain[0] * 1e-3, 1e-9);
 }
 
 TEST(CommandGate, WatchdogBrakesOnceTheHeldCommandIsTooOld) {
@@ -132,7 +222,7 @@ TEST(CommandGate, RejectsBadLimits) {
 // would apply must be checked.
 TEST(CommandGateIssue22Defect2, ImpedanceTermsSummingToInfMinusInfBrake) {
   JointCommand command = torque(0, {0.0, 0.0});
-  command.mode = JointCommand::kModeJointImpedance;
+  command.mode.assign(2, JointCommand::kModeJointImpedance);
   command.q_desired = {1e308, 0.0};    // stiffness * (q_desired - q) = +inf
   command.qd_desired = {-1e308, 0.0};  // damping * (qd_desired - qd) = -inf
   command.stiffness = {1e4, 0.0};

@@ -389,6 +389,7 @@ TEST(SimulatorIssue22Defect2, HugeTorqueRequestIsStoppedByTheVelocityReflex) {
   auto step = [&](double wrist_torque) {
     JointCommand command;
     command.state_seq = sim.seq();
+    command.mode.assign(sim.numJoints(), JointCommand::kModeTorque);
     command.tau_feedforward = gravity.torque();
     command.tau_feedforward[6] += wrist_torque;
     EXPECT_EQ(gate.offer(command, sim.seq()), std::nullopt);
@@ -435,6 +436,7 @@ TEST(Simulator, PositionReflexTripsAtTheJointLimitAndAllowsDrivingBack) {
   auto step = [&](double joint1_speed) {
     JointCommand command;
     command.state_seq = sim.seq();
+    command.mode.assign(sim.numJoints(), JointCommand::kModeTorque);
     command.tau_feedforward = gravity.torque();
     // A speed controller on joint 1 (vertical axis), within its velocity limit.
     command.tau_feedforward[0] += 40.0 * (joint1_speed - sim.state().qd[0]);

@@ -55,7 +55,7 @@ inline jolt_msgs::robot_command_t torqueCommand(const jolt_msgs::robot_state_t& 
   cmd.utime = state.utime;
   cmd.state_seq = state.seq;
   cmd.num_joints = static_cast<int32_t>(tau.size());
-  cmd.mode = jolt_msgs::robot_command_t::MODE_TORQUE;
+  cmd.mode.assign(tau.size(), int8_t{jolt_msgs::robot_command_t::MODE_TORQUE});
   // LCM encodes num_joints entries of every array: fill the impedance ones too.
   cmd.q_desired.assign(tau.size(), 0.0);
   cmd.qd_desired.assign(tau.size(), 0.0);

@@ -134,13 +134,14 @@ TEST(SimNode, EachBadCommandIsRejectedWithItsReason) {
   expectRejected(
       [](robot_command_t& c) {
         c.num_joints = 6;
+        c.mode.pop_back();
         for (auto* v :
              {&c.tau_feedforward, &c.q_desired, &c.qd_desired, &c.stiffness, &c.damping}) {
           v->pop_back();
         }
       },
       sim::kReasonJointCount);
-  expectRejected([](robot_command_t& c) { c.mode = 9; }, sim::kReasonBadMode);
+  expectRejected([](robot_command_t& c) { c.mode[1] = 9; }, sim::kReasonBadMode);
   expectRejected([](robot_command_t& c) { c.tau_feedforward[6] = 50.0; }, sim::kReasonClamped);
 }
 
@@ -398,6 +399,30 @@ TEST(SimNode, DriveBoundsComeFromTheRobotProfile) {
     ADD_FAILURE() << "no error";
   } catch (const config::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("robot.effort_limits[0]: 1e+300 must be in"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// Issue 16: the mobile YuMi's profile makes its base joints velocity servos of the simulator.
+TEST(SimNode, VelocityServosComeFromTheRobotProfile) {
+  const SimNodeConfig mobile =
+      parseConfig(config::loadString("robot: mobile_yumi\nsim:\n  scene: x.xml\n", "m.yaml"));
+  EXPECT_EQ(mobile.sim.velocity_servo.joints,
+            (std::vector<std::string>{"base_x_joint", "base_y_joint", "base_yaw_joint"}));
+  EXPECT_DOUBLE_EQ(mobile.sim.velocity_servo.bandwidth, 2.0);
+  EXPECT_EQ(mobile.sim.velocity_servo.acceleration_limits, (std::vector<double>{1.0, 1.0, 1.5}));
+  EXPECT_TRUE(parseConfig(config::loadString("robot: panda\nsim:\n  scene: x.xml\n", "p.yaml"))
+                  .sim.velocity_servo.joints.empty());
+  try {
+    parseConfig(config::loadString(
+        "robot: {name: r, velocity_servo: {joints: [a, b], acceleration_limits: [1]}}\n"
+        "sim:\n  scene: x.xml\n",
+        "bad.yaml"));
+    ADD_FAILURE() << "no error";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("robot.velocity_servo.acceleration_limits: needs one "
+                                         "value per joint (2 joints)"),
               std::string::npos)
         << e.what();
   }

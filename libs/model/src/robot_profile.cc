@@ -38,6 +38,21 @@ void RobotProfile::validate(const Model& model) const {
   checkPerJoint(home_q, "home_q", nv, name);
   checkFrames(capsules, "capsules", model, name);
   checkFrames(fixed_capsules, "fixed_capsules", model, name);
+  if (!velocity_servo) return;
+  if (velocity_servo->acceleration_limits.size() != velocity_servo->joints.size()) {
+    throw std::invalid_argument("robot '" + name + "': velocity_servo has " +
+                                std::to_string(velocity_servo->joints.size()) + " joints and " +
+                                std::to_string(velocity_servo->acceleration_limits.size()) +
+                                " acceleration_limits");
+  }
+  for (const std::string& joint : velocity_servo->joints) {
+    try {
+      model.jointId(joint);
+    } catch (const std::out_of_range&) {
+      throw std::invalid_argument("robot '" + name + "': velocity_servo names no joint of the " +
+                                  "model: '" + joint + "'");
+    }
+  }
 }
 
 }  // namespace jolt::model

@@ -79,7 +79,7 @@ void flattenState(const jolt_msgs::robot_state_t& m, Columns& out) {
 void flattenCommand(const jolt_msgs::robot_command_t& m, Columns& out) {
   addNumber(out, "utime", m.utime);
   addNumber(out, "state_seq", m.state_seq);
-  addNumber(out, "mode", m.mode);
+  addArray(out, "mode", m.mode);
   addArray(out, "tau_feedforward", m.tau_feedforward);
   addArray(out, "q_desired", m.q_desired);
   addArray(out, "qd_desired", m.qd_desired);

@@ -46,7 +46,10 @@ double compareCommands(const jolt_msgs::robot_command_t& replayed,
   }
   compareArray("tau_feedforward", replayed.tau_feedforward, logged.tau_feedforward, worst,
                worst_field);
-  if (logged.mode == jolt_msgs::robot_command_t::MODE_JOINT_IMPEDANCE) {
+  const auto& modes = logged.mode;
+  if (std::count(modes.begin(), modes.end(), jolt_msgs::robot_command_t::MODE_JOINT_IMPEDANCE) >
+          0 ||
+      std::count(modes.begin(), modes.end(), jolt_msgs::robot_command_t::MODE_VELOCITY) > 0) {
     compareArray("q_desired", replayed.q_desired, logged.q_desired, worst, worst_field);
     compareArray("qd_desired", replayed.qd_desired, logged.qd_desired, worst, worst_field);
     compareArray("stiffness", replayed.stiffness, logged.stiffness, worst, worst_field);

@@ -27,7 +27,23 @@ int firstNonFinite(const std::vector<double>& values) {
   return -1;
 }
 
+const char* modeName(int8_t mode) {
+  switch (mode) {
+    case JointCommand::kModeTorque:
+      return "torque";
+    case JointCommand::kModeJointImpedance:
+      return "joint impedance";
+    case JointCommand::kModeVelocity:
+      return "velocity";
+  }
+  return "unknown";
+}
+
 }  // namespace
+
+bool VelocityServos::drives(int joint) const {
+  return std::find(joints.begin(), joints.end(), joint) != joints.end();
+}
 
 const char* reflexName(Reflex reflex) {
   switch (reflex) {
@@ -41,8 +57,8 @@ const char* reflexName(Reflex reflex) {
   return "?";
 }
 
-CommandGate::CommandGate(JointLimits limits, GatePolicy policy)
-    : limits_(std::move(limits)), policy_(policy) {
+CommandGate::CommandGate(JointLimits limits, GatePolicy policy, VelocityServos servos)
+    : limits_(std::move(limits)), policy_(policy), servos_(std::move(servos)) {
   if (limits_.tau_max.empty())
     throw std::invalid_argument("CommandGate: no joints (tau_max empty)");
   const size_t n = limits_.tau_max.size();
@@ -83,11 +99,33 @@ CommandGate::CommandGate(JointLimits limits, GatePolicy policy)
   position_guard_low_ = limits_.q_min;
   position_guard_high_ = limits_.q_max;
   tau_previous_.assign(n, 0.0);
+  const size_t servo_count = servos_.joints.size();
+  if (servos_.gain.size() != servo_count || servos_.acceleration_limit.size() != servo_count) {
+    throw std::invalid_argument(
+        "CommandGate: velocity servos need one gain and one "
+        "acceleration limit per servo joint");
+  }
+  servo_of_joint_.assign(n, -1);
+  for (size_t k = 0; k < servo_count; ++k) {
+    const int joint = servos_.joints[k];
+    if (joint < 0 || static_cast<size_t>(joint) >= n || servo_of_joint_[joint] >= 0) {
+      throw std::invalid_argument("CommandGate: velocity servo joint " + std::to_string(joint) +
+                                  " is not a distinct robot joint");
+    }
+    if (!(servos_.gain[k] > 0) || !std::isfinite(servos_.gain[k]) ||
+        !(servos_.acceleration_limit[k] > 0)) {
+      throw std::invalid_argument("CommandGate: velocity servo of joint " + std::to_string(joint) +
+                                  " needs gain > 0 and acceleration_limit > 0");
+    }
+    servo_of_joint_[joint] = static_cast<int>(k);
+  }
+  servo_reference_.assign(n, 0.0);
 }
 
 void CommandGate::clear() {
   held_.reset();
   has_previous_ = false;
+  servo_reference_valid_ = false;
   reflex_ = ReflexState{};
   position_guard_low_ = limits_.q_min;
   position_guard_high_ = limits_.q_max;
@@ -182,6 +220,7 @@ DriveDecision CommandGate::brake(DriveDecision decision, DriveState state, const
   decision.state = state;
   ++counters_[counter];
   has_previous_ = false;
+  servo_reference_valid_ = false;
   return decision;
 }
 
@@ -209,11 +248,11 @@ std::optional<std::string> CommandGate::offer(const JointCommand& command, int64
                                    std::to_string(current_seq) + " by more than " +
                                    std::to_string(policy_.max_age_steps) + " steps");
   }
-  if (command.mode != JointCommand::kModeTorque &&
-      command.mode != JointCommand::kModeJointImpedance) {
-    return reject(kReasonBadMode, "mode = " + std::to_string(command.mode));
-  }
-  const bool impedance = command.mode == JointCommand::kModeJointImpedance;
+  if (const auto rejection = checkModes(command)) return rejection;
+  const bool impedance =
+      std::count(command.mode.begin(), command.mode.end(), JointCommand::kModeJointImpedance) > 0;
+  const bool velocity =
+      std::count(command.mode.begin(), command.mode.end(), JointCommand::kModeVelocity) > 0;
   const std::vector<std::pair<const char*, const std::vector<double>*>> fields = {
       {"tau_feedforward", &command.tau_feedforward},
       {"q_desired", &command.q_desired},
@@ -221,8 +260,10 @@ std::optional<std::string> CommandGate::offer(const JointCommand& command, int64
       {"stiffness", &command.stiffness},
       {"damping", &command.damping}};
   for (const auto& [name, values] : fields) {
-    // Torque mode only needs the feedforward; the other arrays may be empty or full.
-    const bool required = impedance || values == &command.tau_feedforward;
+    // Torque mode only needs the feedforward, velocity mode qd_desired too; the other arrays may
+    // be empty or full.
+    const bool required = impedance || values == &command.tau_feedforward ||
+                          (velocity && values == &command.qd_desired);
     if (values->size() != n && (required || !values->empty())) {
       return reject(kReasonJointCount, std::string(name) + " has " +
                                            std::to_string(values->size()) + " entries, expected " +
@@ -235,6 +276,7 @@ std::optional<std::string> CommandGate::offer(const JointCommand& command, int64
   }
   if (impedance) {
     for (size_t i = 0; i < n; ++i) {
+      if (command.mode[i] != JointCommand::kModeJointImpedance) continue;
       if (command.stiffness[i] < 0 || command.stiffness[i] > policy_.max_stiffness) {
         return reject(kReasonBadGain, describeIndex("stiffness", i, command.stiffness[i]) +
                                           " outside [0, " + std::to_string(policy_.max_stiffness) +
@@ -249,6 +291,38 @@ std::optional<std::string> CommandGate::offer(const JointCommand& command, int64
   }
   if (!held_ || command.state_seq >= held_->state_seq) held_ = command;
   return std::nullopt;
+}
+
+std::optional<std::string> CommandGate::checkModes(const JointCommand& command) {
+  const size_t n = limits_.tau_max.size();
+  if (command.mode.size() != n) {
+    return reject(kReasonJointCount, "mode has " + std::to_string(command.mode.size()) +
+                                         " entries, expected " + std::to_string(n));
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const int8_t mode = command.mode[i];
+    if (mode != JointCommand::kModeTorque && mode != JointCommand::kModeJointImpedance &&
+        mode != JointCommand::kModeVelocity) {
+      return reject(kReasonBadMode, "mode[" + std::to_string(i) + "] = " + std::to_string(mode));
+    }
+    const bool servo = servo_of_joint_[i] >= 0;
+    if (servo != (mode == JointCommand::kModeVelocity)) {
+      return reject(kReasonModeMismatch,
+                    "mode[" + std::to_string(i) + "] = " + modeName(mode) + ": joint " +
+                        std::to_string(i) + " accepts " +
+                        (servo ? "velocity only (a velocity servo)"
+                               : "torque or joint impedance only (a torque motor)"));
+    }
+  }
+  return std::nullopt;
+}
+
+double CommandGate::servoTorque(size_t i, double qd_commanded, double qd) {
+  const int k = servo_of_joint_[i];
+  const double step = servos_.acceleration_limit[k] * policy_.timestep;
+  double& reference = servo_reference_[i];
+  reference += std::clamp(qd_commanded - reference, -step, step);
+  return servos_.gain[k] * (reference - qd);
 }
 
 DriveDecision CommandGate::decide(int64_t current_seq, const std::vector<double>& q,
@@ -266,12 +340,21 @@ DriveDecision CommandGate::decide(int64_t current_seq, const std::vector<double>
     held_.reset();
     return brake(std::move(decision), DriveState::kBraking, kReasonBraking);
   }
-  const bool impedance = held_->mode == JointCommand::kModeJointImpedance;
+  if (!servo_reference_valid_) {
+    for (const int joint : servos_.joints) servo_reference_[joint] = qd.at(joint);
+    servo_reference_valid_ = true;
+  }
   bool clamped = false, rate_limited = false;
   int first_clamped = -1;
   for (size_t i = 0; i < n; ++i) {
-    double tau = held_->tau_feedforward[i];
-    if (impedance) {
+    const int8_t mode = held_->mode[i];
+    double tau = 0.0;
+    if (mode == JointCommand::kModeVelocity) {
+      tau = servoTorque(i, held_->qd_desired[i], qd.at(i));
+    } else {
+      tau = held_->tau_feedforward[i];
+    }
+    if (mode == JointCommand::kModeJointImpedance) {
       tau += held_->stiffness[i] * (held_->q_desired[i] - q.at(i)) +
              held_->damping[i] * (held_->qd_desired[i] - qd.at(i));
     }
@@ -293,9 +376,11 @@ DriveDecision CommandGate::decide(int64_t current_seq, const std::vector<double>
     // finite: std::clamp(NaN) is NaN, and finite inputs can overflow (inf - inf).
     if (!std::isfinite(tau) || !std::isfinite(applied)) {
       last_reason_ = std::string(kReasonNonFiniteTorque) + ": " + describeIndex("tau", i, tau) +
-                     (impedance ? " (tau_feedforward + stiffness (q_desired - q) + damping "
-                                  "(qd_desired - qd))"
-                                : " (tau_feedforward)");
+                     (mode == JointCommand::kModeJointImpedance
+                          ? " (tau_feedforward + stiffness (q_desired - q) + damping "
+                            "(qd_desired - qd))"
+                      : mode == JointCommand::kModeVelocity ? " (velocity servo)"
+                                                            : " (tau_feedforward)");
       held_.reset();
       return brake(std::move(decision), DriveState::kBraking, kReasonNonFiniteTorque);
     }

@@ -95,6 +95,7 @@ Simulator::Simulator(const SimOptions& options) : options_(options), impacts_(op
     }
     data_ = mj_makeData(model_);
     applyInitialState();
+    resolveVelocityServos(options.velocity_servo);
   } catch (...) {
     if (data_) mj_deleteData(data_);
     mj_deleteModel(model_);
@@ -233,6 +234,42 @@ void Simulator::resolveRobot(const SimOptions& options) {
           << " must be below q_max[" << i << "] = " << limits_.q_max[i];
       throw std::invalid_argument(out.str());
     }
+  }
+}
+
+void Simulator::resolveVelocityServos(const SimOptions::VelocityServoOptions& options) {
+  if (options.joints.size() != options.acceleration_limits.size()) {
+    throw std::invalid_argument(
+        "sim option velocity_servo: " + std::to_string(options.joints.size()) + " joints but " +
+        std::to_string(options.acceleration_limits.size()) + " acceleration_limits");
+  }
+  if (!options.joints.empty() && !(options.bandwidth > 0.0 && std::isfinite(options.bandwidth))) {
+    throw std::invalid_argument("sim option velocity_servo.bandwidth = " +
+                                std::to_string(options.bandwidth) + " Hz must be > 0");
+  }
+  std::vector<std::pair<int, double>> servos;  // (joint index, acceleration limit)
+  for (size_t k = 0; k < options.joints.size(); ++k) {
+    const auto it = std::find(joint_names_.begin(), joint_names_.end(), options.joints[k]);
+    if (it == joint_names_.end()) {
+      throw std::invalid_argument("sim option velocity_servo.joints[" + std::to_string(k) +
+                                  "] = '" + options.joints[k] + "' is not a robot joint");
+    }
+    if (!(options.acceleration_limits[k] > 0.0)) {
+      throw std::invalid_argument("sim option velocity_servo.acceleration_limits[" +
+                                  std::to_string(k) + "] must be > 0");
+    }
+    servos.emplace_back(static_cast<int>(it - joint_names_.begin()),
+                        options.acceleration_limits[k]);
+  }
+  std::sort(servos.begin(), servos.end());
+  // mj_forward at the initial state has filled qM: its diagonal is the inertia each joint's
+  // servo drives (the whole robot for a base translation).
+  for (const auto& [joint, acceleration_limit] : servos) {
+    const int dof = model_->jnt_dofadr[joint_ids_[joint]];
+    const double inertia = data_->qM[model_->dof_Madr[dof]];
+    servos_.joints.push_back(joint);
+    servos_.gain.push_back(inertia * 2.0 * M_PI * options.bandwidth);
+    servos_.acceleration_limit.push_back(acceleration_limit);
   }
 }
 

@@ -39,6 +39,22 @@ struct CapsuleSpec {
   }
 };
 
+// Joints driven by a velocity servo instead of a torque motor: a mobile base, which seed 003 §2
+// controls kinematically (a desired base velocity is sent and the platform tracks it). They take
+// ROBOT_COMMAND's velocity mode only; the simulator's servo follows the command with this
+// bandwidth and acceleration limit (sim/engine types.h VelocityServos).
+struct VelocityServoSpec {
+  std::vector<std::string> joints;                // joint names of the URDF
+  double bandwidth = 2.0;                         // [Hz] of the platform's velocity loop
+  std::vector<double> acceleration_limits;        // [m/s^2 or rad/s^2], one per joint
+  static constexpr double kMaxBandwidth = 500.0;  // [Hz] below the 1 kHz drive rate
+  void Serialize(config::Archive* a) {
+    a->Visit("joints", &joints, config::Required().nonEmpty());
+    a->Visit("bandwidth", &bandwidth, config::Range(0.0, kMaxBandwidth));
+    a->Visit("acceleration_limits", &acceleration_limits, config::AtLeast(0.0).required());
+  }
+};
+
 struct RobotProfile {
   std::string name;
   std::string urdf;  // asset path (config::resolveAssetPath)
@@ -55,7 +71,8 @@ struct RobotProfile {
   std::vector<CapsuleSpec> fixed_capsules;
   // Capsule pairs that may touch somewhere in the joint range (adjacent links never listed).
   std::vector<std::pair<std::string, std::string>> self_collision_pairs;
-  std::optional<Eigen::VectorXd> home_q;  // [rad]
+  std::optional<Eigen::VectorXd> home_q;            // [rad]
+  std::optional<VelocityServoSpec> velocity_servo;  // none: every joint has a torque motor
 
   void Serialize(config::Archive* a) {
     a->Visit("name", &name, config::NonEmpty());
@@ -68,6 +85,7 @@ struct RobotProfile {
     a->Visit("fixed_capsules", &fixed_capsules);
     a->Visit("self_collision_pairs", &self_collision_pairs);
     a->Visit("home_q", &home_q);
+    a->Visit("velocity_servo", &velocity_servo);
   }
 
   // std::invalid_argument naming the field when a per-joint vector does not have `nv` values

@@ -7,6 +7,7 @@
 // Torque per step, joint i (state q, qd of the step's start):
 //   tau_req = tau_ff                                         (torque mode)
 //   tau_req = tau_ff + K (q_des - q) + D (qd_des - qd)       (joint impedance)
+//   tau_req = gain (qd_ref - qd), qd_ref rate-limited to qd_des   (velocity: VelocityServos)
 //   tau_sat = clamp(tau_req, -tau_max, tau_max)
 //   tau     = clamp(tau_sat, tau_prev - rate dt, tau_prev + rate dt)   (rate = tau_rate_max,
 //             with a relative 1e-9 allowance: a controller's own rate rows at the same limit
@@ -43,6 +44,7 @@ inline constexpr const char* kReasonFutureSeq = "rejected_future_seq";
 inline constexpr const char* kReasonJointCount = "rejected_wrong_joint_count";
 inline constexpr const char* kReasonNonFinite = "rejected_non_finite";
 inline constexpr const char* kReasonBadMode = "rejected_bad_mode";
+inline constexpr const char* kReasonModeMismatch = "rejected_mode_mismatch";
 inline constexpr const char* kReasonBadGain = "rejected_bad_gain";
 inline constexpr const char* kReasonClamped = "clamped_torque";
 inline constexpr const char* kReasonBraking = "braking_no_valid_command";
@@ -80,7 +82,7 @@ struct GatePolicy {
 
 class CommandGate {
  public:
-  CommandGate(JointLimits limits, GatePolicy policy);
+  CommandGate(JointLimits limits, GatePolicy policy, VelocityServos servos = {});
 
   // Offers a command received while the sim is at state `current_seq`. Returns std::nullopt if
   // accepted, else the rejection message (quantity and value), also kept in lastReason().
@@ -104,6 +106,7 @@ class CommandGate {
   const std::string& lastReason() const { return last_reason_; }
   const JointLimits& limits() const { return limits_; }
   const GatePolicy& policy() const { return policy_; }
+  const VelocityServos& servos() const { return servos_; }
 
  private:
   std::string reject(const char* counter, const std::string& message);
@@ -113,9 +116,16 @@ class CommandGate {
   void trip(Reflex kind, const char* counter, int joint, double value, double limit,
             int64_t current_seq);
   DriveDecision brake(DriveDecision decision, DriveState state, const char* counter);
+  std::optional<std::string> checkModes(const JointCommand& command);
+  // The velocity servo's torque for joint i (advances its reference by one step).
+  double servoTorque(size_t i, double qd_commanded, double qd);
 
   JointLimits limits_;
   GatePolicy policy_;
+  VelocityServos servos_;
+  std::vector<int> servo_of_joint_;      // index into servos_ per joint, -1: a torque motor
+  std::vector<double> servo_reference_;  // qd_ref per joint (servo joints only) [rad/s or m/s]
+  bool servo_reference_valid_ = false;   // false after a brake: restart from the measured qd
   std::optional<JointCommand> held_;
   ReflexState reflex_;
   // Position reflex thresholds (q_min/q_max, or beyond them after a recovery out of range).

@@ -67,6 +67,14 @@ struct SimOptions {
   // (0, kMaxEffortLimit], qd_max in (0, kMaxVelocityLimit], |q_min|, |q_max| <=
   // kMaxPositionLimit with q_min < q_max, tau_rate_max in (0, kMaxTorqueRateLimit].
   std::vector<double> qd_max, tau_max, q_min, q_max, tau_rate_max;
+  // Joints driven by a velocity servo (a mobile base; types.h VelocityServos): their names, the
+  // bandwidth of the loop [Hz] and an acceleration limit per named joint [m/s^2 or rad/s^2].
+  // Empty: every joint is a torque motor.
+  struct VelocityServoOptions {
+    std::vector<std::string> joints;
+    double bandwidth = 0.0;
+    std::vector<double> acceleration_limits;
+  } velocity_servo;
   ImpactOptions impact;
   ImpactLoadOptions impact_loads;
 };
@@ -94,6 +102,9 @@ class Simulator {
   const RobotState& state() const { return state_; }
   const SimTruth& truth() const { return truth_; }
   const JointLimits& limits() const { return limits_; }
+  // The velocity servos of SimOptions::velocity_servo, their gains from the joints' inertia at
+  // the initial posture (types.h): what the CommandGate needs.
+  const VelocityServos& velocityServos() const { return servos_; }
   const std::vector<std::string>& jointNames() const { return joint_names_; }
   int numJoints() const { return static_cast<int>(joint_names_.size()); }
   double timestep() const;
@@ -108,6 +119,7 @@ class Simulator {
  private:
   void resolveRobot(const SimOptions& options);
   void resolveObjects(const SimOptions& options);
+  void resolveVelocityServos(const SimOptions::VelocityServoOptions& options);
   void resolveRobotBodies();
   void applyInitialState();
   void extract(const std::vector<double>& qd_before, const DriveDecision& decision);
@@ -122,6 +134,7 @@ class Simulator {
   std::vector<double> nominal_damping_;
   std::vector<int> object_body_ids_;
   JointLimits limits_;
+  VelocityServos servos_;
   RobotState state_;
   SimTruth truth_;
   ImpactTracker impacts_;

@@ -38,14 +38,36 @@ inline constexpr double kMaxVelocityLimit = 100.0;  // [rad/s] qd_max in (0, kMa
 inline constexpr double kMaxPositionLimit = 100.0;  // [rad] |q_min|, |q_max| <= this
 inline constexpr double kMaxTorqueRateLimit = 1e7;  // [Nm/s] tau_rate_max in (0, this]
 
-// A command as received from the controller (mirrors robot_command_t).
+// A command as received from the controller (mirrors robot_command_t): a mode per joint.
+//   torque:          tau = tau_feedforward
+//   joint impedance: tau = tau_feedforward + stiffness (q_desired - q) + damping (qd_desired - qd)
+//   velocity:        qd_desired is the velocity the joint's servo follows (VelocityServos);
+//                    tau_feedforward, q_desired, stiffness and damping are not used.
+// A joint driven by a velocity servo accepts velocity only, every other joint torque or joint
+// impedance only (CommandGate rejects the command otherwise: rejected_mode_mismatch).
 struct JointCommand {
   static constexpr int8_t kModeTorque = 0;
   static constexpr int8_t kModeJointImpedance = 1;
+  static constexpr int8_t kModeVelocity = 2;
   int64_t state_seq = 0;
-  int8_t mode = kModeTorque;
+  std::vector<int8_t> mode;  // per joint
   std::vector<double> tau_feedforward;
-  std::vector<double> q_desired, qd_desired, stiffness, damping;  // impedance mode only
+  std::vector<double> q_desired, qd_desired, stiffness, damping;
+};
+
+// Joints driven by a velocity servo instead of a torque motor: the wheels of a mobile base, which
+// seed 003 §2 treats as kinematically controlled (a desired base velocity is sent and tracked by
+// the platform's own feedback-linearised loop). Each step, joint i of `joints`:
+//   qd_ref_i <- qd_ref_i + clamp(qd_cmd_i - qd_ref_i, -a_max_i dt, a_max_i dt)
+//   tau_i     = gain_i (qd_ref_i - qd_i),  saturated at tau_max_i,
+// with qd_ref starting from the measured qd after a brake. gain_i = m_ii 2 pi bandwidth (m_ii:
+// the joint's diagonal inertia at the initial posture), so the joint follows its reference as a
+// first-order lag of that bandwidth [Hz]; a_max is the platform's acceleration limit.
+struct VelocityServos {
+  std::vector<int> joints;                 // robot joint indices, ascending
+  std::vector<double> gain;                // [N s/m or Nm s/rad], per entry of joints
+  std::vector<double> acceleration_limit;  // [m/s^2 or rad/s^2], per entry of joints
+  bool drives(int joint) const;
 };
 
 // What the drives apply for one step.
