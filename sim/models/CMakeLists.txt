@@ -47,6 +47,19 @@ add_custom_command(
   DEPENDS jolt_urdf_to_mjcf ${source_dir}/urdf/panda.urdf
   COMMENT "Generating panda_robot.xml from panda.urdf")
 
+# The mobile YuMi (issue 16): motors on every joint; the base's three are driven by the
+# simulator's velocity servo (configs/robots/mobile_yumi.yaml velocity_servo), the motor's
+# ctrlrange its force bound.
+add_custom_command(
+  OUTPUT ${JOLT_ASSETS_DIR}/mobile_yumi_robot.xml
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${JOLT_ASSETS_DIR}
+  COMMAND jolt_urdf_to_mjcf --urdf ${source_dir}/urdf/mobile_yumi.urdf --out
+          ${JOLT_ASSETS_DIR}/mobile_yumi_robot.xml --damping ${JOLT_PANDA_DAMPING} --frictionloss
+          ${JOLT_PANDA_FRICTIONLOSS} --motors --site yumi_contact_l:contact_l
+          --site yumi_contact_r:contact_r
+  DEPENDS jolt_urdf_to_mjcf ${source_dir}/urdf/mobile_yumi.urdf
+  COMMENT "Generating mobile_yumi_robot.xml from mobile_yumi.urdf")
+
 set(texture_files tag_px.png tag_nx.png tag_py.png tag_ny.png tag_pz.png tag_nz.png tags.yaml)
 list(TRANSFORM texture_files PREPEND ${JOLT_ASSETS_DIR}/textures/)
 add_custom_command(
@@ -66,5 +79,16 @@ add_custom_command(
           ${JOLT_ASSETS_DIR}/panda_robot.xml ${texture_files}
   COMMENT "Generating panda_scene.xml from configs/scenes/panda_scene.yaml")
 
+set(mobile_declaration ${CMAKE_SOURCE_DIR}/configs/scenes/mobile_yumi_scene.yaml)
+add_custom_command(
+  OUTPUT ${JOLT_ASSETS_DIR}/mobile_yumi_scene.xml
+  COMMAND ${CMAKE_COMMAND} -E env JOLT_ASSETS_DIR=${JOLT_ASSETS_DIR} $<TARGET_FILE:jolt-scene>
+          ${mobile_declaration} --robot mobile_yumi --out ${JOLT_ASSETS_DIR}/mobile_yumi_scene.xml
+  DEPENDS jolt-scene ${mobile_declaration} ${CMAKE_SOURCE_DIR}/configs/robots/mobile_yumi.yaml
+          ${JOLT_ASSETS_DIR}/mobile_yumi_robot.xml ${texture_files}
+  COMMENT "Generating mobile_yumi_scene.xml from configs/scenes/mobile_yumi_scene.yaml")
+
 add_custom_target(jolt_assets ALL DEPENDS ${copied_files} ${JOLT_ASSETS_DIR}/panda_robot.xml
-                                          ${texture_files} ${JOLT_ASSETS_DIR}/panda_scene.xml)
+                                          ${texture_files} ${JOLT_ASSETS_DIR}/panda_scene.xml
+                                          ${JOLT_ASSETS_DIR}/mobile_yumi_robot.xml
+                                          ${JOLT_ASSETS_DIR}/mobile_yumi_scene.xml)

@@ -2,7 +2,7 @@ pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 # image_u8_* live in libapriltag-utils, which apriltag.pc does not list.
 find_library(JOLT_APRILTAG_UTILS_LIBRARY apriltag-utils REQUIRED)
 jolt_add_test(NAME test_sim
-  SOURCES test_command_gate.cc test_simulator.cc test_camera.cc
+  SOURCES test_command_gate.cc test_simulator.cc test_camera.cc test_velocity_servo.cc
   LIBS jolt::sim mujoco::mujoco PkgConfig::APRILTAG ${JOLT_APRILTAG_UTILS_LIBRARY}
   LABELS unit
   TIMEOUT 120)

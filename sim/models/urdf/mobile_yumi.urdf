@@ -13,7 +13,8 @@
      42 42 24 24 12 6 6 Nm (scaled to the arm's own gravity load), the capsules (link frame to the
      next joint's origin, radii 50-35 mm), the flange 36 mm beyond joint 6's frame with an
      8 x 8 x 1 cm flat wrist pad (yumi_pad_<r|l>; contact frame yumi_contact_<r|l> on its face),
-     the 60 kg 0.6 x 0.5 x 0.35 m platform, the 5 kg torso link, the base's bounds (1 m/s,
+     the 60 kg 0.6 x 0.5 x 0.35 m platform (its collision box 5 cm above the floor: the
+     wheels carry it; the velocity servo, not floor contact, moves it), the 5 kg torso link, the base's bounds (1 m/s,
      1.5 rad/s; effort = the velocity servo's force bound).
      Collision capsules follow sim/models/tools/urdf_to_mjcf.cc's convention (a cylinder named
      *_capsule with spheres *_capsule_end*). -->
@@ -58,7 +59,7 @@
     <inertial><origin xyz="0 0 0.175"/><mass value="60"/>
       <inertia ixx="1.8625" ixy="0" ixz="0" iyy="2.4125" iyz="0" izz="3.05"/></inertial>
     <visual name="base_visual"><origin xyz="0 0 0.175"/><geometry><box size="0.6 0.5 0.35"/></geometry><material name="base_blue"/></visual>
-    <collision name="base_collision"><origin xyz="0 0 0.175"/><geometry><box size="0.6 0.5 0.35"/></geometry></collision>
+    <collision name="base_collision"><origin xyz="0 0 0.2"/><geometry><box size="0.6 0.5 0.3"/></geometry></collision>
   </link>
   <joint name="torso_joint" type="revolute">
     <parent link="base_link"/>
