@@ -43,15 +43,17 @@
 // far that is from finite differences.
 // Evaluation (choice: exact up to rounding where the structure allows it, no symbolic
 // second-order kinematics):
-//   - df/dqd: f is exactly quadratic in qd at fixed q (h_m, Jdot_o qd and C_o V_o V_o are), so
+//   - df/dqd: f is exactly quadratic in qd at fixed q (h_m, Jdot_o qd and C_o(V_o) V_o are), so
 //     the central difference (f(q, qd + s e_i) - f(q, qd - s e_i)) / (2 s) is exact for any s;
 //     s = kVelocityStep, 2 nv bias evaluations (RNEA) at q.
 //   - dK/dq . qd and df/dq . qd: central difference along qd, (X(q + h qd) - X(q - h qd)) / (2 h)
-//     with h |qd|_inf = kPositionStep: truncation O(h^2 |qd|^2) ~ 1e-10 relative, two full
-//     evaluations (CRBA + RNEA + factorisation).
+//     with h |qd|_inf = kPositionStep: truncation O((h |qd|)^2) ~ 1e-10 relative, two full
+//     evaluations (CRBA + RNEA + factorisation); updateWrenchRate costs 2 + 2 nv evaluations.
 //   - Lambda_dot is exact for the least-norm parametrisation: integrating (2) from a Lambda(0)
 //     with W Lambda(0) = F_o(0) (e.g. a non-negative one from the measured wrench) keeps
 //     W Lambda(t) = F_o(t); the part of Lambda in W's null space stays where it started.
+// Validity: the model assumes the object stays put (persistent contacts). Where the MPC's
+// Lambda >= 0 fails, the real object slides or tips and these equations no longer describe it.
 //
 // Units: q [rad or m], qd [rad/s], tau [Nm or N], tau_dot [Nm/s], F_o [N, Nm], Lambda [N],
 // Lambda_dot [N/s].
