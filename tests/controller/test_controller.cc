@@ -40,7 +40,7 @@ TEST(ControllerNode, AnswersEachStateWithAFiniteCommand) {
   ASSERT_TRUE(command.has_value());
   EXPECT_EQ(command->state_seq, 3);
   EXPECT_EQ(command->utime, 3000);
-  EXPECT_EQ(command->mode, std::vector<int8_t>(7, jolt_msgs::robot_command_t::MODE_TORQUE));
+  EXPECT_EQ(command->mode, std::vector<int8_t>(7, int8_t{jolt_msgs::robot_command_t::MODE_TORQUE}));
   ASSERT_EQ(command->tau_feedforward.size(), 7u);
   double norm = 0;
   for (double tau : command->tau_feedforward) {

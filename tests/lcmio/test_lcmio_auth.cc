@@ -46,7 +46,7 @@ class AuthTest : public ::testing::Test {
     robot_command_t msg{};
     msg.state_seq = seq;
     msg.num_joints = 2;
-    msg.mode = {robot_command_t::MODE_TORQUE, robot_command_t::MODE_TORQUE};
+    msg.mode.assign(2, int8_t{robot_command_t::MODE_TORQUE});
     msg.tau_feedforward = {1.0, -1.0};
     msg.q_desired = msg.qd_desired = msg.stiffness = msg.damping = {0.0, 0.0};
     return msg;

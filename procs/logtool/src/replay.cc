@@ -46,10 +46,13 @@ double compareCommands(const jolt_msgs::robot_command_t& replayed,
   }
   compareArray("tau_feedforward", replayed.tau_feedforward, logged.tau_feedforward, worst,
                worst_field);
+  // By value: lcm-gen declares the MODE_ constants without a definition, so binding one to
+  // std::count's const reference fails to link where the call is not inlined (sanitizer builds).
+  const int8_t impedance = jolt_msgs::robot_command_t::MODE_JOINT_IMPEDANCE;
+  const int8_t velocity = jolt_msgs::robot_command_t::MODE_VELOCITY;
   const auto& modes = logged.mode;
-  if (std::count(modes.begin(), modes.end(), jolt_msgs::robot_command_t::MODE_JOINT_IMPEDANCE) >
-          0 ||
-      std::count(modes.begin(), modes.end(), jolt_msgs::robot_command_t::MODE_VELOCITY) > 0) {
+  if (std::count(modes.begin(), modes.end(), impedance) > 0 ||
+      std::count(modes.begin(), modes.end(), velocity) > 0) {
     compareArray("q_desired", replayed.q_desired, logged.q_desired, worst, worst_field);
     compareArray("qd_desired", replayed.qd_desired, logged.qd_desired, worst, worst_field);
     compareArray("stiffness", replayed.stiffness, logged.stiffness, worst, worst_field);
