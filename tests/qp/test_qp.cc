@@ -17,27 +17,9 @@
 #include "jolt/qp/problem.h"
 #include "jolt/qp/soft_constraints.h"
 #include "jolt/qp/solver.h"
+#include "jolt/test_assets/counting_allocator.h"
 
-// Counting global allocator, to prove that solve() does not touch the heap.
-#if defined(__GNUC__) && !defined(__clang__)
-// GCC 12 reports malloc/free inside replacement operator new/delete as mismatched (false positive).
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  if (g_count_allocations.load(std::memory_order_relaxed)) ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+// The counting global allocator proves that solve() does not touch the heap.
 
 namespace jolt::qp {
 namespace {

@@ -21,31 +21,13 @@
 #include "jolt/config/config.h"
 #include "jolt/config/yaml_archive.h"
 #include "jolt/model/algorithms.h"
+#include "jolt/test_assets/counting_allocator.h"
 #include "jolt/test_assets/panda.h"
 #include "jolt/tray/combined_dynamics.h"
 #include "jolt/tray/object.h"
 
-// Heap allocations counted while `g_count_allocations` is set (allocation guarantees of the
-// headers), as test_qp does. Only this test binary replaces the global operator new.
-#if defined(__GNUC__) && !defined(__clang__)
-// GCC 12 reports malloc/free inside replacement operator new/delete as mismatched (false positive).
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  if (g_count_allocations.load(std::memory_order_relaxed)) ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+// Heap allocations counted while `g_count_allocations` is set
+// (jolt/test_assets/counting_allocator.h).
 
 namespace jolt::tray {
 namespace {
