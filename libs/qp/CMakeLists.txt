@@ -1,4 +1,5 @@
 add_library(jolt_qp
+  src/hierarchical.cc
   src/solver.cc
   src/soft_constraints.cc
 )

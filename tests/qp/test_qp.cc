@@ -14,6 +14,7 @@
 #include <Eigen/LU>
 #include <Eigen/QR>
 
+#include "jolt/qp/hierarchical.h"
 #include "jolt/qp/problem.h"
 #include "jolt/qp/soft_constraints.h"
 #include "jolt/qp/solver.h"
@@ -655,6 +656,42 @@ TEST(QpSolver, NoHeapAllocationPerSolve) {
   solver.solve(p);
   g_count_allocations = false;
   EXPECT_GT(g_allocations.load(), 0);
+}
+
+// The hierarchy's guarantee (jolt/qp/hierarchical.h): after construction, solve() does not
+// touch the heap, cold or warm, with active inequality rows (the whole-body IK's 3 levels).
+TEST(HierarchicalQp, NoHeapAllocationPerSolve) {
+  std::mt19937 rng(41);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const int n = 18;
+  const std::vector<LevelShape> shapes = {{0, 18}, {12, 0}, {18, 0}};
+  HierarchicalProblem problem(n, shapes);
+  for (Level& level : problem.levels) {
+    for (int i = 0; i < level.A.size(); ++i) level.A(i) = normal(rng);
+    for (int i = 0; i < level.b.size(); ++i) level.b[i] = 3.0 * normal(rng);
+  }
+  problem.levels[0].C = Eigen::MatrixXd::Identity(18, n);
+  problem.levels[0].l.setConstant(-0.3);
+  problem.levels[0].u.setConstant(0.3);
+  HierarchicalSolver solver(n, shapes);
+  solver.solve(problem);  // warm-up, so the next cycles are warm starts
+  g_allocations = 0;
+  g_count_allocations = true;
+  int optimal = 0;
+  int active_limits = 0;
+  for (int cycle = 0; cycle < 100; ++cycle) {
+    for (int i = 0; i < problem.levels[1].b.size(); ++i) {
+      problem.levels[1].b[i] += 0.05 * normal(rng);
+    }
+    if (cycle == 50) solver.resetWarmStart();
+    const HierarchicalResult& result = solver.solve(problem);
+    optimal += result.status == Status::kOptimal;
+    active_limits += (result.x.cwiseAbs().array() > 0.3 - 1e-9).count();
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(optimal, 100);
+  EXPECT_GT(active_limits, 0);
 }
 
 TEST(QpSoftConstraints, SlackAbsorbsTheViolationOfAnInfeasibleRow) {
