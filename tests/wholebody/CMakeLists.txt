@@ -1,2 +1,3 @@
-jolt_add_test(NAME test_wholebody SOURCES test_wholebody.cc LIBS jolt::wholebody LABELS unit)
+jolt_add_test(NAME test_wholebody SOURCES test_wholebody.cc test_whole_body_ik.cc
+              LIBS jolt::wholebody jolt::control_kinds LABELS unit)
 add_dependencies(test_wholebody jolt_assets)
