@@ -4,7 +4,7 @@
 # controller's task and constraint kinds (jolt::control) in priority levels solved by jolt::qp's
 # HierarchicalSolver. No LCM, no simulator inside.
 add_library(jolt_wholebody src/null_space.cc src/joint_impedance.cc src/base_admittance.cc
-                           src/whole_body_ik.cc)
+                           src/whole_body_ik.cc src/whole_body_controller.cc)
 add_library(jolt::wholebody ALIAS jolt_wholebody)
 target_include_directories(jolt_wholebody PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(jolt_wholebody PUBLIC jolt::control jolt::model jolt::qp jolt::config_archive

@@ -11,12 +11,16 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 
+#include "jolt/control/kinds/ee_pose_task.h"
+#include "jolt/control/kinds/joint_position_limit.h"
+#include "jolt/control/kinds/posture_task.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
 #include "jolt/test_assets/counting_allocator.h"
 #include "jolt/wholebody/base_admittance.h"
 #include "jolt/wholebody/joint_impedance.h"
 #include "jolt/wholebody/null_space.h"
+#include "jolt/wholebody/whole_body_controller.h"
 
 namespace jolt::wholebody {
 namespace {
@@ -388,6 +392,34 @@ TEST_F(MobileYumi, OneCycleDoesNotAllocate) {
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_TRUE(tau.allFinite());
   EXPECT_TRUE(tau_imp.allFinite());
+}
+
+// The whole controller's cycle (observer, IK over ee_pose / posture / joint_position kinds,
+// admittance, impedance) does not touch the heap either (whole_body_controller.h).
+TEST_F(MobileYumi, TheWholeBodyControllerCycleDoesNotAllocate) {
+  std::mt19937 rng(41);
+  randomState(rng);
+  control::EndEffectorPoseTask hand("right_hand", model_, model_.frameId("yumi_contact_r"));
+  control::PostureTask posture("posture", model_);
+  posture.setReference(q_);
+  control::JointPositionLimit limits(model_, 0.05, 5.0, Eigen::VectorXd::Constant(n(), 20.0));
+  WholeBodyIk ik(model_, {{"hand", {&hand}, {&limits}}, {"posture", {&posture}, {}}}, 1e-3);
+  WholeBodyControlConfig config;
+  config.impedance.stiffness.assign(n() - 3, 100.0);
+  config.impedance.damping.assign(n() - 3, 10.0);
+  config.impedance.inertia.assign(n() - 3, 1.0);
+  config.admittance.inertia = {40.0, 40.0, 8.0};
+  config.admittance.damping = {80.0, 80.0, 10.0};
+  WholeBodyController controller(model_, &ik, {0, 1, 2}, config, 1e-3);
+  controller.reset(q_, qd_);
+  const Eigen::VectorXd tau_measured = randomVector(n(), rng);
+  controller.compute(0.0, q_, qd_, tau_measured);  // first cycle initialises the observer
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int cycle = 1; cycle <= 10; ++cycle) controller.compute(cycle * 1e-3, q_, qd_, tau_measured);
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_TRUE(controller.externalTorque().allFinite());
 }
 
 }  // namespace

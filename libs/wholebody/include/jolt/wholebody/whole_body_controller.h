@@ -1,0 +1,94 @@
+// The compliant whole-body controller of seed 003 section 2.2, one cycle per state sample:
+//
+//   1. tau_ext from measured signals: the momentum observer (jolt/control/momentum_observer.h)
+//      on the whole tree, fed with the measured joint torques. Its residual r estimates the
+//      external torque in the DRIVING convention (M qdd + h = tau + r), so the seed's load
+//      torque is tau_ext = -r (joint_impedance.h), and the base's tau_b,ext = r_b
+//      (base_admittance.h, driving convention).
+//   2. whole-body IK (whole_body_ik.h): q_d, qd_d, qdd_d from the task hierarchy, on the
+//      reference state;
+//   3. base admittance (base_admittance.h): the base velocity command and qdd_b;
+//   4. joint impedance with base/upper-body decoupling (joint_impedance.h): the upper-body
+//      torques, with tau_ext measured, ignored, or M_d = M_qq (config).
+// Outputs: torques for the upper-body joints (0 on the base) and the velocity command of the
+// base joints (their joint drives are velocity servos: ROBOT_COMMAND MODE_VELOCITY).
+// Allocation: none per cycle after construction (with allocation-free kinds).
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <vector>
+
+#include "jolt/config/archive.h"
+#include "jolt/control/momentum_observer.h"
+#include "jolt/model/algorithms.h"
+#include "jolt/model/model.h"
+#include "jolt/wholebody/base_admittance.h"
+#include "jolt/wholebody/joint_impedance.h"
+#include "jolt/wholebody/whole_body_ik.h"
+
+namespace jolt::wholebody {
+
+struct WholeBodyControlConfig {
+  JointImpedanceConfig impedance;
+  BaseAdmittanceConfig admittance;  // one entry per base joint (unused without a base)
+  // Momentum observer bandwidth K [1/s] of the tau_ext estimate (every joint).
+  double observer_gain = kDefaultObserverGain;
+  // Feed the observer's base residual to the admittance as tau_b,ext (else 0, as the seed
+  // allows when it is not available).
+  bool base_external_from_observer = true;
+
+  static constexpr double kDefaultObserverGain = 100.0;  // [1/s]
+  static constexpr double kMinObserverGain = 1.0, kMaxObserverGain = 1e4;
+  void Serialize(config::Archive* a) {
+    a->Visit("impedance", &impedance);
+    a->Visit("admittance", &admittance);
+    a->Visit("observer_gain", &observer_gain, config::Range(kMinObserverGain, kMaxObserverGain));
+    a->Visit("base_external_from_observer", &base_external_from_observer);
+  }
+};
+
+class WholeBodyController {
+ public:
+  // `ik` is owned by the caller and outlives the controller; `base_joints` the model indices of
+  // the velocity-servoed base (empty for a fixed base). Throws std::invalid_argument naming the
+  // bad config entry.
+  WholeBodyController(const model::Model& model, WholeBodyIk* ik, std::vector<int> base_joints,
+                      const WholeBodyControlConfig& config, double dt);
+
+  // Starts the IK reference and the admittance at the measured state; forgets the observer.
+  void reset(const Eigen::Ref<const Eigen::VectorXd>& q,
+             const Eigen::Ref<const Eigen::VectorXd>& qd);
+
+  struct Command {
+    Eigen::VectorXd tau;            // n: upper-body torques, 0 on the base joints [Nm]
+    Eigen::VectorXd base_velocity;  // n: the base joints' velocity command, 0 elsewhere
+  };
+  // One cycle at the measured state; `tau_measured` the joint torques that acted over the last
+  // step (joint torque sensors; the servo torque on the base joints).
+  const Command& compute(double time, const Eigen::Ref<const Eigen::VectorXd>& q,
+                         const Eigen::Ref<const Eigen::VectorXd>& qd,
+                         const Eigen::Ref<const Eigen::VectorXd>& tau_measured);
+
+  const std::vector<int>& baseJoints() const { return base_joints_; }
+  // tau_ext estimate in the seed's load convention (-r), n.
+  const Eigen::VectorXd& externalTorque() const { return external_torque_; }
+  const WholeBodyIk& ik() const { return *ik_; }
+  const BaseAdmittance* admittance() const { return admittance_.get(); }
+
+ private:
+  const model::Model* model_;
+  WholeBodyIk* ik_;
+  std::vector<int> base_joints_;
+  WholeBodyControlConfig config_;
+  double dt_;
+  model::Data data_;
+  control::MomentumObserver observer_;
+  JointImpedance impedance_;
+  std::unique_ptr<BaseAdmittance> admittance_;
+  Command command_;
+  Eigen::VectorXd q_, qd_, external_torque_, base_acceleration_, base_external_;
+  Eigen::VectorXd base_q_, base_q_d_, base_qd_d_, base_qdd_d_;
+};
+
+}  // namespace jolt::wholebody
