@@ -1,6 +1,7 @@
 add_library(jolt_controller_node controller_node.cc)
 target_include_directories(jolt_controller_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(jolt_controller_node PUBLIC jolt::control jolt::control_yaml jolt::lcmio jolt::config)
+target_link_libraries(jolt_controller_node PUBLIC jolt::control jolt::control_yaml jolt::wholebody jolt::lcmio
+                                                  jolt::config)
 add_executable(jolt-controller main.cc)
 target_link_libraries(jolt-controller PRIVATE jolt_controller_node)
 

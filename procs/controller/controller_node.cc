@@ -11,12 +11,13 @@
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/lcmio/channels.h"
 #include "jolt/scene/scene_config.h"
+#include "jolt/wholebody/whole_body_config.h"
 
 namespace jolt::controller {
 
 void ControllerConfig::Serialize(config::Archive* a) {
   a->Visit("robot_urdf", &robot_urdf, config::NonEmpty());
-  a->Visit("law", &law, config::OneOf({"joint_hold", "qp"}));
+  a->Visit("law", &law, config::OneOf({"joint_hold", "qp", "whole_body"}));
   a->Visit("stale_state_ms", &stale_state_ms, config::Range(0.0, kMaxMilliseconds));
   a->Visit("cycle_budget_us", &cycle_budget_us, config::Range(1.0, kMaxBudgetUs));
   a->Visit("target_timeout_ms", &target_timeout_ms, config::Range(0.0, kMaxTimeoutMs));
@@ -46,7 +47,8 @@ struct WorkspaceConfig {
 };
 
 // What the builders read from the section themselves.
-const std::vector<std::string> kBuilderKeys = {"joint_hold", "workspace", "qp", "sequence"};
+const std::vector<std::string> kBuilderKeys = {"joint_hold", "workspace", "qp", "sequence",
+                                               "whole_body"};
 
 }  // namespace
 
@@ -66,8 +68,11 @@ ControllerConfig ControllerConfig::fromConfig(const config::Node& section, int n
     config.target_limits.workspace_min = box.min;
     config.target_limits.workspace_max = box.max;
   }
-  if (config.law == "qp" && !section["qp"].isDefined()) {
-    section.fail("law 'qp' needs a 'qp' section");
+  if ((config.law == "qp" || config.law == "whole_body") && !section["qp"].isDefined()) {
+    section.fail("law '" + config.law + "' needs a 'qp' section (its tasks and constraints)");
+  }
+  if (config.law == "whole_body" && !section["whole_body"].isDefined()) {
+    section.fail("law 'whole_body' needs a 'whole_body' section (its priority levels)");
   }
   return config;
 }
@@ -105,7 +110,8 @@ ControllerNode::ControllerNode(const config::Node& root, lcmio::Bus& bus)
     identifier_ = std::make_unique<control::ImpactIdentifier>(
         *model_, Eigen::VectorXd::Constant(nv, config_.impact_detection->gain), identification);
   }
-  if (config_.law == "qp") {
+  velocity_joints_.assign(nv, 0);
+  if (config_.law == "qp" || config_.law == "whole_body") {
     scene_ = scene::sceneFromConfig(root);
     qp_ = control::buildQpController(*model_, section["qp"], config_.hold_gains, robot_,
                                      scene_ ? &*scene_ : nullptr);
@@ -115,6 +121,7 @@ ControllerNode::ControllerNode(const config::Node& root, lcmio::Bus& bus)
           sequence, *qp_, control::sequencerLimitsFromConfig(section["qp"])));
     }
     checkRequiredObjects(root);
+    if (config_.law == "whole_body") buildWholeBody(section);
     status_.phase = "idle";
     status_.qp_message = "waiting for " + state_channel_;
   } else {
@@ -375,27 +382,161 @@ void ControllerNode::learnFrom(const control::ObservedImpact& impact) {
   }
 }
 
+void ControllerNode::advanceTasks(double time, int64_t state_utime) {
+  if (sequencer_) {
+    sequencer_->update(time, q_, *qp_);
+    if (sequencer_->failed() && !reported_sequence_failure_) {
+      reported_sequence_failure_ = true;
+      std::fprintf(stderr, "jolt-controller: sequence %s at t = %.3f s: %s\n",
+                   sequencer_->phaseName().c_str(), time, sequencer_->failureReason().c_str());
+    }
+    reportTimeouts(time);
+  }
+  applyTargets(state_utime);
+}
+
 bool ControllerNode::computeQp(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau) {
   if (first_utime_ < 0) first_utime_ = state.utime;
   const double time = 1e-6 * static_cast<double>(state.utime - first_utime_);
   // The torque-rate reference is our own command for the previous state, when we sent one.
   const bool has_previous = has_previous_command_ && state.seq == last_seq_ + 1;
   try {
-    if (sequencer_) {
-      sequencer_->update(time, q_, *qp_);
-      if (sequencer_->failed() && !reported_sequence_failure_) {
-        reported_sequence_failure_ = true;
-        std::fprintf(stderr, "jolt-controller: sequence %s at t = %.3f s: %s\n",
-                     sequencer_->phaseName().c_str(), time, sequencer_->failureReason().c_str());
-      }
-      reportTimeouts(time);
-    }
-    applyTargets(state.utime);
+    advanceTasks(time, state.utime);
     static const Eigen::VectorXd kNoPreviousTorque;
     const control::ControlResult& result =
         qp_->compute(time, q_, qd_, has_previous ? tau_previous_ : kNoPreviousTorque);
     *tau = result.tau;
     fillQpStatus(result);
+  } catch (const std::invalid_argument& error) {
+    reject("non_finite", error.what());
+    return false;
+  }
+  return true;
+}
+
+void ControllerNode::buildWholeBody(const config::Node& section) {
+  const config::Node node = section["whole_body"];
+  const config::Dimensions dimensions{model_->nv()};
+  const wholebody::WholeBodyConfig config =
+      config::load<wholebody::WholeBodyConfig>(node, dimensions);
+  // Each declared task and constraint in exactly one level.
+  std::map<std::string, std::string> placed;  // name -> level
+  auto place = [&](const std::string& name, const std::string& level, const config::Node& key) {
+    const auto [it, inserted] = placed.emplace(name, level);
+    if (!inserted) key.fail("'" + name + "' is already in level '" + it->second + "'");
+  };
+  std::vector<wholebody::IkLevel> levels;
+  const config::Node level_nodes = node["levels"];
+  for (size_t k = 0; k < config.levels.size(); ++k) {
+    const wholebody::IkLevelConfig& level_config = config.levels[k];
+    wholebody::IkLevel level{level_config.name, {}, {}, level_config.damping};
+    for (size_t i = 0; i < level_config.tasks.size(); ++i) {
+      const std::string& name = level_config.tasks[i];
+      const config::Node key = level_nodes[k]["tasks"][i];
+      control::Task* task = nullptr;
+      std::string declared;
+      for (const auto& candidate : qp_->tasks()) {
+        if (candidate->name() == name) task = candidate.get();
+        declared += (declared.empty() ? "" : ", ") + candidate->name();
+      }
+      if (!task)
+        key.fail("no task '" + name + "' in controller.qp.tasks (declared: " + declared + ")");
+      place(name, level_config.name, key);
+      level.tasks.push_back(task);
+    }
+    for (size_t i = 0; i < level_config.constraints.size(); ++i) {
+      const std::string& name = level_config.constraints[i];
+      const config::Node key = level_nodes[k]["constraints"][i];
+      std::string declared;
+      bool found = false;
+      for (const auto& candidate : qp_->constraints()) {
+        declared += (declared.empty() ? "" : ", ") + candidate->name();
+        if (candidate->name() != name) continue;
+        level.constraints.push_back(candidate.get());
+        found = true;
+      }
+      if (!found) {
+        key.fail("no constraint '" + name +
+                 "' in controller.qp.constraints (declared: " + declared + ")");
+      }
+      place(name, level_config.name, key);
+    }
+    levels.push_back(std::move(level));
+  }
+  for (const auto& task : qp_->tasks()) {
+    if (!placed.count(task->name()))
+      node["levels"].fail("task '" + task->name() + "' is in no level");
+  }
+  for (const auto& constraint : qp_->constraints()) {
+    if (!placed.count(constraint->name())) {
+      node["levels"].fail("constraint '" + constraint->name() + "' is in no level");
+    }
+  }
+  std::vector<int> base_joints;
+  if (robot_.velocity_servo) {
+    for (const std::string& joint : robot_.velocity_servo->joints) {
+      const int index = model_->jointId(joint);
+      base_joints.push_back(index);
+      velocity_joints_[index] = 1;
+    }
+  }
+  measured_data_ = std::make_unique<model::Data>(*model_);
+  try {
+    ik_ = std::make_unique<wholebody::WholeBodyIk>(*model_, std::move(levels), qp_->options().dt);
+    whole_body_ = std::make_unique<wholebody::WholeBodyController>(
+        *model_, ik_.get(), base_joints, config.control, qp_->options().dt);
+  } catch (const std::invalid_argument& error) {
+    node.fail(error.what());
+  }
+}
+
+void ControllerNode::measureTaskErrors() {
+  // The IK evaluated the tasks on its reference state; what the robot achieved is judged at the
+  // measured one (CONTROL_STATUS, the sequencer's completion criteria of the next cycle).
+  model::update(*model_, *measured_data_, q_, qd_);
+  measured_context_.model = model_.get();
+  measured_context_.data = measured_data_.get();
+  measured_context_.dt = qp_->options().dt;
+  measured_context_.contact_torque_map.setZero(model_->nv(), 0);
+  for (const auto& task : qp_->tasks()) task->update(measured_context_);
+}
+
+bool ControllerNode::computeWholeBody(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau) {
+  if (first_utime_ < 0) first_utime_ = state.utime;
+  const double time = 1e-6 * static_cast<double>(state.utime - first_utime_);
+  const int nv = model_->nv();
+  for (int i = 0; i < nv; ++i) tau_measured_[i] = state.tau_measured[i];
+  try {
+    if (!whole_body_started_ || !has_previous_command_) {
+      whole_body_->reset(q_, qd_);  // the reference starts where the robot is
+      whole_body_started_ = true;
+    }
+    advanceTasks(time, state.utime);
+    const wholebody::WholeBodyController::Command& command =
+        whole_body_->compute(time, q_, qd_, tau_measured_);
+    *tau = command.tau;
+    base_velocity_ = command.base_velocity;
+    measureTaskErrors();
+    const qp::HierarchicalResult& result = ik_->result();
+    status_.phase = sequencer_ ? sequencer_->phaseName() : "whole_body";
+    status_.qp_status = result.status == qp::Status::kOptimal
+                            ? jolt_msgs::control_status_t::QP_OPTIMAL
+                            : jolt_msgs::control_status_t::QP_INFEASIBLE;
+    status_.qp_message = result.message;
+    status_.fallback_active = result.failed_level == 0;
+    int iterations = 0;
+    for (const qp::LevelResult& level : result.levels) iterations += level.iterations;
+    status_.iterations = iterations;
+    status_.task_names.clear();
+    status_.task_errors.clear();
+    for (const auto& task : qp_->tasks()) {
+      for (size_t i = 0; i < task->errorLabels().size(); ++i) {
+        status_.task_names.push_back(task->errorLabels()[i]);
+        status_.task_errors.push_back(task->errorValues()[i]);
+      }
+    }
+    status_.num_tasks = static_cast<int32_t>(status_.task_names.size());
+    fillPoseTargets();
   } catch (const std::invalid_argument& error) {
     reject("non_finite", error.what());
     return false;
@@ -482,9 +623,23 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
   if (first_utime_ < 0) first_utime_ = state.utime;
   if (observer_) detectImpact(state);
   Eigen::VectorXd tau;
-  const bool ok = qp_ ? computeQp(state, &tau) : computeHold(state, &tau);
+  base_velocity_.setZero(nv);
+  const bool ok = whole_body_ ? computeWholeBody(state, &tau)
+                  : qp_       ? computeQp(state, &tau)
+                              : computeHold(state, &tau);
   if (!ok) return std::nullopt;
-  // Last line of defence before the drives: finite and within the effort limits.
+  // Last line of defence before the drives: finite and within the effort limits; a base velocity
+  // command finite and clamped to the joint's velocity limit (the admittance yields to pushes).
+  const Eigen::VectorXd velocity_limit = model_->velocityLimits();
+  for (int i = 0; i < nv; ++i) {
+    if (!velocity_joints_[i]) continue;
+    if (!std::isfinite(base_velocity_[i])) {
+      reject("bad_velocity",
+             "velocity[" + std::to_string(i) + "] = " + std::to_string(base_velocity_[i]));
+      return std::nullopt;
+    }
+    base_velocity_[i] = std::clamp(base_velocity_[i], -velocity_limit[i], velocity_limit[i]);
+  }
   const Eigen::VectorXd effort = model_->effortLimits();
   for (int i = 0; i < nv; ++i) {
     if (!std::isfinite(tau[i]) || std::abs(tau[i]) > effort[i]) {
@@ -512,6 +667,13 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
   command.tau_feedforward.assign(tau.data(), tau.data() + nv);
   command.q_desired.assign(nv, 0.0);
   command.qd_desired.assign(nv, 0.0);
+  for (int i = 0; i < nv; ++i) {
+    if (!velocity_joints_[i]) continue;
+    // A velocity-servoed joint (the mobile base) follows qd_desired; no torque is sent.
+    command.mode[i] = int8_t{jolt_msgs::robot_command_t::MODE_VELOCITY};
+    command.qd_desired[i] = base_velocity_[i];
+    command.tau_feedforward[i] = 0.0;
+  }
   command.stiffness.assign(nv, 0.0);
   command.damping.assign(nv, 0.0);
   last_command_ = command;

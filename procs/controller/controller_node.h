@@ -1,6 +1,9 @@
 // The controller process logic: answers every ROBOT_STATE with one ROBOT_COMMAND and a
-// CONTROL_STATUS. Two laws: `joint_hold` (damped hold with gravity compensation) and `qp`
-// (the task-space QP of seed 000 section 2 with the scenario sequencer; docs/controller.md).
+// CONTROL_STATUS. Three laws: `joint_hold` (damped hold with gravity compensation), `qp` (the
+// task-space QP of seed 000 section 2 with the scenario sequencer; docs/controller.md) and
+// `whole_body` (seed 003 section 2: the same tasks and constraints in the priority levels of a
+// hierarchical IK, joint impedance and base admittance; docs/wholebody.md). The whole-body law
+// commands the velocity-servoed base joints (robot profile `velocity_servo`) in MODE_VELOCITY.
 // Tests drive it directly through onState() / onTargets() / onObjectPose() without a network.
 #pragma once
 
@@ -32,6 +35,8 @@
 #include "jolt/model/model.h"
 #include "jolt/model/robot_profile.h"
 #include "jolt/scene/scene.h"
+#include "jolt/wholebody/whole_body_controller.h"
+#include "jolt/wholebody/whole_body_ik.h"
 
 namespace jolt::controller {
 
@@ -39,7 +44,7 @@ namespace jolt::controller {
 // YAML builder).
 struct ControllerConfig {
   std::string robot_urdf;  // "": the robot profile's urdf; resolved (config::resolveAssetPath)
-  std::string law = "joint_hold";  // "joint_hold" | "qp"
+  std::string law = "joint_hold";  // "joint_hold" | "qp" | "whole_body"
   control::JointHoldGains hold_gains;
   double stale_state_ms = 20.0;         // real time: reject states older than this (0: off)
   double cycle_budget_us = 1000.0;      // a cycle over this is a deadline miss
@@ -85,7 +90,8 @@ class ControllerNode {
   // command again. A new session (simulator restart) or a confirmed jump resynchronises
   // (session_changes, state_resyncs): no torque-rate reference or observer history carries over,
   // and on a new session the sequencer time continues and planner targets are dropped.
-  // Never returns a non-finite torque or one beyond the effort limits.
+  // Never returns a non-finite torque or one beyond the effort limits, nor a base velocity
+  // command (whole-body law) that is not finite or beyond the joint velocity limit (clamped).
   std::optional<jolt_msgs::robot_command_t> onState(const jolt_msgs::robot_state_t& state);
   // Planner targets for the QP tasks; each bad target (unknown task, wrong size, NaN, pose out
   // of the workspace) is rejected and counted (rejected_target_<reason>), the whole message when
@@ -108,8 +114,10 @@ class ControllerNode {
   const lcmio::Heartbeat& heartbeat() const { return heartbeat_; }
   const model::Model& model() const { return *model_; }
   const ControllerConfig& config() const { return config_; }
-  // QP law only (nullptr otherwise).
+  // QP and whole-body laws (their tasks and constraints; nullptr for joint_hold).
   control::QpController* qp() { return qp_.get(); }
+  // Whole-body law only (nullptr otherwise).
+  const wholebody::WholeBodyController* wholeBody() const { return whole_body_.get(); }
   const control::Sequencer* sequencer() const { return sequencer_.get(); }
   // Impact detection (nullptr when `impact_detection` is absent).
   const control::MomentumObserver* observer() const { return observer_.get(); }
@@ -132,6 +140,16 @@ class ControllerNode {
   void rejectTarget(const std::string& reason, const std::string& detail);
   bool computeHold(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau);
   bool computeQp(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau);
+  // The whole-body law: torques for the upper body, velocity commands for the base joints.
+  bool computeWholeBody(const jolt_msgs::robot_state_t& state, Eigen::VectorXd* tau);
+  // Builds the IK levels and the controller from `section["whole_body"]` (ConfigError naming
+  // the key: unknown task / constraint, one in two levels or in none).
+  void buildWholeBody(const config::Node& section);
+  // Whole-body law: the tasks' errors at the measured state (the IK computes them at its
+  // reference state).
+  void measureTaskErrors();
+  // Sequencer, timeouts and planner targets: what both task laws do before computing.
+  void advanceTasks(double time, int64_t state_utime);
   void applyTargets(int64_t state_utime);
   void fillQpStatus(const control::ControlResult& result);
   // CONTROL_STATUS pose_targets: the reference of every task with a pose (Task::referencePose).
@@ -159,6 +177,13 @@ class ControllerNode {
   std::unique_ptr<control::JointHold> hold_;
   std::unique_ptr<control::QpController> qp_;
   std::unique_ptr<control::Sequencer> sequencer_;
+  std::unique_ptr<wholebody::WholeBodyIk> ik_;
+  std::unique_ptr<wholebody::WholeBodyController> whole_body_;
+  std::vector<char> velocity_joints_;           // per joint: commanded in MODE_VELOCITY
+  bool whole_body_started_ = false;             // its reference starts at the first state
+  Eigen::VectorXd base_velocity_;               // the whole-body law's base velocity command
+  std::unique_ptr<model::Data> measured_data_;  // the model at the measured state
+  control::ControlContext measured_context_;
   std::unique_ptr<control::MomentumObserver> observer_;
   std::unique_ptr<control::ImpactIdentifier> identifier_;
   control::ExpectedImpact attributed_;  // scratch: the contact a detection is attributed to

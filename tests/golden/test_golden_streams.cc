@@ -43,7 +43,8 @@ TEST_P(GoldenStream, RobotStateStreamMatchesTheGoldenHash) {
 
 INSTANTIATE_TEST_SUITE_P(LockStepScenarios, GoldenStream,
                          ::testing::Values(Scenario{"panda_reach", 15.0},
-                                           Scenario{"impact_wall", 6.0}, Scenario{"governor", 6.0}),
+                                           Scenario{"impact_wall", 6.0}, Scenario{"governor", 6.0},
+                                           Scenario{"mobile_yumi_reach", 16.0}),
                          [](const ::testing::TestParamInfo<Scenario>& info) {
                            return std::string(info.param.name);
                          });

@@ -2,7 +2,8 @@
 // private network namespace): the scenario passes its own expect: section at its default
 // duration, and the broken variant (the obstacle sphere moved onto the approach line,
 // tests/scenarios/data/impact_wall_obstacle_in_the_way.yaml) FAILs with the measured values and
-// makes tools/launch exit 3. The other scenarios' verdicts: test_scenario_demo (panda_reach),
+// makes tools/launch exit 3; configs/mobile_yumi_reach.yaml passes its own. The other scenarios'
+// verdicts: test_scenario_demo (panda_reach),
 // test_scenario_governor_launch, test_scenario_vision_launch.
 #include <gtest/gtest.h>
 
@@ -46,6 +47,25 @@ TEST(ScenarioVerdicts, ImpactWallWithTheObstacleInTheWayFailsWithTheMeasuredValu
   EXPECT_NE(run.report.find(verdictLine("PASS", "clearance")), std::string::npos) << run.report;
   EXPECT_NE(run.report.find(" - obstacle, t = "), std::string::npos) << run.report;
   EXPECT_NE(run.report.find("verdict: FAIL"), std::string::npos) << run.report;
+}
+
+// The whole-body law in MuJoCo (configs/mobile_yumi_reach.yaml, issue 16 "Reach beyond the
+// arms"): both hands of the mobile YuMi 1.5 m to its right, carried by the velocity-servoed base,
+// within 10 mm (measured from the logged joint positions), with no bound violated.
+TEST(ScenarioVerdicts, MobileYumiReachesBeyondItsArmsWithTheBase) {
+  const LaunchResult run = jolt::test_assets::launchScenario(
+      std::string(JOLT_SOURCE_DIR) + "/configs/mobile_yumi_reach.yaml",
+      "verdicts_mobile_yumi_reach", kScenarioDuration);
+  EXPECT_EQ(run.exitCode(), 0) << "see " << run.folder.string() << ".out";
+  EXPECT_NE(run.report.find(verdictLine("PASS", "final yumi_contact_r position")),
+            std::string::npos)
+      << run.report;
+  EXPECT_NE(run.report.find(verdictLine("PASS", "final yumi_contact_l position")),
+            std::string::npos)
+      << run.report;
+  EXPECT_NE(run.report.find(verdictLine("PASS", "bounds requested") + "0 of "), std::string::npos)
+      << run.report;
+  EXPECT_NE(run.report.find("verdict: PASS"), std::string::npos) << run.report;
 }
 
 }  // namespace
