@@ -137,6 +137,33 @@ struct PlacementEntry {
   }
 };
 
+// One `sim.disturbances` entry: {body, force, torque, point, start, duration}, an external
+// wrench the simulator applies at sim time `start` for `duration` (types.h Disturbance; the body
+// and the magnitudes |force|, |torque|, |point| are checked against the model by the Simulator).
+struct DisturbanceEntry {
+  sim::Disturbance disturbance;
+  Eigen::Vector3d force = Eigen::Vector3d::Zero(), torque = Eigen::Vector3d::Zero(),
+                  point = Eigen::Vector3d::Zero();
+
+  void Serialize(config::Archive* a) {
+    sim::Disturbance* d = &disturbance;
+    a->Visit("body", &d->wrench.body, config::Required().nonEmpty());
+    a->Visit("force", &force, config::Range(-sim::kMaxWrenchForce, sim::kMaxWrenchForce));
+    a->Visit("torque", &torque, config::Range(-sim::kMaxWrenchTorque, sim::kMaxWrenchTorque));
+    a->Visit("point", &point,
+             config::Range(-sim::kMaxWrenchPointOffset, sim::kMaxWrenchPointOffset));
+    a->Visit("start", &d->start, config::Range(0.0, sim::kMaxWrenchStart).required());
+    a->Visit("duration", &d->wrench.duration,
+             config::Range(0.0, sim::kMaxWrenchDuration).required());
+    if (!(d->wrench.duration > 0.0)) a->fail("duration", "must be > 0 s");
+    for (int k = 0; k < 3; ++k) {
+      d->wrench.force[k] = force[k];
+      d->wrench.torque[k] = torque[k];
+      d->wrench.point[k] = point[k];
+    }
+  }
+};
+
 // `render: {shadows, reflections, skybox, multisamples, shadow_size}` of one camera.
 struct RenderSection {
   sim::RenderSettings* settings;
@@ -175,6 +202,7 @@ struct ImpactSection {
 struct SimSection {
   SimNodeConfig* c;
   std::vector<PlacementEntry> placements;
+  std::vector<DisturbanceEntry> disturbances;
 
   void Serialize(config::Archive* a) {
     sim::SimOptions& s = c->sim;
@@ -190,6 +218,7 @@ struct SimSection {
     a->Visit("keyframe", &s.keyframe);
     a->Visit("initial_q", &s.initial_q);
     a->Visit("object_poses", &placements);
+    a->Visit("disturbances", &disturbances);
     a->Visit("brake_damping", &s.brake_damping, config::Range(0.0, kMaxBrakeDamping));
     // The drive bounds: ranges checked by driveBounds (open intervals, the profile fallback).
     a->Visit("qd_max", &s.qd_max);
@@ -328,8 +357,11 @@ SimNodeConfig parseConfig(const config::Node& root) {
   const config::Node node = root["sim"];
   if (!node.isDefined()) root.fail("missing section 'sim'");
   SimNodeConfig c;
-  SimSection section{&c, {}};
+  SimSection section{&c, {}, {}};
   config::load(node, &section);
+  for (const DisturbanceEntry& entry : section.disturbances) {
+    c.sim.disturbances.push_back(entry.disturbance);
+  }
   resolveScene(root, node, &c.sim);
   for (const PlacementEntry& entry : section.placements) {
     c.sim.object_placements.push_back(entry.place(&c.placement_notes));

@@ -136,6 +136,20 @@ jolt_msgs::sim_truth_t toMessage(const sim::SimTruth& truth) {
                                    truth.carried_peak_exceeded.end());
   msg.carried_torque_exceeded.resize(msg.num_joints, 0);
   msg.carried_peak_exceeded.resize(msg.num_joints, 0);
+  for (const sim::ActiveWrench& w : truth.wrenches) {
+    jolt_msgs::external_wrench_t m;
+    m.body = w.body;
+    std::copy(w.force.begin(), w.force.end(), m.force);
+    std::copy(w.torque.begin(), w.torque.end(), m.torque);
+    std::copy(w.point.begin(), w.point.end(), m.point);
+    std::copy(w.point_world.begin(), w.point_world.end(), m.point_world);
+    m.steps_left = static_cast<int32_t>(w.steps_left);
+    m.time_left = w.time_left;
+    msg.wrenches.push_back(m);
+  }
+  msg.num_wrenches = static_cast<int32_t>(msg.wrenches.size());
+  msg.tau_external = truth.tau_external;
+  msg.tau_external.resize(msg.num_joints, 0.0);
   return msg;
 }
 
@@ -351,6 +365,10 @@ void SimNode::onControl(const jolt_msgs::sim_control_t& msg) {
         heartbeat_.setState(heartbeat_t::STATE_DEGRADED, last_status_);
       }
       break;
+    case sim_control_t::COMMAND_APPLY_WRENCH:
+    case sim_control_t::COMMAND_CLEAR_WRENCH:
+      onWrench(msg);
+      break;
     case sim_control_t::COMMAND_SHUTDOWN:
       stop_.store(true);
       break;
@@ -358,6 +376,30 @@ void SimNode::onControl(const jolt_msgs::sim_control_t& msg) {
       heartbeat_.count("sim_control_rejected");
       last_status_ = "SIM_CONTROL command = " + std::to_string(msg.command) + " unknown";
       break;
+  }
+}
+
+void SimNode::onWrench(const jolt_msgs::sim_control_t& msg) {
+  // Applied between two steps: the wrench acts from the next step on (in lock-step the step that
+  // answers the current state), so a scripted test is deterministic.
+  try {
+    if (msg.command == jolt_msgs::sim_control_t::COMMAND_CLEAR_WRENCH) {
+      sim_->clearWrench(msg.body_name);
+    } else {
+      sim::ExternalWrench wrench;
+      wrench.body = msg.body_name;
+      std::copy(msg.force, msg.force + 3, wrench.force.begin());
+      std::copy(msg.torque, msg.torque + 3, wrench.torque.begin());
+      std::copy(msg.point, msg.point + 3, wrench.point.begin());
+      wrench.duration = msg.duration;
+      sim_->applyWrench(wrench);
+    }
+    heartbeat_.count("wrench_commands");
+  } catch (const std::invalid_argument& e) {
+    heartbeat_.count("sim_control_rejected");
+    heartbeat_.count("wrench_rejected");
+    last_status_ = std::string("SIM_CONTROL ") + e.what();
+    heartbeat_.setState(heartbeat_t::STATE_DEGRADED, last_status_);
   }
 }
 

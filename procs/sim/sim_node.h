@@ -127,6 +127,9 @@ class SimNode {
 
   void onCommand(const jolt_msgs::robot_command_t& msg);
   void onControl(const jolt_msgs::sim_control_t& msg);
+  // SIM_CONTROL APPLY_WRENCH / CLEAR_WRENCH: rejections counted (sim_control_rejected,
+  // wrench_rejected) with the culprit in the status; accepted ones counted wrench_commands.
+  void onWrench(const jolt_msgs::sim_control_t& msg);
   void publishState();
   void camerasDue();
   void renderSynchronously(const std::vector<size_t>& due);

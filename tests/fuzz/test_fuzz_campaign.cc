@@ -117,11 +117,16 @@ class Campaign {
                                     });
     add<jolt_msgs::sim_control_t>("SIM_CONTROL", {}, [this](jolt_msgs::sim_control_t& m, int64_t) {
       // Obeyed commands (pause, step, reset, shutdown) are sent unsigned separately (the run must
-      // not notice them); here: bad poses and unknown codes, as a key-less run would get too.
-      static constexpr int8_t kCodes[] = {jolt_msgs::sim_control_t::COMMAND_SET_OBJECT_POSE, 100,
-                                          -7};
-      m.command = kCodes[fuzzer_.rng().below(3)];
+      // not notice them); here: bad poses, pushes on bodies the model lacks (with absurd forces)
+      // and unknown codes, as a key-less run would get too.
+      static constexpr int8_t kCodes[] = {jolt_msgs::sim_control_t::COMMAND_SET_OBJECT_POSE,
+                                          jolt_msgs::sim_control_t::COMMAND_APPLY_WRENCH,
+                                          jolt_msgs::sim_control_t::COMMAND_CLEAR_WRENCH, 100, -7};
+      m.command = kCodes[fuzzer_.rng().below(5)];
       m.object_name = kForgedPrefix + m.object_name;
+      m.body_name = kForgedPrefix + m.body_name;
+      for (double& f : m.force) f = absurdValue();
+      m.duration = absurdValue();
       m.num_steps = -1 - static_cast<int32_t>(fuzzer_.rng().below(1000));
     });
     add<jolt_msgs::robot_state_t>("ROBOT_STATE", lcmio::robotLimits(kJoints),
@@ -329,6 +334,7 @@ TEST(FuzzCampaign, RealTimeGroupSurvivesCountsAndAppliesNothingBad) {
   std::map<std::string, std::map<std::string, int64_t>> last_counters;  // process -> counters
   std::set<std::pair<int64_t, int64_t>> truth_instants;                 // (utime, seq)
   int64_t truth_samples = 0, tau_over_limit = 0, tau_not_finite = 0, violations = 0;
+  int64_t pushed_samples = 0;
   int64_t restarts = 0, failed_states = 0, states_judged = 0, state_not_finite = 0;
   std::set<std::string> bad_processes;
   std::vector<jolt_msgs::robot_state_t> states;
@@ -339,6 +345,7 @@ TEST(FuzzCampaign, RealTimeGroupSurvivesCountsAndAppliesNothingBad) {
       ++truth_samples;
       truth_instants.insert({truth.utime, truth.seq});
       violations = truth.total_bound_violations;
+      pushed_samples += truth.num_wrenches > 0 ? 1 : 0;  // forged pushes must never act
       for (size_t i = 0; i < truth.tau_actuator.size() && i < tau_max.size(); ++i) {
         const double tau = truth.tau_actuator[i];
         if (!std::isfinite(tau)) ++tau_not_finite;
@@ -452,6 +459,7 @@ TEST(FuzzCampaign, RealTimeGroupSurvivesCountsAndAppliesNothingBad) {
   EXPECT_EQ(tau_not_finite, 0);
   EXPECT_EQ(tau_over_limit, 0);
   EXPECT_EQ(state_not_finite, 0);
+  EXPECT_EQ(pushed_samples, 0) << "a forged SIM_CONTROL push reached the physics";
 }
 
 }  // namespace

@@ -121,6 +121,15 @@ void writeRunLog(const std::string& base) {
     truth.num_joints = kJoints;
     truth.tau_actuator = {3.0, -4.0};
     truth.tau_contact = {0.0, 0.0};
+    truth.tau_external = {0.0, k == 150 ? 2.5 : 0.0};
+    if (k == 150) {
+      jolt_msgs::external_wrench_t wrench{};
+      wrench.body = "link2";
+      wrench.force[1] = 10.0;
+      wrench.steps_left = 4;
+      truth.wrenches = {wrench};
+      truth.num_wrenches = 1;
+    }
     truth.velocity_bound_exceeded = {qd0 > 1.0, 0};
     truth.torque_bound_exceeded = {0, 0};
     truth.position_bound_exceeded = {0, 0};
@@ -426,7 +435,7 @@ TEST(LogtoolVerdicts, JudgePhasesFinalErrorsBoundsAndFallbacksWithTheMeasuredVal
       truth.utime = utime;
       truth.seq = k;
       truth.num_joints = kJoints;
-      truth.tau_actuator = truth.tau_contact = {0.0, 0.0};
+      truth.tau_actuator = truth.tau_contact = truth.tau_external = {0.0, 0.0};
       truth.velocity_bound_exceeded = {k == 120, 0};
       truth.torque_bound_exceeded = {0, k >= 130 && k < 133};
       truth.position_bound_exceeded = {0, 0};
@@ -940,6 +949,8 @@ void writeOtherTypes(logger::EventLogWriter& writer) {
   control.command = jolt_msgs::sim_control_t::COMMAND_SET_OBJECT_POSE;
   control.object_name = "box";
   control.position[2] = 0.25;
+  control.body_name = "panda_link7";
+  control.duration = 0.5;
   put(writer, "SIM_CONTROL", control, 2'000'005);
   jolt_msgs::task_targets_t targets{};
   targets.utime = 11;
@@ -981,6 +992,8 @@ TEST_F(LogtoolTest, ExportsEveryMessageType) {
       {"PLANNER_STATUS", "message", "slack 0.2"},
       {"PLANNER_STATUS", "horizon", "20"},
       {"SIM_CONTROL", "position_2", "0.25"},
+      {"SIM_CONTROL", "body_name", "panda_link7"},
+      {"SIM_CONTROL", "duration", "0.5"},
       {"TASK_TARGETS", "target_ee_pose_position_0", "0.40000000000000002"},
       {"TASK_TARGETS", "source", "mpc_governor"},
       {"HEARTBEAT", "status", "stepping"},
@@ -997,6 +1010,10 @@ TEST_F(LogtoolTest, ExportsEveryMessageType) {
   const auto truth = readCsv(tmp_.path() + "/SIM_TRUTH.csv");
   EXPECT_EQ(csvCell(truth, 150, "impact_body2"), "box");
   EXPECT_EQ(csvCell(truth, 150, "impact_peak_force"), "40");
+  EXPECT_EQ(csvCell(truth, 150, "tau_external_1"), "2.5");
+  EXPECT_EQ(csvCell(truth, 150, "wrench_0_body"), "link2");
+  EXPECT_EQ(csvCell(truth, 150, "wrench_0_force_1"), "10");
+  EXPECT_EQ(csvCell(truth, 150, "wrench_0_steps_left"), "4");
   EXPECT_EQ(csvCell(truth, 149, "impact_peak_force"), "");
   // Every recognised type has a flattener.
   const std::vector<std::string> types = flattenableTypes();

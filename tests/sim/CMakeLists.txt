@@ -3,6 +3,7 @@ pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 find_library(JOLT_APRILTAG_UTILS_LIBRARY apriltag-utils REQUIRED)
 jolt_add_test(NAME test_sim
   SOURCES test_command_gate.cc test_simulator.cc test_camera.cc test_velocity_servo.cc
+          test_wrench.cc
   LIBS jolt::sim mujoco::mujoco PkgConfig::APRILTAG ${JOLT_APRILTAG_UTILS_LIBRARY}
   LABELS unit
   TIMEOUT 120)

@@ -1,7 +1,7 @@
 # SimNode driven in-process over LCM's memq:// provider (no network): lock-step determinism,
 # command rejection reasons on HEARTBEAT, watchdog braking, SIM_CONTROL, cameras, config errors.
 jolt_add_test(NAME test_sim_node
-  SOURCES test_sim_node.cc
+  SOURCES test_sim_node.cc test_sim_wrench.cc
   LIBS jolt_sim_node
   LABELS unit
   TIMEOUT 120)

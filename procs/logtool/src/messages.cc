@@ -104,6 +104,19 @@ void flattenTruth(const jolt_msgs::sim_truth_t& m, Columns& out) {
   addNumber(out, "reflex_joint", m.reflex_joint);
   addArray(out, "carried_torque_exceeded", m.carried_torque_exceeded);
   addArray(out, "carried_peak_exceeded", m.carried_peak_exceeded);
+  addNumber(out, "num_wrenches", m.num_wrenches);
+  addArray(out, "tau_external", m.tau_external);
+  for (size_t i = 0; i < m.wrenches.size(); ++i) {
+    const jolt_msgs::external_wrench_t& wrench = m.wrenches[i];
+    const std::string prefix = "wrench_" + std::to_string(i) + "_";
+    addText(out, prefix + "body", wrench.body);
+    addArray(out, prefix + "force", wrench.force);
+    addArray(out, prefix + "torque", wrench.torque);
+    addArray(out, prefix + "point", wrench.point);
+    addArray(out, prefix + "point_world", wrench.point_world);
+    addNumber(out, prefix + "steps_left", wrench.steps_left);
+    addNumber(out, prefix + "time_left", wrench.time_left);
+  }
   for (const jolt_msgs::object_state_t& object : m.objects) {
     const std::string prefix = "object_" + object.name + "_";
     addArray(out, prefix + "position", object.position);
@@ -266,6 +279,11 @@ void flattenSimControl(const jolt_msgs::sim_control_t& m, Columns& out) {
   addText(out, "object_name", m.object_name);
   addArray(out, "position", m.position);
   addArray(out, "orientation", m.orientation);
+  addText(out, "body_name", m.body_name);
+  addArray(out, "force", m.force);
+  addArray(out, "torque", m.torque);
+  addArray(out, "point", m.point);
+  addNumber(out, "duration", m.duration);
   addAuth(out, m.auth);
 }
 

@@ -94,6 +94,7 @@ Simulator::Simulator(const SimOptions& options) : options_(options), impacts_(op
           " must be > 0");
     }
     data_ = mj_makeData(model_);
+    resolveDisturbances();
     applyInitialState();
     resolveVelocityServos(options.velocity_servo);
   } catch (...) {
@@ -297,6 +298,168 @@ void Simulator::resolveObjects(const SimOptions& options) {
   }
 }
 
+void Simulator::resolveDisturbances() {
+  for (size_t i = 0; i < options_.disturbances.size(); ++i) {
+    const Disturbance& disturbance = options_.disturbances[i];
+    const std::string key = "sim option disturbances[" + std::to_string(i) + "]";
+    checkWrench(disturbance.wrench, key);
+    if (!(disturbance.wrench.duration > 0.0)) {
+      throw std::invalid_argument(
+          key + ".duration = " + std::to_string(disturbance.wrench.duration) + " s must be > 0");
+    }
+    if (!(disturbance.start >= 0.0 && disturbance.start <= kMaxWrenchStart)) {
+      std::ostringstream out;
+      out << key << ".start = " << disturbance.start << " s must be in [0, " << kMaxWrenchStart
+          << "] s";
+      throw std::invalid_argument(out.str());
+    }
+    disturbance_start_steps_.push_back(std::llround(disturbance.start / timestep()));
+  }
+}
+
+void Simulator::checkWrench(const ExternalWrench& wrench, const std::string& what) const {
+  std::ostringstream out;
+  out << what << " on body '" << wrench.body << "': ";
+  auto fail = [&](const std::string& why) {
+    out << why;
+    throw std::invalid_argument(out.str());
+  };
+  const int body = mj_name2id(model_, mjOBJ_BODY, wrench.body.c_str());
+  if (body < 0) fail("not a body of the model");
+  if (body == 0) fail("the world body is fixed; push a body that moves");
+  auto checkVector = [&](const char* name, const std::array<double, 3>& v, double limit,
+                         const char* unit, const char* constant) {
+    for (int k = 0; k < 3; ++k) {
+      if (!std::isfinite(v[k])) {
+        std::ostringstream why;
+        why << name << "[" << k << "] = " << v[k] << " is not finite";
+        fail(why.str());
+      }
+    }
+    const double norm = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (norm > limit) {
+      std::ostringstream why;
+      why << "|" << name << "| = " << norm << " " << unit << " exceeds " << limit << " " << unit
+          << " (" << constant << ")";
+      fail(why.str());
+    }
+  };
+  checkVector("force", wrench.force, kMaxWrenchForce, "N", "kMaxWrenchForce");
+  checkVector("torque", wrench.torque, kMaxWrenchTorque, "Nm", "kMaxWrenchTorque");
+  checkVector("point", wrench.point, kMaxWrenchPointOffset, "m", "kMaxWrenchPointOffset");
+  const double duration = wrench.duration;
+  std::ostringstream why;
+  why << "duration = " << duration << " s ";
+  if (!std::isfinite(duration)) fail(why.str() + "is not finite");
+  if (duration < 0.0) fail(why.str() + "must be >= 0 (0 removes the body's wrench)");
+  if (duration > kMaxWrenchDuration) {
+    why << "exceeds " << kMaxWrenchDuration << " s (kMaxWrenchDuration)";
+    fail(why.str());
+  }
+  if (duration > 0.0 && std::llround(duration / timestep()) < 1) {
+    why << "is shorter than half a physics step (timestep " << timestep() << " s)";
+    fail(why.str());
+  }
+}
+
+void Simulator::applyWrench(const ExternalWrench& wrench) {
+  checkWrench(wrench, "apply wrench");
+  if (wrench.duration == 0.0) {
+    clearWrench(wrench.body);
+    return;
+  }
+  activateWrench(wrench);
+}
+
+void Simulator::clearWrench(const std::string& body) {
+  if (body.empty()) {
+    wrenches_.clear();
+    return;
+  }
+  const int id = mj_name2id(model_, mjOBJ_BODY, body.c_str());
+  if (id < 0) {
+    throw std::invalid_argument("clear wrench on body '" + body + "': not a body of the model");
+  }
+  wrenches_.erase(std::remove_if(wrenches_.begin(), wrenches_.end(),
+                                 [id](const WrenchSlot& slot) { return slot.body_id == id; }),
+                  wrenches_.end());
+}
+
+void Simulator::activateWrench(const ExternalWrench& wrench) {
+  WrenchSlot slot;
+  slot.wrench = wrench;
+  slot.body_id = mj_name2id(model_, mjOBJ_BODY, wrench.body.c_str());
+  slot.steps_left = std::llround(wrench.duration / timestep());
+  // A new wrench on a body replaces the one it had (a test re-pushing does not stack pushes).
+  wrenches_.erase(std::remove_if(wrenches_.begin(), wrenches_.end(),
+                                 [&](const WrenchSlot& s) { return s.body_id == slot.body_id; }),
+                  wrenches_.end());
+  wrenches_.push_back(std::move(slot));
+}
+
+void Simulator::applyExternalWrenches() {
+  for (size_t i = 0; i < disturbance_start_steps_.size(); ++i) {
+    if (disturbance_start_steps_[i] == steps_since_reset_) {
+      activateWrench(options_.disturbances[i].wrench);
+    }
+  }
+  for (const int body : pushed_bodies_) mju_zero(data_->xfrc_applied + 6 * body, 6);
+  pushed_bodies_.clear();
+  const int n = numJoints();
+  truth_.wrenches.clear();
+  truth_.tau_external.assign(n, 0.0);
+  if (wrenches_.empty()) return;  // no extra kinematics (and bit-identical steps) without pushes
+
+  const mjModel* m = model_;
+  mjData* d = data_;
+  // The kinematics in data_ are those of the previous step's start: recompute them for this
+  // state (mj_step's mj_forward computes the same values again from the same qpos).
+  mj_kinematics(m, d);
+  mj_comPos(m, d);
+  jac_point_.resize(3 * m->nv);
+  jac_rotation_.resize(3 * m->nv);
+  for (const WrenchSlot& slot : wrenches_) {
+    const int b = slot.body_id;
+    const ExternalWrench& w = slot.wrench;
+    ActiveWrench record;
+    record.body = w.body;
+    record.force = w.force;
+    record.torque = w.torque;
+    record.point = w.point;
+    mju_rotVecMat(record.point_world.data(), w.point.data(), d->xmat + 9 * b);
+    for (int k = 0; k < 3; ++k) record.point_world[k] += d->xpos[3 * b + k];
+    // xfrc_applied acts at the body's centre of mass (xipos): shift the force's moment there.
+    double lever[3], moment[3];
+    for (int k = 0; k < 3; ++k) lever[k] = record.point_world[k] - d->xipos[3 * b + k];
+    mju_cross(moment, lever, w.force.data());
+    for (int k = 0; k < 3; ++k) {
+      d->xfrc_applied[6 * b + k] += w.force[k];
+      d->xfrc_applied[6 * b + 3 + k] += w.torque[k] + moment[k];
+    }
+    pushed_bodies_.push_back(b);
+    // tau_external = Jp(p)^T force + Jr^T torque, what MuJoCo adds to qfrc for this wrench.
+    mj_jac(m, d, jac_point_.data(), jac_rotation_.data(), record.point_world.data(), b);
+    for (int i = 0; i < n; ++i) {
+      const int dof = dof_adr_[i];
+      for (int k = 0; k < 3; ++k) {
+        truth_.tau_external[i] +=
+            jac_point_[k * m->nv + dof] * w.force[k] + jac_rotation_[k * m->nv + dof] * w.torque[k];
+      }
+    }
+    record.steps_left = slot.steps_left - 1;
+    record.time_left = static_cast<double>(record.steps_left) * timestep();
+    truth_.wrenches.push_back(std::move(record));
+  }
+}
+
+void Simulator::countDownWrenches() {
+  for (WrenchSlot& slot : wrenches_) --slot.steps_left;
+  wrenches_.erase(std::remove_if(wrenches_.begin(), wrenches_.end(),
+                                 [](const WrenchSlot& slot) { return slot.steps_left <= 0; }),
+                  wrenches_.end());
+  ++steps_since_reset_;
+}
+
 void Simulator::applyInitialState() {
   const mjModel* m = model_;
   if (!options_.keyframe.empty()) {
@@ -336,6 +499,12 @@ void Simulator::applyInitialState() {
   idle.tau_applied.assign(n, 0.0);
   qvel_before_.assign(data_->qvel, data_->qvel + m->nv);
   extract(state_.qd, idle);
+  // Reset (or start): no wrench acts, the schedule starts again (mj_reset* zeroed xfrc_applied).
+  wrenches_.clear();
+  pushed_bodies_.clear();
+  steps_since_reset_ = 0;
+  truth_.wrenches.clear();
+  truth_.tau_external.assign(n, 0.0);
   truth_.reflex = Reflex::kNone;
   truth_.reflex_joint = -1;
   truth_.impacts.clear();
@@ -400,9 +569,11 @@ void Simulator::step(const DriveDecision& decision) {
   }
   const std::vector<double> qd_before = state_.qd;
   qvel_before_.assign(data_->qvel, data_->qvel + model_->nv);
+  applyExternalWrenches();
   const int warnings_before = data_->warning[mjWARN_BADQACC].number;
   mj_step(model_, data_);
   if (data_->warning[mjWARN_BADQACC].number != warnings_before) ++instability_count_;
+  countDownWrenches();
 
   ++state_.seq;
   state_.utime = time_offset_us_ + toUtime(data_->time);

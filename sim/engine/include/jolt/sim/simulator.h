@@ -77,6 +77,8 @@ struct SimOptions {
   } velocity_servo;
   ImpactOptions impact;
   ImpactLoadOptions impact_loads;
+  // External wrenches the scenario schedules (types.h Disturbance), deterministic in lock-step.
+  std::vector<Disturbance> disturbances;
 };
 
 class Simulator {
@@ -100,6 +102,17 @@ class Simulator {
                      const std::array<double, 4>& orientation);
 
   const RobotState& state() const { return state_; }
+  // Pushes `wrench` onto its body from the next step on, for round(duration / timestep) steps,
+  // replacing a wrench already on that body; duration 0 removes the body's wrench. Throws
+  // std::invalid_argument naming the culprit (unknown body or the world, a non-finite value,
+  // |force| > kMaxWrenchForce, |torque| > kMaxWrenchTorque, |point| > kMaxWrenchPointOffset,
+  // duration < 0, > kMaxWrenchDuration or shorter than half a step) and changes nothing then.
+  void applyWrench(const ExternalWrench& wrench);
+  // Removes the wrench on `body` ("" = every wrench). Throws std::invalid_argument for a body
+  // that is not in the model.
+  void clearWrench(const std::string& body);
+  int numActiveWrenches() const { return static_cast<int>(wrenches_.size()); }
+
   const SimTruth& truth() const { return truth_; }
   const JointLimits& limits() const { return limits_; }
   // The velocity servos of SimOptions::velocity_servo, their gains from the joints' inertia at
@@ -121,10 +134,19 @@ class Simulator {
   void resolveObjects(const SimOptions& options);
   void resolveVelocityServos(const SimOptions::VelocityServoOptions& options);
   void resolveRobotBodies();
+  void resolveDisturbances();
   void applyInitialState();
   void extract(const std::vector<double>& qd_before, const DriveDecision& decision);
   // The carried-load flags of the impacts that ended this step, then the violation count.
   void flagCarriedLoads();
+  // The checks of applyWrench; `what` prefixes the message (the command or the config key).
+  void checkWrench(const ExternalWrench& wrench, const std::string& what) const;
+  void activateWrench(const ExternalWrench& wrench);
+  // Before mj_step: starts the disturbances due at this step, writes xfrc_applied of the active
+  // wrenches from fresh kinematics and records them and tau_external in truth_.
+  void applyExternalWrenches();
+  // After mj_step: counts the active wrenches down and drops the finished ones.
+  void countDownWrenches();
 
   mjModel_* model_ = nullptr;
   mjData_* data_ = nullptr;
@@ -144,7 +166,18 @@ class Simulator {
   std::vector<bool> is_robot_body_;      // by body id: moved by a robot joint
   std::vector<double> joint_load_;       // tau_requested + tau_contact of the last step [Nm]
   bool sample_flagged_ = false;          // the last extract() set a bound flag
-  int64_t time_offset_us_ = 0;           // sim time before the last reset
+  // An active external wrench: the request and the steps it still acts (>= 1).
+  struct WrenchSlot {
+    ExternalWrench wrench;
+    int body_id = -1;
+    int64_t steps_left = 0;
+  };
+  std::vector<WrenchSlot> wrenches_;              // at most one per body, in activation order
+  std::vector<int> pushed_bodies_;                // bodies whose xfrc_applied the last step wrote
+  std::vector<int64_t> disturbance_start_steps_;  // per options_.disturbances entry
+  int64_t steps_since_reset_ = 0;                 // physics steps since the start or the last reset
+  std::vector<double> jac_point_, jac_rotation_;  // 3 x nv Jacobians of a wrench's point
+  int64_t time_offset_us_ = 0;                    // sim time before the last reset
   int64_t instability_count_ = 0;
   int last_warning_count_ = 0;
 };

@@ -126,6 +126,45 @@ struct ImpactRecord {
   std::vector<double> carried_torque_average, carried_torque_peak;
 };
 
+// An external wrench pushed onto a body of the model for a while (seed 003 compliance tests:
+// SIM_CONTROL COMMAND_APPLY_WRENCH, sim config `disturbances:`; docs/sim.md "External
+// wrenches"). The force acts at the point p = x_body + R_body point (body origin x_body and
+// orientation R_body at the start of each step), so about the body origin the wrench is
+// (force, torque + (p - x_body) x force). It acts on N = round(duration / timestep) consecutive
+// physics steps (std::llround: halves away from zero), N >= 1.
+struct ExternalWrench {
+  std::string body;                // any body of the model but the world
+  std::array<double, 3> force{};   // world frame [N]
+  std::array<double, 3> torque{};  // world frame [Nm], a pure moment
+  std::array<double, 3> point{};   // body frame offset from the body origin [m]
+  double duration = 0.0;           // [s]
+};
+
+// Sane magnitudes of an external wrench: beyond them a value is a typo or an attack (a push of
+// 1e300 N would blow the physics up), not a compliance test.
+inline constexpr double kMaxWrenchForce = 1e4;         // [N] |force|
+inline constexpr double kMaxWrenchTorque = 1e3;        // [Nm] |torque|
+inline constexpr double kMaxWrenchPointOffset = 10.0;  // [m] |point|
+inline constexpr double kMaxWrenchDuration = 3600.0;   // [s]
+inline constexpr double kMaxWrenchStart = 1e7;         // [s] Disturbance::start (sim duration)
+
+// A wrench scheduled by the scenario (sim config `disturbances:`): it starts at the step that
+// begins at sim time round(start / timestep) x timestep after the start (and after each reset).
+struct Disturbance {
+  ExternalWrench wrench;
+  double start = 0.0;  // [s] of sim time, >= 0
+};
+
+// An external wrench that acted over the step just taken (mirrors external_wrench_t).
+struct ActiveWrench {
+  std::string body;
+  std::array<double, 3> force{}, torque{};  // world frame [N], [Nm]
+  std::array<double, 3> point{};            // body frame offset [m]
+  std::array<double, 3> point_world{};      // the point at the start of the step, world [m]
+  int64_t steps_left = 0;                   // steps it still acts after this one
+  double time_left = 0.0;                   // steps_left x timestep [s]
+};
+
 // Ground truth for evaluation only (mirrors sim_truth_t).
 struct SimTruth {
   int64_t utime = 0;
@@ -143,6 +182,10 @@ struct SimTruth {
   int64_t total_bound_violations = 0;  // samples with any flag (all five kinds) since the start
   Reflex reflex = Reflex::kNone;       // the drive reflex that braked the step just taken
   int reflex_joint = -1;
+  std::vector<ActiveWrench> wrenches;  // external wrenches that acted over the step
+  // Joint torque the external wrenches caused on the robot joints over the step:
+  // sum of Jp(point_world)^T force + Jr^T torque (MuJoCo's Jacobians at the step's start) [Nm].
+  std::vector<double> tau_external;
 };
 
 }  // namespace jolt::sim
