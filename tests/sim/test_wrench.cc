@@ -230,10 +230,15 @@ TEST(ExternalWrench, DurationRoundsToWholeStepsAndANewWrenchReplacesTheOld) {
   sim.step(brake(n));
   EXPECT_TRUE(sim.truth().wrenches.empty());
   EXPECT_THROW(sim.clearWrench("no_such_body"), std::invalid_argument);
-  // A reset drops the wrenches.
+  // A reset drops the wrenches, including the force MuJoCo holds from the last pushed step.
   sim.applyWrench(push("box", {0.0, 0.0, 1.0}, 1.0));
+  sim.step(brake(n));
   sim.reset();
   EXPECT_EQ(sim.numActiveWrenches(), 0);
+  const mjModel* m = sim.model();
+  for (int i = 0; i < 6 * m->nbody; ++i) EXPECT_EQ(sim.data()->xfrc_applied[i], 0.0) << i;
+  sim.step(brake(n));
+  EXPECT_TRUE(sim.truth().wrenches.empty());
 }
 
 TEST(ExternalWrench, BadWrenchesAreRejectedNamingTheCulprit) {

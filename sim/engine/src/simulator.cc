@@ -499,8 +499,9 @@ void Simulator::applyInitialState() {
   idle.tau_applied.assign(n, 0.0);
   qvel_before_.assign(data_->qvel, data_->qvel + m->nv);
   extract(state_.qd, idle);
-  // Reset (or start): no wrench acts, the schedule starts again (mj_reset* zeroed xfrc_applied).
+  // Reset (or start): no wrench acts, the schedule starts again.
   wrenches_.clear();
+  for (const int body : pushed_bodies_) mju_zero(data_->xfrc_applied + 6 * body, 6);
   pushed_bodies_.clear();
   steps_since_reset_ = 0;
   truth_.wrenches.clear();
