@@ -1,6 +1,6 @@
 # YAML configuration access with errors that name the file, key path and value.
 find_package(yaml-cpp REQUIRED)
-add_library(jolt_config src/config.cc src/yaml_archive.cc)
+add_library(jolt_config src/config.cc src/yaml_archive.cc src/robot_composition.cc)
 add_library(jolt::config ALIAS jolt_config)
 target_include_directories(jolt_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(jolt_config PUBLIC yaml-cpp jolt_config_archive)

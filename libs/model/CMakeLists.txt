@@ -4,7 +4,7 @@ pkg_check_modules(JOLT_URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 pkg_check_modules(JOLT_TINYXML REQUIRED IMPORTED_TARGET tinyxml)
 
 add_library(jolt_model src/model.cc src/urdf.cc src/algorithms.cc src/inverse_kinematics.cc
-                       src/robot_profile.cc)
+                       src/robot_profile.cc src/urdf_compose.cc)
 add_library(jolt::model ALIAS jolt_model)
 target_include_directories(jolt_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(jolt_model PUBLIC Eigen3::Eigen jolt::config_archive PRIVATE PkgConfig::JOLT_URDFDOM

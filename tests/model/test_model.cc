@@ -224,18 +224,20 @@ class RobotComparison {
   std::vector<int> dof_, qpos_, frame_body_;
 };
 
-// Every robot asset: the Panda, the branching test robot and the mobile YuMi (18 DoF).
+// Every robot asset: the Panda, the branching test robot, the mobile YuMi (18 DoF) and the
+// two Pandas composed into one tree (14 DoF, configs/robots/dual_panda.yaml).
 class BothRobots : public ::testing::TestWithParam<std::string> {};
 
 std::string robotTestName(const std::string& urdf) {
   if (urdf == "panda.urdf") return "Panda";
   if (urdf == "mobile_dual_arm.urdf") return "MobileDualArm";
+  if (urdf == "dual_panda.urdf") return "DualPanda";
   return "MobileYumi";
 }
 
 INSTANTIATE_TEST_SUITE_P(Robots, BothRobots,
-                         ::testing::Values("panda.urdf", "mobile_dual_arm.urdf",
-                                           "mobile_yumi.urdf"),
+                         ::testing::Values("panda.urdf", "mobile_dual_arm.urdf", "mobile_yumi.urdf",
+                                           "dual_panda.urdf"),
                          [](const auto& info) { return robotTestName(info.param); });
 
 TEST_P(BothRobots, MatchesMujocoAtRandomStates) {
@@ -313,6 +315,7 @@ TEST_P(BothRobots, SolveAndTaskInertiasMatchDenseAlgebra) {
   MatrixUpTo6d lambda;
   const int frame = model.frameId(GetParam() == "panda.urdf"             ? "panda_contact"
                                   : GetParam() == "mobile_dual_arm.urdf" ? "left_ee"
+                                  : GetParam() == "dual_panda.urdf"      ? "right_panda_contact"
                                                                          : "yumi_contact_l");
   for (int sample = 0; sample < 100; ++sample) {
     robot.RandomState(rng, q, qd);

@@ -428,6 +428,52 @@ TEST(SimNode, VelocityServosComeFromTheRobotProfile) {
   }
 }
 
+// Issue 16: two Pandas composed into one robot (configs/robots/dual_panda.yaml) in their scene:
+// ROBOT_STATE carries the 14 joints in the model's order, the drive bounds are the profile's
+// concatenated, and both arms hold their ready posture under gravity compensation.
+TEST(SimNode, RunsTheComposedDualPandaScene) {
+  const std::string home =
+      "[0, -0.785, 0, -2.356, 0, 1.571, 0.785, 0, -0.785, 0, -2.356, 0, "
+      "1.571, 0.785]";
+  SimNodeConfig config = parseConfig(config::loadString(
+      "robot: dual_panda\nscene: {include: scenes/dual_panda_scene.yaml}\nsim:\n  initial_q: " +
+          home + "\n  heartbeat_period_ms: 50\n",
+      "dual.yaml"));
+  constexpr int kJoints = 14;
+  ASSERT_EQ(config.sim.qd_max.size(), static_cast<size_t>(kJoints));
+  EXPECT_EQ(config.sim.tau_max[6], 12.0);
+  EXPECT_EQ(config.sim.tau_max[7], 87.0) << "the right arm's joint 1";
+  config.mode = Mode::kLockstep;
+  config.duration = 0.5;
+  lcmio::Bus bus("memq://");
+  SimNode node(config, bus);
+  ASSERT_EQ(node.simulator().numJoints(), kJoints);
+  EXPECT_EQ(node.simulator().jointNames().front(), "left_panda_joint1");
+  EXPECT_EQ(node.simulator().jointNames().back(), "right_panda_joint7");
+  GravityModel gravity(node.simulator().model());
+  std::vector<double> q0;
+  double max_deviation = 0;
+  int states = 0;
+  bus.subscribe<robot_state_t>(
+      "ROBOT_STATE", [&](const robot_state_t& s, const lcmio::ReceiveInfo&) {
+        ASSERT_EQ(s.num_joints, kJoints);
+        ASSERT_EQ(s.q.size(), static_cast<size_t>(kJoints));
+        if (q0.empty()) q0 = s.q;
+        for (int i = 0; i < kJoints; ++i) {
+          max_deviation = std::max(max_deviation, std::abs(s.q[i] - q0[i]));
+        }
+        ++states;
+        bus.publish("ROBOT_COMMAND", torqueCommand(s, gravity.torque(s.q)));
+      });
+  EXPECT_EQ(node.run(), 0);
+  bus.handlePending();
+  EXPECT_EQ(states, 501);
+  EXPECT_EQ(node.counter(sim::kReasonBraking), 0);
+  EXPECT_EQ(node.counter("lockstep_timeouts"), 0);
+  // Gravity compensation holds both arms (joint damping and friction loss do the rest).
+  EXPECT_LT(max_deviation, 1e-2);
+}
+
 // The session id of ROBOT_STATE: new on each start (random) in real time and fast mode, the
 // scenario's digest in lock-step (lock-step runs stay bit-identical).
 TEST(SimNode, SessionIdIsNewPerStartAndDeterministicInLockstep) {

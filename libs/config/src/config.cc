@@ -5,6 +5,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "jolt/config/robot_composition.h"
+
 namespace jolt::config {
 
 std::string describe(const YAML::Node& node) {
@@ -207,9 +209,14 @@ class FragmentResolver {
       // apart: overlaying it must only forget what this level's fragments said.
       Provenance outer = std::move(provenance);
       provenance.clear();
-      const YAML::Node resolved = resolve(value, file, child_path, depth);
+      YAML::Node resolved = resolve(value, file, child_path, depth);
       Provenance inner = std::move(provenance);
       provenance = std::move(outer);
+      if (path.empty() && key == kRobotKey && isComposedProfile(resolved)) {
+        // A composed robot profile (robot_composition.h): every reader sees the flat one.
+        const Node composite(resolved, file, child_path, std::make_shared<const Provenance>(inner));
+        resolved = composeRobotProfile(composite);
+      }
       overlay(&merged, key, resolved, file, child_path, origin);
       for (auto& [inner_path, inner_source] : inner) provenance[inner_path] = inner_source;
     }

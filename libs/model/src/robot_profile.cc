@@ -38,6 +38,7 @@ void RobotProfile::validate(const Model& model) const {
   checkPerJoint(home_q, "home_q", nv, name);
   checkFrames(capsules, "capsules", model, name);
   checkFrames(fixed_capsules, "fixed_capsules", model, name);
+  for (const auto& [group, unused] : joint_groups) jointGroup(model, group);
   if (!velocity_servo) return;
   if (velocity_servo->acceleration_limits.size() != velocity_servo->joints.size()) {
     throw std::invalid_argument("robot '" + name + "': velocity_servo has " +
@@ -53,6 +54,28 @@ void RobotProfile::validate(const Model& model) const {
                                   "model: '" + joint + "'");
     }
   }
+}
+
+std::vector<int> RobotProfile::jointGroup(const Model& model, const std::string& group) const {
+  std::string prefix;
+  std::string known;
+  for (const auto& [candidate, candidate_prefix] : joint_groups) {
+    if (group == candidate || group == candidate_prefix) prefix = candidate_prefix;
+    known += (known.empty() ? "" : ", ") + candidate + " (" + candidate_prefix + ")";
+  }
+  if (prefix.empty()) {
+    throw std::invalid_argument("robot '" + name + "': no joint group '" + group + "' (groups: " +
+                                (known.empty() ? std::string("none") : known) + ")");
+  }
+  std::vector<int> joints;
+  for (int i = 0; i < model.nv(); ++i) {
+    if (model.joints()[i].name.rfind(prefix, 0) == 0) joints.push_back(i);
+  }
+  if (joints.empty()) {
+    throw std::invalid_argument("robot '" + name + "': joint group '" + group + "' (prefix '" +
+                                prefix + "') matches no joint of the model");
+  }
+  return joints;
 }
 
 }  // namespace jolt::model

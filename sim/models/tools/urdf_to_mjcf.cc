@@ -14,7 +14,8 @@
 // bodies, like MuJoCo's own URDF import with fusestatic="false"); joints keep their URDF names.
 // A URDF collision cylinder named "*_capsule" becomes a capsule and its companion spheres named
 // "*_capsule_end*" are dropped (URDF has no capsule primitive). Collision geoms go to group 3,
-// visual geoms to group 2 with collisions disabled.
+// visual geoms to group 2 with collisions disabled. A root link named "world" (a composed robot,
+// jolt/model/urdf_compose.h) is MuJoCo's world body: its children go straight into <worldbody>.
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -34,6 +35,9 @@
 #include "jolt/cli/arg_parser.h"
 
 namespace {
+
+// A root link of this name is MuJoCo's world body (a composed robot's; jolt::model::composeUrdf).
+constexpr const char* kWorldLink = "world";
 
 struct Options {
   std::string urdf_path;
@@ -127,7 +131,18 @@ class Writer {
          << " URDF at build time: do not edit, edit the URDF (kinematics, inertias) or the\n"
          << "     generator options in sim/models/CMakeLists.txt (damping, friction). -->\n";
     out_ << "<mujoco model=\"" << model_.getName() << "\">\n  <worldbody>\n";
-    WriteLink(*model_.getRoot(), 2);
+    const urdf::Link& root = *model_.getRoot();
+    if (root.name == kWorldLink) {
+      // A composed robot's root (jolt/model/urdf_compose.h) is MuJoCo's world body itself.
+      if (root.inertial || !root.collision_array.empty() || !root.visual_array.empty()) {
+        throw std::runtime_error(
+            "the root link 'world' is MuJoCo's world body: it can carry "
+            "no inertia or geometry");
+      }
+      for (const auto& child : root.child_links) WriteLink(*child, 2);
+    } else {
+      WriteLink(root, 2);
+    }
     out_ << "  </worldbody>\n";
     if (options_.motors && !motor_joints_.empty()) {
       out_ << "  <actuator>\n";

@@ -6,9 +6,15 @@
 // drives (velocity and torque bounds) and the controller's constraints default from it.
 //
 // Sizes: per-joint vectors have one value per joint of the URDF (checked by validate()).
+//
+// Several robots in one scene are one profile composed of others (`compose:`, e.g.
+// configs/robots/dual_panda.yaml; jolt/config/robot_composition.h): the config loader hands
+// every reader the flat profile, names prefixed per robot, per-joint vectors concatenated in
+// the model's joint order, and joint_groups naming each robot's joints by its prefix.
 #pragma once
 
 #include <Eigen/Core>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -73,6 +79,9 @@ struct RobotProfile {
   std::vector<std::pair<std::string, std::string>> self_collision_pairs;
   std::optional<Eigen::VectorXd> home_q;            // [rad]
   std::optional<VelocityServoSpec> velocity_servo;  // none: every joint has a torque motor
+  // Named joint groups: group -> the prefix of its joints' names (a composed profile's robots,
+  // e.g. left_arm -> left_). Empty for a single robot.
+  std::map<std::string, std::string> joint_groups;
 
   void Serialize(config::Archive* a) {
     a->Visit("name", &name, config::NonEmpty());
@@ -86,10 +95,15 @@ struct RobotProfile {
     a->Visit("self_collision_pairs", &self_collision_pairs);
     a->Visit("home_q", &home_q);
     a->Visit("velocity_servo", &velocity_servo);
+    a->Visit("joint_groups", &joint_groups, config::NonEmpty());
   }
 
-  // std::invalid_argument naming the field when a per-joint vector does not have `nv` values
-  // or a capsule names a frame the model does not have.
+  // The model joint indices (ascending) of group `name`, given by its group name (left_arm) or
+  // its prefix (left_). std::invalid_argument naming the known groups on an unknown name.
+  std::vector<int> jointGroup(const Model& model, const std::string& name) const;
+
+  // std::invalid_argument naming the field when a per-joint vector does not have `nv` values,
+  // a capsule names a frame the model does not have or a joint group matches no joint.
   void validate(const Model& model) const;
 };
 
