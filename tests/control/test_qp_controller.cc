@@ -322,6 +322,39 @@ TEST(Sequencer, ConfigErrorsNameTheKey) {
   }
 }
 
+// Issue 16: a phase of a robot with several hands waits for every pose task it lists
+// (`until.pose_tasks`); `pose_task` and `pose_tasks` together are an error naming the key.
+TEST(Sequencer, PoseTasksWaitForEveryHand) {
+  const config::Node qp = config::loadString(R"(
+tasks:
+  first: {type: ee_pose, frame: panda_contact}
+  second: {type: ee_pose, frame: panda_link7}
+)",
+                                             "two_hands.yaml");
+  auto controller = buildQpController(panda(), qp, holdGains(), pandaProfile());
+  const Sequencer sequencer = sequencerFromConfig(
+      config::loadString("- name: a\n  until: {ee_position_error_below: 0.002, "
+                         "ee_orientation_error_below_deg: 1, pose_tasks: [first, second]}\n",
+                         "sequence.yaml"),
+      *controller);
+  std::vector<std::string> errors;
+  for (const auto& criterion : sequencer.phases()[0].until.errors_below) {
+    errors.push_back(criterion.label);
+  }
+  EXPECT_EQ(errors, (std::vector<std::string>{"first.position_m", "first.orientation_deg",
+                                              "second.position_m", "second.orientation_deg"}));
+  try {
+    sequencerFromConfig(config::loadString("- name: a\n  until: {ee_position_error_below: 0.002, "
+                                           "pose_task: first, pose_tasks: [second]}\n",
+                                           "bad.yaml"),
+                        *controller);
+    FAIL() << "pose_task and pose_tasks accepted together";
+  } catch (const config::ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("[0].until.pose_tasks"), std::string::npos)
+        << error.what();
+  }
+}
+
 TEST(ControllerConfig, ErrorsNameTheKey) {
   const config::Node root = config::loadString(R"(
 qp:

@@ -2,8 +2,10 @@
 // private network namespace): the scenario passes its own expect: section at its default
 // duration, and the broken variant (the obstacle sphere moved onto the approach line,
 // tests/scenarios/data/impact_wall_obstacle_in_the_way.yaml) FAILs with the measured values and
-// makes tools/launch exit 3. The other scenarios' verdicts: test_scenario_demo (panda_reach),
-// test_scenario_governor_launch, test_scenario_vision_launch.
+// makes tools/launch exit 3. Two Pandas under one controller (configs/dual_panda_reach.yaml,
+// issue 16) pass theirs; sent to one point (data/dual_panda_reach_same_target.yaml), the pairs
+// between the arms keep the hands apart. The other scenarios' verdicts: test_scenario_demo
+// (panda_reach), test_scenario_governor_launch, test_scenario_vision_launch.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -46,6 +48,38 @@ TEST(ScenarioVerdicts, ImpactWallWithTheObstacleInTheWayFailsWithTheMeasuredValu
   EXPECT_NE(run.report.find(verdictLine("PASS", "clearance")), std::string::npos) << run.report;
   EXPECT_NE(run.report.find(" - obstacle, t = "), std::string::npos) << run.report;
   EXPECT_NE(run.report.find("verdict: FAIL"), std::string::npos) << run.report;
+}
+
+TEST(ScenarioVerdicts, DualPandaReachPassesItsOwnVerdicts) {
+  const LaunchResult run = jolt::test_assets::launchScenario(
+      std::string(JOLT_SOURCE_DIR) + "/configs/dual_panda_reach.yaml", "verdicts_dual_panda",
+      kScenarioDuration);
+  EXPECT_EQ(run.exitCode(), 0) << "see " << run.folder.string() << ".out";
+  EXPECT_NE(run.report.find(verdictLine("PASS", "phases") + "reach @"), std::string::npos)
+      << run.report;
+  EXPECT_NE(run.report.find("-> back @"), std::string::npos) << run.report;
+  EXPECT_NE(run.report.find(verdictLine("PASS", "final right_pose.position_m")), std::string::npos)
+      << run.report;
+  EXPECT_NE(run.report.find(verdictLine("PASS", "bounds motion") + "0 of"), std::string::npos)
+      << run.report;
+  EXPECT_NE(run.report.find("verdict: PASS"), std::string::npos) << run.report;
+}
+
+TEST(ScenarioVerdicts, DualPandaHandsSentToOnePointAreKeptApart) {
+  const LaunchResult run = jolt::test_assets::launchScenario(
+      std::string(JOLT_SOURCE_DIR) + "/tests/scenarios/data/dual_panda_reach_same_target.yaml",
+      "verdicts_dual_panda_same_target", kScenarioDuration);
+  EXPECT_EQ(run.exitCode(), 3) << "see " << run.folder.string() << ".out";
+  EXPECT_NE(run.report.find(verdictLine("FAIL", "phase timeouts") + "1 (cross_over)"),
+            std::string::npos)
+      << run.report;
+  EXPECT_NE(run.report.find(verdictLine("FAIL", "final left_pose.position_m")), std::string::npos)
+      << run.report;
+  // Without the pairs between the arms the hands collide in MuJoCo (an impact between them).
+  EXPECT_EQ(run.report.find("left_panda_hand/right_panda_hand"), std::string::npos) << run.report;
+  EXPECT_NE(run.report.find(verdictLine("PASS", "bounds requested") + "0 of"), std::string::npos)
+      << run.report;
+  EXPECT_NE(run.report.find(verdictLine("PASS", "fallbacks")), std::string::npos) << run.report;
 }
 
 }  // namespace

@@ -211,6 +211,9 @@ struct CompletionConfig {
   std::optional<double> ee_position_error_below;         // [m]
   std::optional<double> ee_orientation_error_below_deg;  // [deg]
   std::string pose_task = kDefaultPoseTask;
+  // Several hands (a composed robot, e.g. left_pose and right_pose): the thresholds hold for
+  // every task listed.
+  std::optional<std::vector<std::string>> pose_tasks;
   CompletionCriteria criteria;
   void Serialize(config::Archive* a) {
     a->Visit("ee_position_error_below", &ee_position_error_below,
@@ -218,6 +221,10 @@ struct CompletionConfig {
     a->Visit("ee_orientation_error_below_deg", &ee_orientation_error_below_deg,
              config::Range(0.0, kMaxOrientationError));
     a->Visit("pose_task", &pose_task, config::NonEmpty());
+    a->Visit("pose_tasks", &pose_tasks, config::NonEmpty());
+    if (pose_tasks && a->present("pose_task")) {
+      a->fail("pose_tasks", "give pose_task or pose_tasks, not both");
+    }
     std::optional<double> elapsed;
     a->Visit("elapsed_s", &elapsed, config::Range(0.0, kMaxTime));
     if (elapsed) criteria.elapsed_s = *elapsed;
@@ -228,9 +235,11 @@ struct CompletionConfig {
   }
   CompletionCriteria resolved() const {
     CompletionCriteria result = criteria;
-    if (ee_position_error_below) result.positionErrorBelow(pose_task, *ee_position_error_below);
-    if (ee_orientation_error_below_deg) {
-      result.orientationErrorBelow(pose_task, *ee_orientation_error_below_deg);
+    for (const std::string& task : pose_tasks ? *pose_tasks : std::vector<std::string>{pose_task}) {
+      if (ee_position_error_below) result.positionErrorBelow(task, *ee_position_error_below);
+      if (ee_orientation_error_below_deg) {
+        result.orientationErrorBelow(task, *ee_orientation_error_below_deg);
+      }
     }
     return result;
   }
