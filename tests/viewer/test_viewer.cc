@@ -336,7 +336,8 @@ TEST(SceneView, LoadsEveryScenarioWithASimulator) {
     }
     SCOPED_TRACE(entry.path().string());
     SceneView view(root);
-    EXPECT_EQ(view.numJoints(), 7);
+    // The robot profile's joints (14 for the composed dual_panda; issue 16: this said 7).
+    EXPECT_EQ(view.numJoints(), root["robot"].getVector("home_q").size());
     ++loaded;
   }
   EXPECT_GE(loaded, 5);  // panda_reach, impact_wall, governor, vision_strike, sim_panda, ...
