@@ -922,6 +922,61 @@ TEST(SceneConsistency, GeneratedSceneMatchesUrdf) {
   EXPECT_EQ(scene->vis.global.offheight, 720);
 }
 
+// The composed two-Panda scene (issue 16; configs/scenes/dual_panda_scene.yaml around
+// configs/robots/dual_panda.yaml): every joint of the one model is in the scene with its motor,
+// each arm's contact site sits on the model's contact frame, the dynamics agree, the prefixed
+// impact pads carry the impact contact class and the prefixed contact exclusions are there.
+TEST(SceneConsistency, DualPandaSceneMatchesTheComposedModel) {
+  const Model model = Model::fromUrdfFile(kAssets + "dual_panda.urdf");
+  MjModelPtr scene = LoadMujoco(kAssets + "dual_panda_scene.xml");
+  ASSERT_TRUE(scene);
+  ASSERT_EQ(scene->nu, model.nv());
+  MjDataPtr scene_data(mj_makeData(scene.get()));
+  Data data(model);
+  std::mt19937 rng(16);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  VectorXd q(model.nq()), qd(model.nv());
+  for (int i = 0; i < model.nq(); ++i) {
+    const JointLimits& limits = model.joints()[i].limits;
+    q[i] = 0.5 * (limits.lower + limits.upper) + 0.4 * (limits.upper - limits.lower) * unit(rng);
+    qd[i] = unit(rng);
+    const std::string& name = model.joints()[i].name;
+    const int j = mj_name2id(scene.get(), mjOBJ_JOINT, name.c_str());
+    ASSERT_GE(j, 0) << name;
+    const int actuator = mj_name2id(scene.get(), mjOBJ_ACTUATOR, (name + "_motor").c_str());
+    ASSERT_GE(actuator, 0) << name;
+    EXPECT_EQ(actuator, i) << "actuators in the model's joint order";
+    EXPECT_DOUBLE_EQ(scene->actuator_ctrlrange[2 * actuator + 1], model.joints()[i].limits.effort);
+    scene_data->qpos[scene->jnt_qposadr[j]] = q[i];
+    scene_data->qvel[scene->jnt_dofadr[j]] = qd[i];
+  }
+  mj_forward(scene.get(), scene_data.get());
+  update(model, data, q, qd);
+  for (const std::string arm : {"left_", "right_"}) {
+    const int site = mj_name2id(scene.get(), mjOBJ_SITE, (arm + "ee_contact").c_str());
+    ASSERT_GE(site, 0) << arm;
+    const Eigen::Isometry3d contact = framePose(model, data, model.frameId(arm + "panda_contact"));
+    EXPECT_TRUE(RelativelyNear(Eigen::Map<const Eigen::Vector3d>(scene_data->site_xpos + 3 * site),
+                               contact.translation(), 1e-9, arm + "ee_contact site"));
+    const int pad = mj_name2id(scene.get(), mjOBJ_GEOM, (arm + "impact_pad").c_str());
+    ASSERT_GE(pad, 0) << arm;
+    EXPECT_DOUBLE_EQ(scene->geom_solref[2 * pad + 1], 0.5) << arm << " pad: impact class";
+  }
+  for (int i = 0; i < model.nv(); ++i) {
+    const int j = mj_name2id(scene.get(), mjOBJ_JOINT, model.joints()[i].name.c_str());
+    EXPECT_NEAR(scene_data->qfrc_bias[scene->jnt_dofadr[j]], data.bias[i], 1e-9 * data.bias.norm());
+  }
+  // The Panda's three exclusions per arm, prefixed (MuJoCo's world kept).
+  EXPECT_EQ(scene->nexclude, 6);
+  // MuJoCo's signature of a body pair: (id1 << 16) + id2, ids + 1 (the world is body 0).
+  const int world = 1, left_link1 = mj_name2id(scene.get(), mjOBJ_BODY, "left_panda_link1") + 1;
+  bool found = false;
+  for (int e = 0; e < scene->nexclude; ++e) {
+    found |= scene->exclude_signature[e] == ((world << 16) + left_link1);
+  }
+  EXPECT_TRUE(found) << "[world, left_panda_link1] excluded";
+}
+
 TEST(SceneConsistency, SourceUrdfIsTheBuiltOne) {
   EXPECT_EQ(ReadFile(kSources + "urdf/panda.urdf"), ReadFile(kAssets + "panda.urdf"))
       << "assets are stale: rebuild jolt_assets";
