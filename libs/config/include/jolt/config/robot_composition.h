@@ -79,7 +79,8 @@ struct RobotPartConfig {
     a->Visit("group", &group);
     a->Visit("base", &base);
     a->Visit("cross_collision", &cross_collision);
-    if (group.empty()) group = prefix.back() == '_' ? prefix.substr(0, prefix.size() - 1) : prefix;
+    if (group.empty() && !prefix.empty())
+      group = prefix.back() == '_' ? prefix.substr(0, prefix.size() - 1) : prefix;
   }
 };
 
