@@ -18,6 +18,11 @@ mujoco:
 # The base is velocity-controlled (seed 003 §2: "the mobile base is kinematically controlled":
 # a desired base velocity is sent and tracked). ESTIMATED platform figures: a 2 Hz velocity
 # loop, 1 m/s^2 and 1.5 rad/s^2.
+# A collision-free start (found by sampling, tests/sim test_velocity_servo), in the model's joint
+# order: base x, y, yaw, torso, left arm, right arm (each in chain order 1 2 7 3 4 5 6) [m, rad].
+home_q: [0, 0, 0, 0,
+         0.051, -1.014, 0.157, 0.658, -2.752, 0.385, 1.396,
+         0.305, -1.069, -0.333, 0.504, -0.236, -0.383, 1.640]
 velocity_servo:
   joints: [base_x_joint, base_y_joint, base_yaw_joint]
   bandwidth: 2.0

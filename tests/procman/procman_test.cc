@@ -747,6 +747,16 @@ processes:
       EXPECT_EQ(lockedKib(logger), 0);
     } else if (!schedulingPermitted(10)) {
       EXPECT_NE(notes.find("not permitted"), std::string::npos) << notes;
+    } else if (!realtimeThrottlingProblem().empty()) {
+      // A kernel that leaves no CPU time to other tasks (sched_rt_runtime_us = period): procman
+      // refuses SCHED_FIFO and says why, but still pins the CPUs.
+      EXPECT_NE(notes.find("SCHED_FIFO not given"), std::string::npos) << notes;
+      EXPECT_EQ(sched_getscheduler(rt), SCHED_OTHER);
+      cpu_set_t cpus;
+      CPU_ZERO(&cpus);
+      ASSERT_EQ(sched_getaffinity(rt, sizeof(cpus), &cpus), 0);
+      EXPECT_EQ(CPU_COUNT(&cpus), 1);
+      EXPECT_TRUE(CPU_ISSET(0, &cpus));
     } else {
       for (const pid_t tid : threadsOf(rt)) {
         EXPECT_EQ(sched_getscheduler(tid), SCHED_FIFO) << "thread " << tid;
