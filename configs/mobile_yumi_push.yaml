@@ -1,8 +1,10 @@
 # Compliance of the whole-body law in MuJoCo (issue 16 "Compliance", seed 003 section 2.2.3): the
 # mobile YuMi holds its start posture while jolt-sim pushes its right hand 20 N down for 0.5 s
 # (sim.disturbances), then pushes its base 20 N forward for 1 s. The joint impedance is designed
-# per upper-body joint with M_d = its own inertia m_ii at the start, w = 20 rad/s, zeta = 0.7
-# (K = m_ii w^2, D = 2 zeta sqrt(K m_ii)), tau_ext measured by the momentum observer; the base
+# per upper-body joint with M_d = its own inertia m_ii at the start, K = max(m_ii w^2, 10 Nm/rad)
+# with w = 20 rad/s (the wrists' m_ii ~1e-3 kg m^2 would otherwise get K < 1 Nm/rad, below their
+# drives' friction), D = 2 zeta sqrt(K m_ii), zeta = 0.7; tau_ext measured by the momentum
+# observer, the drives' friction compensated (joint_friction); the base
 # holds its reference here (tests/scenario_wholebody runs the variants: tau_ext ignored, and the
 # base yielding as a pure admittance). Everything else: configs/mobile_yumi_reach.yaml.
 #   tools/launch configs/mobile_yumi_push.yaml [--lockstep|--realtime] [--headless]
@@ -52,14 +54,18 @@ sim:
        start: 3.0, duration: 1.0}
 
 controller:
+  qp:
+    # jolt-sim's drives (sim/models generator defaults: damping 0.2, frictionloss 0.1 on every
+    # joint), compensated as the seed's F_q qd_q (identified friction on a real arm).
+    joint_friction: {viscous: 0.2, coulomb: 0.1, coulomb_velocity: 0.01}
   whole_body:
     impedance:
       inertia: [2.302, 0.1106, 0.4051, 0.1778, 0.1519, 0.001883, 0.002147, 0.000298,
                 0.1402, 0.4062, 0.1769, 0.1396, 0.001553, 0.002147, 0.000298]
-      stiffness: [920.8, 44.24, 162, 71.13, 60.78, 0.753, 0.8588, 0.1192,
-                  56.08, 162.5, 70.75, 55.86, 0.6213, 0.8588, 0.1192]
-      damping: [64.45, 3.097, 11.34, 4.979, 4.254, 0.05271, 0.06012, 0.008344,
-                3.925, 11.37, 4.952, 3.91, 0.04349, 0.06012, 0.008344]
+      stiffness: [920.8, 44.24, 162, 71.12, 60.76, 10, 10, 10,
+                  56.08, 162.5, 70.76, 55.84, 10, 10, 10]
+      damping: [64.46, 3.097, 11.34, 4.978, 4.253, 0.1921, 0.2051, 0.07643,
+                3.926, 11.37, 4.953, 3.909, 0.1745, 0.2051, 0.07643]
       external_torque: measured
     admittance:
       inertia: [40, 40, 8]

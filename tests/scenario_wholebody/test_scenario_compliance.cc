@@ -30,8 +30,6 @@ namespace {
 const std::string kConfig = std::string(JOLT_SOURCE_DIR) + "/configs/mobile_yumi_push.yaml";
 constexpr int kNumBase = 3;
 constexpr double kDt = 1e-3;                // [s] the scenario's timestep and control period
-constexpr double kNaturalFrequency = 20.0;  // [rad/s] the scenario's design (its header)
-constexpr double kDampingRatio = 0.7;
 constexpr double kTolerance = 0.10;     // issue 16: within 10%
 constexpr double kExcitedJoint = 0.01;  // [rad] designed response that counts as driven
 constexpr double kHandPushEnd = 2.5;    // [s] hand-push run length (push 1.0-1.5 s)
@@ -42,7 +40,9 @@ constexpr double kObserverRise = 0.1;  // [s] skipped after the base push starts
 struct Samples {
   std::vector<Eigen::VectorXd> e, e_dot, e_dd, input;  // upper body
   std::vector<double> time, base_velocity;             // base x
-  std::vector<double> desired_inertia;
+  // The scenario's design per upper-body joint: M_d, and w = sqrt(K / M_d),
+  // zeta = D / (2 sqrt(K M_d)).
+  std::vector<double> desired_inertia, natural_frequency, damping_ratio;
   int64_t bound_violations = 0;
 };
 
@@ -62,8 +62,14 @@ Samples run(double duration, const std::function<void(YAML::Node&)>& tweak) {
   const std::string use =
       yaml["controller"]["whole_body"]["impedance"]["external_torque"].as<std::string>();
   Samples samples;
-  for (const auto& value : yaml["controller"]["whole_body"]["impedance"]["inertia"]) {
-    samples.desired_inertia.push_back(value.as<double>());
+  const YAML::Node impedance = yaml["controller"]["whole_body"]["impedance"];
+  for (int j = 0; j < m; ++j) {
+    const double inertia = impedance["inertia"][j].as<double>();
+    const double stiffness = impedance["stiffness"][j].as<double>();
+    const double damping = impedance["damping"][j].as<double>();
+    samples.desired_inertia.push_back(inertia);
+    samples.natural_frequency.push_back(std::sqrt(stiffness / inertia));
+    samples.damping_ratio.push_back(damping / (2.0 * std::sqrt(stiffness * inertia)));
   }
   const Eigen::Map<const Eigen::VectorXd> desired_inertia(samples.desired_inertia.data(), m);
   const int steps = static_cast<int>(duration / kDt);
@@ -99,6 +105,7 @@ Samples run(double duration, const std::function<void(YAML::Node&)>& tweak) {
 struct Fit {
   int joint = 0;  // model index
   double natural_frequency = 0.0, damping_ratio = 0.0, peak = 0.0, designed_peak = 0.0;
+  double designed_frequency = 0.0, designed_damping_ratio = 0.0;
 };
 
 // Per upper-body joint: least squares e_dd = a1 e_dot + a0 e + b u, and the peak of the designed
@@ -110,6 +117,8 @@ std::vector<Fit> identify(const Samples& s) {
   for (int j = 0; j < m; ++j) {
     Fit fit;
     fit.joint = kNumBase + j;
+    fit.designed_frequency = s.natural_frequency[j];
+    fit.designed_damping_ratio = s.damping_ratio[j];
     Eigen::MatrixXd X(count, 3);
     Eigen::VectorXd y(count);
     double e = 0.0, e_dot = 0.0;
@@ -120,8 +129,8 @@ std::vector<Fit> identify(const Samples& s) {
       y[k] = s.e_dd[k][j];
       fit.peak = std::max(fit.peak, std::abs(s.e[k][j]));
       const double e_dd = s.input[k][j] / s.desired_inertia[j] -
-                          2.0 * kDampingRatio * kNaturalFrequency * e_dot -
-                          kNaturalFrequency * kNaturalFrequency * e;
+                          2.0 * fit.designed_damping_ratio * fit.designed_frequency * e_dot -
+                          fit.designed_frequency * fit.designed_frequency * e;
       e_dot += e_dd * kDt;
       e += e_dot * kDt;
       fit.designed_peak = std::max(fit.designed_peak, std::abs(e));
@@ -162,10 +171,11 @@ TEST_P(HandPushInMujoco, DISABLED_TheDrivenJointsRespondAsTheDesignedImpedance) 
         "%s: joint %d peak %.4f rad (designed %.4f): natural frequency %.2f rad/s "
         "(designed %.1f), damping ratio %.3f (designed %.2f)\n",
         use.c_str(), fit.joint, fit.peak, fit.designed_peak, fit.natural_frequency,
-        kNaturalFrequency, fit.damping_ratio, kDampingRatio);
-    EXPECT_NEAR(fit.natural_frequency, kNaturalFrequency, kTolerance * kNaturalFrequency)
+        fit.designed_frequency, fit.damping_ratio, fit.designed_damping_ratio);
+    EXPECT_NEAR(fit.natural_frequency, fit.designed_frequency, kTolerance * fit.designed_frequency)
         << "joint " << fit.joint;
-    EXPECT_NEAR(fit.damping_ratio, kDampingRatio, kTolerance * kDampingRatio)
+    EXPECT_NEAR(fit.damping_ratio, fit.designed_damping_ratio,
+                kTolerance * fit.designed_damping_ratio)
         << "joint " << fit.joint;
   }
   EXPECT_GE(checked, 3);

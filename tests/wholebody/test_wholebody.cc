@@ -279,6 +279,59 @@ INSTANTIATE_TEST_SUITE_P(Variants, ImpedanceClosedLoop,
                                                          "inertia_shaping"}),
                          [](const auto& info) { return std::string(info.param.name); });
 
+// The seed's F_q qd_q: with the plant's joint friction (viscous + smoothed dry) given to the
+// impedance (setFriction), the measured-variant loop is exactly the designed one again; without
+// it, the friction torque shows up as an error of the loop.
+TEST_F(MobileYumi, FrictionCompensationRestoresTheDesignedLoop) {
+  std::mt19937 rng(53);
+  const int m = n() - kNumBaseJoints;
+  JointImpedanceConfig config;
+  config.stiffness.assign(m, 100.0);
+  config.damping.assign(m, 10.0);
+  config.inertia.assign(m, 0.5);
+  control::JointFriction friction;
+  friction.viscous = Eigen::VectorXd::Constant(n(), 0.2);
+  friction.coulomb = Eigen::VectorXd::Constant(n(), 0.1);
+  friction.coulomb_velocity = 0.01;
+  for (const bool compensated : {true, false}) {
+    JointImpedance impedance(model_, {0, 1, 2}, config);
+    if (compensated) impedance.setFriction(friction);
+    randomState(rng);
+    const Eigen::VectorXd q_d = q_ + 0.1 * randomVector(n(), rng);
+    const Eigen::VectorXd qd_d = qd_, qdd_d = Eigen::VectorXd::Zero(n());
+    const Eigen::VectorXd qdd_base = Eigen::VectorXd::Zero(n());
+    const Eigen::VectorXd tau_ext = randomVector(n(), rng);
+    const ImpedanceInput input{&q_, &qd_, &q_d, &qd_d, &qdd_d, &qdd_base, &tau_ext};
+    Eigen::VectorXd tau;
+    impedance.compute(model_, data_, input, &tau);
+    // The plant's friction opposes the motion: it loads the joints like tau_ext does.
+    const Eigen::VectorXd plant_friction =
+        (friction.viscous.array() * qd_.array() +
+         friction.coulomb.array() * (qd_.array() / friction.coulomb_velocity).tanh())
+            .matrix();
+    const Eigen::VectorXd qdd =
+        upperBodyAcceleration(model_, data_, q_, qd_, tau, tau_ext + plant_friction, qdd_base,
+                              impedance.upperBodyJoints());
+    double residual = 0.0;
+    for (int a = 0; a < m; ++a) {
+      const int j = impedance.upperBodyJoints()[a];
+      const double lhs = config.inertia[a] * (qdd_d[j] - qdd[a]) +
+                         config.damping[a] * (qd_d[j] - qd_[j]) +
+                         config.stiffness[a] * (q_d[j] - q_[j]);
+      residual = std::max(residual, std::abs(lhs - tau_ext[j]));
+    }
+    if (compensated) {
+      EXPECT_LT(residual, 1e-8);
+    } else {
+      EXPECT_GT(residual, 0.05);  // the friction is what the loop then gets wrong
+    }
+  }
+  control::JointFriction wrong;
+  wrong.viscous = Eigen::VectorXd::Constant(5, 0.2);
+  JointImpedance impedance(model_, {0, 1, 2}, config);
+  EXPECT_THROW(impedance.setFriction(wrong), std::invalid_argument);
+}
+
 TEST_F(MobileYumi, ImpedanceConfigErrorsNameTheKeyAndEntry) {
   JointImpedanceConfig config;
   config.stiffness.assign(15, 100.0);

@@ -53,6 +53,30 @@ JointImpedance::JointImpedance(const model::Model& model, std::vector<int> base_
     inertia_ = perJoint(config.inertia, "inertia", m, config.kMinInertia, config.kMaxInertia);
   }
   acceleration_ = Eigen::VectorXd::Zero(n);
+  viscous_ = Eigen::VectorXd::Zero(n);
+  coulomb_ = Eigen::VectorXd::Zero(n);
+}
+
+void JointImpedance::setFriction(const control::JointFriction& friction) {
+  const int n = static_cast<int>(acceleration_.size());
+  for (const auto& [values, key] :
+       {std::pair{&friction.viscous, "viscous"}, std::pair{&friction.coulomb, "coulomb"}}) {
+    if (values->size() != 0 && values->size() != n) {
+      throw std::invalid_argument(std::string("joint impedance: friction ") + key + " has " +
+                                  std::to_string(values->size()) + " entries, expected " +
+                                  std::to_string(n) + " (or none)");
+    }
+    if (values->size() != 0 && !((values->array() >= 0.0).all() && values->allFinite())) {
+      throw std::invalid_argument(std::string("joint impedance: friction ") + key +
+                                  " must be finite and >= 0");
+    }
+  }
+  if (!(friction.coulomb_velocity > 0.0) || !std::isfinite(friction.coulomb_velocity)) {
+    throw std::invalid_argument("joint impedance: friction coulomb_velocity must be > 0");
+  }
+  viscous_ = friction.viscous.size() ? friction.viscous : Eigen::VectorXd::Zero(n);
+  coulomb_ = friction.coulomb.size() ? friction.coulomb : Eigen::VectorXd::Zero(n);
+  coulomb_velocity_ = friction.coulomb_velocity;
 }
 
 void JointImpedance::compute(const model::Model& model, model::Data& data,
@@ -75,7 +99,8 @@ void JointImpedance::compute(const model::Model& model, model::Data& data,
   tau->setZero(model.nv());
   for (int i = 0; i < m; ++i) {
     const int j = upper_joints_[i];
-    double value = rnea[j];
+    double value =
+        rnea[j] + viscous_[j] * qd[j] + coulomb_[j] * std::tanh(qd[j] / coulomb_velocity_);
     if (measured && input.external_torque) value += (*input.external_torque)[j];
     if (shaping) {
       value += damping_[i] * ((*input.qd_desired)[j] - qd[j]) +

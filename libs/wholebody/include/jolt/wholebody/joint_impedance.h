@@ -25,7 +25,10 @@
 //
 // n + u_comp + M_qq y are the upper-body rows of the inverse dynamics at qdd = [qdd_b; y], so the
 // torque is one RNEA pass: tau_q = rows_q(RNEA(q, qd, [qdd_b; y])) (+ tau_ext for kMeasured).
-// Friction (the seed's F_q) is not modelled (the simulator has none on these joints).
+// Friction (the seed's F_q qd_q in n): setFriction() adds the joint friction the rigid-body model
+// leaves out (control::JointFriction: viscous .* qd + coulomb .* tanh(qd / coulomb_velocity), the
+// QP law's `joint_friction`) to the upper-body torques as feed-forward compensation; none by
+// default.
 // M_d, D_d, K_d are diagonal (per-joint inertia, damping, stiffness), from config.
 // Allocation: compute() does not allocate after construction.
 #pragma once
@@ -35,6 +38,7 @@
 #include <vector>
 
 #include "jolt/config/archive.h"
+#include "jolt/control/qp_controller.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
 
@@ -88,6 +92,9 @@ class JointImpedance {
   JointImpedance(const model::Model& model, std::vector<int> base_joints,
                  const JointImpedanceConfig& config);
 
+  // Per model joint (vectors of size n, or empty for none); std::invalid_argument otherwise.
+  void setFriction(const control::JointFriction& friction);
+
   const std::vector<int>& baseJoints() const { return base_joints_; }
   const std::vector<int>& upperBodyJoints() const { return upper_joints_; }
 
@@ -102,6 +109,8 @@ class JointImpedance {
   JointImpedanceConfig config_;
   Eigen::VectorXd stiffness_, damping_, inertia_;  // per upper-body joint
   Eigen::VectorXd acceleration_;                   // [qdd_b; y] in model order
+  Eigen::VectorXd viscous_, coulomb_;              // per model joint (zero: none)
+  double coulomb_velocity_ = 1.0;
 };
 
 }  // namespace jolt::wholebody

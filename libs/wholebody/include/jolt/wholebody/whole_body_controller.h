@@ -70,6 +70,9 @@ class WholeBodyController {
                          const Eigen::Ref<const Eigen::VectorXd>& qd,
                          const Eigen::Ref<const Eigen::VectorXd>& tau_measured);
 
+  // The joint friction to compensate (joint_impedance.h setFriction).
+  void setFriction(const control::JointFriction& friction) { impedance_.setFriction(friction); }
+
   const std::vector<int>& baseJoints() const { return base_joints_; }
   // tau_ext estimate in the seed's load convention (-r), n.
   const Eigen::VectorXd& externalTorque() const { return external_torque_; }
