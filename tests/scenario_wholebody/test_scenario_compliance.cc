@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -29,7 +30,7 @@ namespace {
 
 const std::string kConfig = std::string(JOLT_SOURCE_DIR) + "/configs/mobile_yumi_push.yaml";
 constexpr int kNumBase = 3;
-constexpr double kDt = 1e-3;                // [s] the scenario's timestep and control period
+constexpr double kDt = 1e-3;            // [s] the scenario's timestep and control period
 constexpr double kTolerance = 0.10;     // issue 16: within 10%
 constexpr double kExcitedJoint = 0.01;  // [rad] designed response that counts as driven
 constexpr double kHandPushEnd = 2.5;    // [s] hand-push run length (push 1.0-1.5 s)
@@ -216,6 +217,42 @@ TEST(BasePushInMujoco, TheBaseYieldsAsTheAdmittancePredicts) {
       samples.base_velocity.back(), steady, 100.0 * worst);
   EXPECT_LT(worst, kTolerance);
   EXPECT_EQ(samples.bound_violations, 0);
+}
+
+// Issue 16 "Reach beyond the arms": no arm-arm or self contact, and no contact with the
+// workstation, along the whole reach of configs/mobile_yumi_reach.yaml (SIM_TRUTH contacts).
+TEST(ReachInMujoco, TheRobotTouchesNeitherItselfNorTheWorkstation) {
+  const std::string config = std::string(JOLT_SOURCE_DIR) + "/configs/mobile_yumi_reach.yaml";
+  const config::Node root = config::loadFile(config);
+  sim::Simulator simulator(sim_node::parseConfig(root).sim);
+  sim::CommandGate gate(simulator.limits(), sim::GatePolicy{}, simulator.velocityServos());
+  lcmio::Bus bus("memq://");
+  controller::ControllerNode controller(root, bus);
+  std::set<std::string> robot_bodies;
+  for (const model::Frame& frame : controller.model().frames()) robot_bodies.insert(frame.name);
+  constexpr double kReachDuration = 14.0;  // [s] the reach settles by ~11 s
+  int robot_contacts = 0, samples_with_contacts = 0;
+  std::string first;
+  for (int step = 0; step < static_cast<int>(kReachDuration / kDt); ++step) {
+    const auto command = controller.onState(sim_node::toMessage(simulator.state()));
+    ASSERT_TRUE(command.has_value());
+    gate.offer(sim_node::fromMessage(*command), simulator.seq());
+    simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
+    samples_with_contacts += !simulator.truth().contacts.empty();
+    for (const sim::ContactInfo& contact : simulator.truth().contacts) {
+      // Any contact of a robot body: with itself, the other arm, or the workstation.
+      if (robot_bodies.count(contact.body1) || robot_bodies.count(contact.body2)) {
+        ++robot_contacts;
+        if (first.empty()) first = contact.body1 + "/" + contact.body2;
+      }
+    }
+  }
+  EXPECT_EQ(robot_contacts, 0) << "first: " << first;
+  const Eigen::Map<const Eigen::VectorXd> q(simulator.state().q.data(), controller.model().nv());
+  EXPECT_LT(q[1], -1.2) << "the base carried the hands (base y)";
+  std::printf(
+      "reach: %d contact samples in SIM_TRUTH, %d involving the robot; base at y = %.3f m\n",
+      samples_with_contacts, robot_contacts, q[1]);
 }
 
 }  // namespace
