@@ -233,6 +233,10 @@ void ControllerNode::fillQpStatus(const control::ControlResult& result) {
   status_.active_rows.clear();
   for (const std::string* row : result.active_rows) status_.active_rows.push_back(*row);
   status_.num_active = static_cast<int32_t>(status_.active_rows.size());
+  fillTaskErrors();
+}
+
+void ControllerNode::fillTaskErrors() {
   status_.task_names.clear();
   status_.task_errors.clear();
   for (const auto& task : qp_->tasks()) {
@@ -529,16 +533,7 @@ bool ControllerNode::computeWholeBody(const jolt_msgs::robot_state_t& state, Eig
     int iterations = 0;
     for (const qp::LevelResult& level : result.levels) iterations += level.iterations;
     status_.iterations = iterations;
-    status_.task_names.clear();
-    status_.task_errors.clear();
-    for (const auto& task : qp_->tasks()) {
-      for (size_t i = 0; i < task->errorLabels().size(); ++i) {
-        status_.task_names.push_back(task->errorLabels()[i]);
-        status_.task_errors.push_back(task->errorValues()[i]);
-      }
-    }
-    status_.num_tasks = static_cast<int32_t>(status_.task_names.size());
-    fillPoseTargets();
+    fillTaskErrors();
   } catch (const std::invalid_argument& error) {
     reject("non_finite", error.what());
     return false;

@@ -152,6 +152,8 @@ class ControllerNode {
   void advanceTasks(double time, int64_t state_utime);
   void applyTargets(int64_t state_utime);
   void fillQpStatus(const control::ControlResult& result);
+  // CONTROL_STATUS task errors (every task's labels and values) and pose targets.
+  void fillTaskErrors();
   // CONTROL_STATUS pose_targets: the reference of every task with a pose (Task::referencePose).
   void fillPoseTargets();
   // Phases that ended on their timeout: a stderr line and a heartbeat counter each, and

@@ -1,38 +1,22 @@
 #include "jolt/wholebody/base_admittance.h"
 
+#include "per_entry.h"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
 namespace jolt::wholebody {
-namespace {
-
-Eigen::VectorXd perBaseJoint(const std::vector<double>& values, const char* key, int expected,
-                             double lo, double hi) {
-  if (static_cast<int>(values.size()) != expected) {
-    throw std::invalid_argument(std::string("base admittance: ") + key + " has " +
-                                std::to_string(values.size()) + " entries, expected " +
-                                std::to_string(expected) + " (one per base joint)");
-  }
-  for (int i = 0; i < expected; ++i) {
-    if (!(values[i] >= lo && values[i] <= hi)) {
-      throw std::invalid_argument(std::string("base admittance: ") + key + "[" + std::to_string(i) +
-                                  "] is " + std::to_string(values[i]) + " (must be in [" +
-                                  std::to_string(lo) + ", " + std::to_string(hi) + "])");
-    }
-  }
-  return Eigen::Map<const Eigen::VectorXd>(values.data(), expected);
-}
-
-}  // namespace
 
 BaseAdmittance::BaseAdmittance(int num_base_joints, const BaseAdmittanceConfig& config) {
-  inertia_ = perBaseJoint(config.inertia, "inertia", num_base_joints, config.kMinInertia,
-                          config.kMaxInertia);
-  damping_ = perBaseJoint(config.damping, "damping", num_base_joints, 0.0, config.kMaxDamping);
-  stiffness_ = config.stiffness.empty() ? Eigen::VectorXd::Zero(num_base_joints)
-                                        : perBaseJoint(config.stiffness, "stiffness",
-                                                       num_base_joints, 0.0, config.kMaxStiffness);
+  inertia_ = perEntry("base admittance", "base joint", config.inertia, "inertia", num_base_joints,
+                      config.kMinInertia, config.kMaxInertia);
+  damping_ = perEntry("base admittance", "base joint", config.damping, "damping", num_base_joints,
+                      0.0, config.kMaxDamping);
+  stiffness_ = config.stiffness.empty()
+                   ? Eigen::VectorXd::Zero(num_base_joints)
+                   : perEntry("base admittance", "base joint", config.stiffness, "stiffness",
+                              num_base_joints, 0.0, config.kMaxStiffness);
   velocity_ = Eigen::VectorXd::Zero(num_base_joints);
   acceleration_ = Eigen::VectorXd::Zero(num_base_joints);
   virtual_torque_ = Eigen::VectorXd::Zero(num_base_joints);

@@ -1,5 +1,7 @@
 #include "jolt/wholebody/joint_impedance.h"
 
+#include "per_entry.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -7,26 +9,6 @@
 #include <utility>
 
 namespace jolt::wholebody {
-namespace {
-
-Eigen::VectorXd perJoint(const std::vector<double>& values, const char* key, int expected,
-                         double lo, double hi) {
-  if (static_cast<int>(values.size()) != expected) {
-    throw std::invalid_argument(std::string("joint impedance: ") + key + " has " +
-                                std::to_string(values.size()) + " entries, expected " +
-                                std::to_string(expected) + " (one per upper-body joint)");
-  }
-  for (int i = 0; i < expected; ++i) {
-    if (!(values[i] >= lo && values[i] <= hi)) {
-      throw std::invalid_argument(std::string("joint impedance: ") + key + "[" + std::to_string(i) +
-                                  "] is " + std::to_string(values[i]) + " (must be in [" +
-                                  std::to_string(lo) + ", " + std::to_string(hi) + "])");
-    }
-  }
-  return Eigen::Map<const Eigen::VectorXd>(values.data(), expected);
-}
-
-}  // namespace
 
 JointImpedance::JointImpedance(const model::Model& model, std::vector<int> base_joints,
                                const JointImpedanceConfig& config)
@@ -45,12 +27,15 @@ JointImpedance::JointImpedance(const model::Model& model, std::vector<int> base_
     if (!is_base[j]) upper_joints_.push_back(j);
   }
   const int m = static_cast<int>(upper_joints_.size());
-  stiffness_ = perJoint(config.stiffness, "stiffness", m, 0.0, config.kMaxStiffness);
-  damping_ = perJoint(config.damping, "damping", m, 0.0, config.kMaxDamping);
+  stiffness_ = perEntry("joint impedance", "upper-body joint", config.stiffness, "stiffness", m,
+                        0.0, config.kMaxStiffness);
+  damping_ = perEntry("joint impedance", "upper-body joint", config.damping, "damping", m, 0.0,
+                      config.kMaxDamping);
   if (config.external_torque == ExternalTorqueUse::kInertiaShaping && config.inertia.empty()) {
     inertia_ = Eigen::VectorXd::Ones(m);  // unused
   } else {
-    inertia_ = perJoint(config.inertia, "inertia", m, config.kMinInertia, config.kMaxInertia);
+    inertia_ = perEntry("joint impedance", "upper-body joint", config.inertia, "inertia", m,
+                        config.kMinInertia, config.kMaxInertia);
   }
   acceleration_ = Eigen::VectorXd::Zero(n);
   viscous_ = Eigen::VectorXd::Zero(n);

@@ -92,9 +92,9 @@ void WholeBodyIk::fillLevel(int k) {
   for (control::Task* task : levels_[k].tasks) {
     task->update(context_);
     const int m = task->dimension();
-    const Eigen::ArrayXd sqrt_weight = task->rowWeights().array().sqrt();
-    out.A.middleRows(row, m) = sqrt_weight.matrix().asDiagonal() * task->jacobian();
-    out.b.segment(row, m) = (sqrt_weight * (task->desired() - task->bias()).array()).matrix();
+    out.A.middleRows(row, m) = task->rowWeights().cwiseSqrt().asDiagonal() * task->jacobian();
+    out.b.segment(row, m) =
+        task->rowWeights().cwiseSqrt().cwiseProduct(task->desired() - task->bias());
     row += m;
   }
   out.C.setZero();
