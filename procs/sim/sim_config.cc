@@ -220,6 +220,8 @@ struct SimSection {
     a->Visit("object_poses", &placements);
     a->Visit("disturbances", &disturbances);
     a->Visit("brake_damping", &s.brake_damping, config::Range(0.0, kMaxBrakeDamping));
+    a->Visit("drive_damping", &s.drive_damping);            // checked by the simulator
+    a->Visit("drive_frictionloss", &s.drive_frictionloss);  // (names joint and value)
     // The drive bounds: ranges checked by driveBounds (open intervals, the profile fallback).
     a->Visit("qd_max", &s.qd_max);
     a->Visit("tau_max", &s.tau_max);

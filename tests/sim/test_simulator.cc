@@ -121,6 +121,59 @@ TEST(Simulator, ZeroTorqueLetsTheArmFallButTheBrakeHoldsIt) {
   EXPECT_GT(fall_qd, 1.0);
 }
 
+// SimOptions drive_damping / drive_frictionloss replace the scene's drive friction. Under zero
+// commanded torque the sensor reads exactly what the drive's friction puts on the link
+// (simulator.h: tau_measured = actuator + damping + frictionloss torque).
+TEST(Simulator, DriveFrictionOptionsReplaceTheScenesDrives) {
+  constexpr int kSteps = 100;                  // 0.1 s of falling under zero torque
+  constexpr double kLargeDamping = 200.0;      // [Nm s/rad]
+  constexpr double kStickingFriction = 500.0;  // [Nm] above every gravity torque of the Panda
+  struct Fall {
+    double distance = 0.0, worst_residual = 0.0;
+  };
+  auto fall = [](std::vector<double> damping, std::vector<double> frictionloss, double viscous) {
+    SimOptions options = pandaOptions();
+    options.drive_damping = std::move(damping);
+    options.drive_frictionloss = std::move(frictionloss);
+    Simulator sim(options);
+    const auto start = test::sitePosition(sim, "ee_contact");
+    Fall result;
+    for (int k = 0; k < kSteps; ++k) {
+      sim.step(applyTorque(std::vector<double>(7)));
+      for (int i = 0; i < 7; ++i) {
+        // What is left of the sensor's reading once the drive's viscous torque is removed.
+        const double residual = sim.state().tau_measured[i] + viscous * sim.state().qd[i];
+        result.worst_residual = std::max(result.worst_residual, std::abs(residual));
+      }
+    }
+    result.distance = test::distance(start, test::sitePosition(sim, "ee_contact"));
+    return result;
+  };
+  const Fall frictionless = fall(std::vector<double>(7, 0.0), std::vector<double>(7, 0.0), 0.0);
+  EXPECT_LT(frictionless.worst_residual, 1e-9) << "no drive friction: the sensor reads 0";
+  EXPECT_GT(frictionless.distance, 0.01);
+  const Fall damped =
+      fall(std::vector<double>(7, kLargeDamping), std::vector<double>(7, 0.0), kLargeDamping);
+  EXPECT_LT(damped.worst_residual, 1e-6) << "the sensor reads -damping qd";
+  EXPECT_LT(damped.distance, 0.5 * frictionless.distance);
+  const Fall stuck = fall({}, std::vector<double>(7, kStickingFriction), 0.2);
+  // MuJoCo's dry friction is a soft constraint: it creeps (7.5 mm against 52 mm here).
+  EXPECT_LT(stuck.distance, 0.2 * frictionless.distance) << "dry friction holds the arm";
+  // Errors name the option, the joint and the value.
+  SimOptions options = pandaOptions();
+  options.drive_damping = {0.1, 0.1};
+  EXPECT_THROW(Simulator{options}, std::invalid_argument);
+  options.drive_damping = {};
+  options.drive_frictionloss = {0, 0, 0, -1, 0, 0, 0};
+  try {
+    Simulator sim(options);
+    FAIL() << "a negative frictionloss was accepted";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("drive_frictionloss[3] = -1"), std::string::npos)
+        << error.what();
+  }
+}
+
 TEST(Simulator, FlagsTorqueAndVelocityBounds) {
   Simulator sim(pandaOptions());
   test::GravityCompensation gravity(sim);

@@ -193,6 +193,21 @@ void Simulator::resolveRobot(const SimOptions& options) {
     checkRange("tau_rate_max", static_cast<int>(i), options.tau_rate_max[i], 0.0,
                kMaxTorqueRateLimit, true, "Nm/s");
   }
+  // The drives' friction, overriding the scene's joint damping and frictionloss (a scenario
+  // that tests the controller against drives other than the generated model's).
+  checkSize("drive_damping", options.drive_damping, n);
+  checkSize("drive_frictionloss", options.drive_frictionloss, n);
+  for (size_t i = 0; i < options.drive_damping.size(); ++i) {
+    checkRange("drive_damping", static_cast<int>(i), options.drive_damping[i], 0.0,
+               kMaxDriveDamping, false, "Nm s/rad");
+    model_->dof_damping[dof_adr_[i]] = options.drive_damping[i];
+    nominal_damping_[i] = options.drive_damping[i];
+  }
+  for (size_t i = 0; i < options.drive_frictionloss.size(); ++i) {
+    checkRange("drive_frictionloss", static_cast<int>(i), options.drive_frictionloss[i], 0.0,
+               kMaxDriveFrictionloss, false, "Nm");
+    model_->dof_frictionloss[dof_adr_[i]] = options.drive_frictionloss[i];
+  }
   limits_.q_min.resize(n);
   limits_.q_max.resize(n);
   limits_.qd_max.assign(n, kInfinity);

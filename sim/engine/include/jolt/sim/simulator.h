@@ -61,6 +61,10 @@ struct SimOptions {
   std::vector<double> initial_q;  // robot joint positions overriding the keyframe (optional)
   std::vector<ObjectPlacement> object_placements;  // overriding the keyframe (optional)
   double brake_damping = 1000.0;                   // joint damping added while braking [Nm s/rad]
+  // The drives' viscous damping [Nm s/rad] and dry friction [Nm] per robot joint, overriding
+  // the scene's joint damping / frictionloss (empty: the scene's). Each in [0, kMaxDriveDamping]
+  // and [0, kMaxDriveFrictionloss] (types.h).
+  std::vector<double> drive_damping, drive_frictionloss;
   // Hardware bounds; empty vectors take the scene's (joint range, actuator ctrlrange x gear);
   // qd_max defaults to +inf (no flag, no velocity reflex) when neither the config nor the scene
   // gives it, tau_rate_max to +inf (no torque-rate limit). Ranges (types.h): tau_max in

@@ -33,10 +33,12 @@ struct JointLimits {
 
 // Sane ranges of the configurable bounds (a typo of 1e300 must not become a limit). Slide joints
 // use the same numbers in m, m/s, N.
-inline constexpr double kMaxEffortLimit = 1e4;      // [Nm] tau_max in (0, kMaxEffortLimit]
-inline constexpr double kMaxVelocityLimit = 100.0;  // [rad/s] qd_max in (0, kMaxVelocityLimit]
-inline constexpr double kMaxPositionLimit = 100.0;  // [rad] |q_min|, |q_max| <= this
-inline constexpr double kMaxTorqueRateLimit = 1e7;  // [Nm/s] tau_rate_max in (0, this]
+inline constexpr double kMaxEffortLimit = 1e4;        // [Nm] tau_max in (0, kMaxEffortLimit]
+inline constexpr double kMaxVelocityLimit = 100.0;    // [rad/s] qd_max in (0, kMaxVelocityLimit]
+inline constexpr double kMaxPositionLimit = 100.0;    // [rad] |q_min|, |q_max| <= this
+inline constexpr double kMaxTorqueRateLimit = 1e7;    // [Nm/s] tau_rate_max in (0, this]
+inline constexpr double kMaxDriveDamping = 1e3;       // [Nm s/rad] SimOptions drive_damping
+inline constexpr double kMaxDriveFrictionloss = 1e3;  // [Nm] SimOptions drive_frictionloss
 
 // A command as received from the controller (mirrors robot_command_t): a mode per joint.
 //   torque:          tau = tau_feedforward
