@@ -20,6 +20,7 @@ add_library(jolt_control
   src/impact_model.cc
   src/hitting.cc
   src/momentum_observer.cc
+  src/drive_friction_observer.cc
   src/impact_identifier.cc
   src/validation.cc)
 add_library(jolt::control ALIAS jolt_control)

@@ -101,6 +101,7 @@ ControllerNode::ControllerNode(const config::Node& root, lcmio::Bus& bus)
   qd_.resize(nv);
   tau_previous_.setZero(nv);
   tau_measured_.setZero(nv);
+  tau_applied_.setZero(nv);
   if (config_.impact_detection) {
     observer_ = std::make_unique<control::MomentumObserver>(
         *model_, Eigen::VectorXd::Constant(nv, config_.impact_detection->gain),
@@ -511,7 +512,10 @@ bool ControllerNode::computeWholeBody(const jolt_msgs::robot_state_t& state, Eig
   if (first_utime_ < 0) first_utime_ = state.utime;
   const double time = 1e-6 * static_cast<double>(state.utime - first_utime_);
   const int nv = model_->nv();
-  for (int i = 0; i < nv; ++i) tau_measured_[i] = state.tau_measured[i];
+  for (int i = 0; i < nv; ++i) {
+    tau_measured_[i] = state.tau_measured[i];
+    tau_applied_[i] = state.tau_commanded[i];
+  }
   try {
     if (!whole_body_started_ || !has_previous_command_) {
       whole_body_->reset(q_, qd_);  // the reference starts where the robot is
@@ -519,7 +523,7 @@ bool ControllerNode::computeWholeBody(const jolt_msgs::robot_state_t& state, Eig
     }
     advanceTasks(time, state.utime);
     const wholebody::WholeBodyController::Command& command =
-        whole_body_->compute(time, q_, qd_, tau_measured_);
+        whole_body_->compute(time, q_, qd_, tau_measured_, tau_applied_);
     *tau = command.tau;
     base_velocity_ = command.base_velocity;
     measureTaskErrors();

@@ -193,7 +193,7 @@ class ControllerNode {
   int64_t observer_utime_ = -1;  // utime of the last state the observer saw
   int64_t impact_events_ = 0;
   jolt_msgs::impact_event_t last_impact_event_{};
-  Eigen::VectorXd tau_measured_;
+  Eigen::VectorXd tau_measured_, tau_applied_;  // robot_state_t tau_measured, tau_commanded
   lcmio::Heartbeat heartbeat_;
   jolt_msgs::control_status_t status_{};
   jolt_msgs::robot_command_t last_command_{};

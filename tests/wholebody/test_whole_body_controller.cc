@@ -126,7 +126,8 @@ class CompliantWholeBody : public ::testing::Test {
     const int steps = static_cast<int>(kRunTime / kDt);
     for (int k = 0; k < steps; ++k) {
       const double t = k * kDt;
-      const WholeBodyController::Command& command = controller.compute(t, q, qd, tau_measured);
+      const WholeBodyController::Command& command =
+          controller.compute(t, q, qd, tau_measured, tau_measured);
       model::update(model_, data, q, qd);
       model::frameJacobian(model_, data, frame, J);
       const bool pushing = t >= kPushStart && t < kPushStart + kPushDuration;

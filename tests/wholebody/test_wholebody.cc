@@ -466,10 +466,12 @@ TEST_F(MobileYumi, TheWholeBodyControllerCycleDoesNotAllocate) {
   WholeBodyController controller(model_, &ik, {0, 1, 2}, config, 1e-3);
   controller.reset(q_, qd_);
   const Eigen::VectorXd tau_measured = randomVector(n(), rng);
-  controller.compute(0.0, q_, qd_, tau_measured);  // first cycle initialises the observer
+  controller.compute(0.0, q_, qd_, tau_measured,
+                     tau_measured);  // first cycle initialises the observer
   g_allocations = 0;
   g_count_allocations = true;
-  for (int cycle = 1; cycle <= 10; ++cycle) controller.compute(cycle * 1e-3, q_, qd_, tau_measured);
+  for (int cycle = 1; cycle <= 10; ++cycle)
+    controller.compute(cycle * 1e-3, q_, qd_, tau_measured, tau_measured);
   g_count_allocations = false;
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_TRUE(controller.externalTorque().allFinite());

@@ -40,6 +40,7 @@ JointImpedance::JointImpedance(const model::Model& model, std::vector<int> base_
   acceleration_ = Eigen::VectorXd::Zero(n);
   viscous_ = Eigen::VectorXd::Zero(n);
   coulomb_ = Eigen::VectorXd::Zero(n);
+  friction_feedforward_ = Eigen::VectorXd::Zero(n);
 }
 
 void JointImpedance::setFriction(const control::JointFriction& friction) {
@@ -84,8 +85,9 @@ void JointImpedance::compute(const model::Model& model, model::Data& data,
   tau->setZero(model.nv());
   for (int i = 0; i < m; ++i) {
     const int j = upper_joints_[i];
-    double value =
-        rnea[j] + viscous_[j] * qd[j] + coulomb_[j] * std::tanh(qd[j] / coulomb_velocity_);
+    friction_feedforward_[j] =
+        viscous_[j] * qd[j] + coulomb_[j] * std::tanh(qd[j] / coulomb_velocity_);
+    double value = rnea[j] + friction_feedforward_[j];
     if (measured && input.external_torque) value += (*input.external_torque)[j];
     if (shaping) {
       value += damping_[i] * ((*input.qd_desired)[j] - qd[j]) +

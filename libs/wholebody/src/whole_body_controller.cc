@@ -11,6 +11,15 @@ namespace {
 // The observer only estimates; it never triggers anything here.
 constexpr double kObserverThreshold = 1e9;  // [Nm]
 
+// Every joint but the velocity-servoed base takes torque.
+std::vector<bool> torqueJoints(int n, const std::vector<int>& base_joints) {
+  std::vector<bool> torque(n, true);
+  for (int joint : base_joints) {
+    if (joint >= 0 && joint < n) torque[joint] = false;
+  }
+  return torque;
+}
+
 }  // namespace
 
 WholeBodyController::WholeBodyController(const model::Model& model, WholeBodyIk* ik,
@@ -24,7 +33,8 @@ WholeBodyController::WholeBodyController(const model::Model& model, WholeBodyIk*
       data_(model),
       observer_(model, Eigen::VectorXd::Constant(model.nv(), config.observer_gain),
                 kObserverThreshold),
-      impedance_(model, base_joints_, config.impedance) {
+      impedance_(model, base_joints_, config.impedance),
+      friction_observer_(config.friction_observer, torqueJoints(model.nv(), base_joints_), dt) {
   if (!ik) throw std::invalid_argument("whole-body controller: no IK");
   if (!(dt > 0.0) || !std::isfinite(dt)) {
     throw std::invalid_argument("whole-body controller: dt is " + std::to_string(dt));
@@ -46,6 +56,7 @@ void WholeBodyController::reset(const Eigen::Ref<const Eigen::VectorXd>& q,
                                 const Eigen::Ref<const Eigen::VectorXd>& qd) {
   ik_->reset(q, qd);
   observer_.reset();
+  friction_observer_.reset();
   if (admittance_) {
     Eigen::VectorXd base_velocity(base_joints_.size());
     for (int i = 0; i < static_cast<int>(base_joints_.size()); ++i) {
@@ -58,9 +69,14 @@ void WholeBodyController::reset(const Eigen::Ref<const Eigen::VectorXd>& q,
 const WholeBodyController::Command& WholeBodyController::compute(
     double time, const Eigen::Ref<const Eigen::VectorXd>& q,
     const Eigen::Ref<const Eigen::VectorXd>& qd,
-    const Eigen::Ref<const Eigen::VectorXd>& tau_measured) {
+    const Eigen::Ref<const Eigen::VectorXd>& tau_measured,
+    const Eigen::Ref<const Eigen::VectorXd>& tau_applied) {
   q_ = q;
   qd_ = qd;
+  // 5. (of the last step) What the drives lost beyond the friction model's feed-forward.
+  if (!friction_observer_.update(tau_applied, tau_measured, impedance_.frictionFeedforward())) {
+    throw std::invalid_argument("whole-body controller: non-finite drive torques");
+  }
   // 1. tau_ext (seed load convention) from the observer's residual.
   const Eigen::VectorXd& residual = observer_.update(q_, qd_, tau_measured, dt_);
   external_torque_ = -residual;
@@ -89,6 +105,8 @@ const WholeBodyController::Command& WholeBodyController::compute(
   const ImpedanceInput input{
       &q_, &qd_, &ik_->q(), &ik_->qd(), &ik_->qdd(), &base_acceleration_, &external_torque_};
   impedance_.compute(*model_, data_, input, &command_.tau);
+  // 5. The drives' friction correction (0 on the base joints).
+  if (config_.friction_observer.enabled()) command_.tau += friction_observer_.correction();
   return command_;
 }
 

@@ -97,6 +97,8 @@ class JointImpedance {
 
   const std::vector<int>& baseJoints() const { return base_joints_; }
   const std::vector<int>& upperBodyJoints() const { return upper_joints_; }
+  // The friction feed-forward the last compute() put into tau, n (0 before the first).
+  const Eigen::VectorXd& frictionFeedforward() const { return friction_feedforward_; }
 
   // Upper-body torques into tau (size n; the base entries are set to 0: the base takes
   // velocity commands). Runs the model's RNEA on `data` (its kinematics end at input.q).
@@ -110,6 +112,7 @@ class JointImpedance {
   Eigen::VectorXd stiffness_, damping_, inertia_;  // per upper-body joint
   Eigen::VectorXd acceleration_;                   // [qdd_b; y] in model order
   Eigen::VectorXd viscous_, coulomb_;              // per model joint (zero: none)
+  Eigen::VectorXd friction_feedforward_;           // per model joint, of the last compute()
   double coulomb_velocity_ = 1.0;
 };
 

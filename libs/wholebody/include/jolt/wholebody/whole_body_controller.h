@@ -9,7 +9,9 @@
 //      reference state;
 //   3. base admittance (base_admittance.h): the base velocity command and qdd_b;
 //   4. joint impedance with base/upper-body decoupling (joint_impedance.h): the upper-body
-//      torques, with tau_ext measured, ignored, or M_d = M_qq (config).
+//      torques, with tau_ext measured, ignored, or M_d = M_qq (config);
+//   5. the drives' friction the feed-forward model missed, from the joint torque sensors
+//      (jolt/control/drive_friction_observer.h; off unless `friction_observer` is configured).
 // Outputs: torques for the upper-body joints (0 on the base) and the velocity command of the
 // base joints (their joint drives are velocity servos: ROBOT_COMMAND MODE_VELOCITY).
 // Allocation: none per cycle after construction (with allocation-free kinds).
@@ -20,6 +22,7 @@
 #include <vector>
 
 #include "jolt/config/archive.h"
+#include "jolt/control/drive_friction_observer.h"
 #include "jolt/control/momentum_observer.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
@@ -37,6 +40,8 @@ struct WholeBodyControlConfig {
   // Feed the observer's base residual to the admittance as tau_b,ext (else 0, as the seed
   // allows when it is not available).
   bool base_external_from_observer = true;
+  // Correction of the drives' friction from the torque sensors (off by default).
+  control::DriveFrictionObserverConfig friction_observer;
 
   static constexpr double kDefaultObserverGain = 100.0;  // [1/s]
   static constexpr double kMinObserverGain = 1.0, kMaxObserverGain = 1e4;
@@ -45,6 +50,7 @@ struct WholeBodyControlConfig {
     a->Visit("admittance", &admittance);
     a->Visit("observer_gain", &observer_gain, config::Range(kMinObserverGain, kMaxObserverGain));
     a->Visit("base_external_from_observer", &base_external_from_observer);
+    a->Visit("friction_observer", &friction_observer);
   }
 };
 
@@ -65,10 +71,12 @@ class WholeBodyController {
     Eigen::VectorXd base_velocity;  // n: the base joints' velocity command, 0 elsewhere
   };
   // One cycle at the measured state; `tau_measured` the joint torques that acted over the last
-  // step (joint torque sensors; the servo torque on the base joints).
+  // step (joint torque sensors; the servo torque on the base joints), `tau_applied` the torques
+  // the drives applied over it (robot_state_t tau_commanded; read by the friction observer).
   const Command& compute(double time, const Eigen::Ref<const Eigen::VectorXd>& q,
                          const Eigen::Ref<const Eigen::VectorXd>& qd,
-                         const Eigen::Ref<const Eigen::VectorXd>& tau_measured);
+                         const Eigen::Ref<const Eigen::VectorXd>& tau_measured,
+                         const Eigen::Ref<const Eigen::VectorXd>& tau_applied);
 
   // The joint friction to compensate (joint_impedance.h setFriction).
   void setFriction(const control::JointFriction& friction) { impedance_.setFriction(friction); }
@@ -78,6 +86,8 @@ class WholeBodyController {
   const Eigen::VectorXd& externalTorque() const { return external_torque_; }
   const WholeBodyIk& ik() const { return *ik_; }
   const BaseAdmittance* admittance() const { return admittance_.get(); }
+  // The friction correction the last command carried (0 when the observer is off), n.
+  const Eigen::VectorXd& frictionCorrection() const { return friction_observer_.correction(); }
 
  private:
   const model::Model* model_;
@@ -88,6 +98,7 @@ class WholeBodyController {
   model::Data data_;
   control::MomentumObserver observer_;
   JointImpedance impedance_;
+  control::DriveFrictionObserver friction_observer_;
   std::unique_ptr<BaseAdmittance> admittance_;
   Command command_;
   Eigen::VectorXd q_, qd_, external_torque_, base_acceleration_, base_external_;
