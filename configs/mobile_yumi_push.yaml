@@ -79,6 +79,10 @@ controller:
     # What the drives lose beyond the feed-forward, from tau_commanded - tau_measured
     # (jolt/control/drive_friction_observer.h): ~one-step (alpha = 0.86 per 1 ms cycle).
     friction_observer: {bandwidth: 2000, max_correction: 1.0}
+    # u_comp with the base's measured acceleration, not the admittance's: the 2 Hz base servo
+    # lags its command, and on the torso (yaw, on the base) M_qb times the difference is felt
+    # as a load (measured: torso 14.7 rad/s / 0.80 under a sideways hand push vs 20 / 0.7).
+    base_acceleration: measured
   sequence:
     - name: steady   # ("hold" names the joint_hold law's status in the report)
       until: {elapsed_s: 5.5}

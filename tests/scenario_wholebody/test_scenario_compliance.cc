@@ -150,7 +150,14 @@ std::vector<Fit> identify(const Samples& s) {
 // friction 0.1 Nm on every joint, which the controller meets with its viscous feed-forward and
 // the torque sensors' friction observer), or ideal ones (no drive friction in the simulator,
 // none compensated): the law alone.
-enum class Drives { kScenario, kIdeal };
+// Beyond what the design was checked on: kOtherPush, the push on the other (left) hand at 30 N
+// sideways; kOffModel, the same push with the controller's viscous feed-forward half of the
+// drives' (the friction observer takes the rest, one step late).
+enum class Drives { kScenario, kIdeal, kOtherPush, kOffModel };
+
+// With the friction model 50% off, the fast wrist loops lose some damping: measured worst
+// -10.4% (yumi_joint_5_l, 47 rad/s, tau_ext ignored); the claim there is 12%.
+constexpr double kOffModelTolerance = 0.12;
 struct HandPushCase {
   const char* external_torque;  // controller.whole_body.impedance.external_torque
   Drives drives;
@@ -171,6 +178,19 @@ void idealDrives(YAML::Node& yaml) {
   yaml["controller"]["whole_body"]["friction_observer"]["bandwidth"] = 0.0;
 }
 
+void otherPush(YAML::Node& yaml) {
+  YAML::Node push = yaml["sim"]["disturbances"][0];
+  push["body"] = "yumi_contact_l";
+  push["force"] = std::vector<double>{0.0, 30.0, 0.0};
+}
+
+void offModel(YAML::Node& yaml) {
+  constexpr double kHalf = 0.5;
+  otherPush(yaml);
+  const double viscous = yaml["controller"]["qp"]["joint_friction"]["viscous"].as<double>();
+  yaml["controller"]["qp"]["joint_friction"]["viscous"] = kHalf * viscous;
+}
+
 class HandPushInMujoco : public ::testing::TestWithParam<HandPushCase> {};
 
 // Issue 16 "Compliance": natural frequency and damping ratio of every joint the push drives
@@ -182,10 +202,16 @@ TEST_P(HandPushInMujoco, TheDrivenJointsRespondAsTheDesignedImpedance) {
   const Samples samples = run(kHandPushEnd, [&](YAML::Node& yaml) {
     yaml["controller"]["whole_body"]["impedance"]["external_torque"] = use;
     if (ideal) idealDrives(yaml);
+    if (c.drives == Drives::kOtherPush) otherPush(yaml);
+    if (c.drives == Drives::kOffModel) offModel(yaml);
   });
   const YAML::Node viscous =
       config::resolvedFile(kConfig)["controller"]["qp"]["joint_friction"]["viscous"];
-  const char* label = ideal ? "ideal drives" : "scenario drives";
+  const char* label = ideal                            ? "ideal drives"
+                      : c.drives == Drives::kOtherPush ? "scenario drives, left push"
+                      : c.drives == Drives::kOffModel  ? "viscous model 50% low, left push"
+                                                       : "scenario drives";
+  const double tolerance = c.drives == Drives::kOffModel ? kOffModelTolerance : kTolerance;
   int checked = 0;
   for (const Fit& fit : identify(samples)) {
     if (fit.designed_peak < kExcitedJoint) {
@@ -206,26 +232,35 @@ TEST_P(HandPushInMujoco, TheDrivenJointsRespondAsTheDesignedImpedance) {
         judged ? "" : " [not judged: drive time constant below 5 periods]");
     if (!judged) continue;
     ++checked;
-    EXPECT_NEAR(fit.natural_frequency, fit.designed_frequency, kTolerance * fit.designed_frequency)
+    EXPECT_NEAR(fit.natural_frequency, fit.designed_frequency, tolerance * fit.designed_frequency)
         << label << ", " << use << ": joint " << fit.joint;
     EXPECT_NEAR(fit.damping_ratio, fit.designed_damping_ratio,
-                kTolerance * fit.designed_damping_ratio)
+                tolerance * fit.designed_damping_ratio)
         << label << ", " << use << ": joint " << fit.joint;
   }
   EXPECT_GE(checked, 5);
   EXPECT_EQ(samples.bound_violations, 0);
 }
 
+std::string caseName(const ::testing::TestParamInfo<HandPushCase>& info) {
+  const Drives drives = info.param.drives;
+  const char* suffix = drives == Drives::kIdeal       ? "_IdealDrives"
+                       : drives == Drives::kOtherPush ? "_ScenarioDrivesLeftPush"
+                       : drives == Drives::kOffModel  ? "_ViscousModelHalfLeftPush"
+                                                      : "_ScenarioDrives";
+  return std::string(info.param.external_torque) + suffix;
+}
+
 INSTANTIATE_TEST_SUITE_P(ExternalTorqueAndDrives, HandPushInMujoco,
                          ::testing::Values(HandPushCase{"measured", Drives::kScenario},
                                            HandPushCase{"ignored", Drives::kScenario},
                                            HandPushCase{"measured", Drives::kIdeal},
-                                           HandPushCase{"ignored", Drives::kIdeal}),
-                         [](const ::testing::TestParamInfo<HandPushCase>& info) {
-                           return std::string(info.param.external_torque) +
-                                  (info.param.drives == Drives::kIdeal ? "_IdealDrives"
-                                                                       : "_ScenarioDrives");
-                         });
+                                           HandPushCase{"ignored", Drives::kIdeal},
+                                           HandPushCase{"measured", Drives::kOtherPush},
+                                           HandPushCase{"ignored", Drives::kOtherPush},
+                                           HandPushCase{"measured", Drives::kOffModel},
+                                           HandPushCase{"ignored", Drives::kOffModel}),
+                         caseName);
 
 TEST(BasePushInMujoco, TheBaseYieldsAsTheAdmittancePredicts) {
   const Samples samples = run(kBasePushStart + kBasePushDuration, [](YAML::Node& yaml) {

@@ -50,6 +50,7 @@ WholeBodyController::WholeBodyController(const model::Model& model, WholeBodyIk*
   base_acceleration_ = Eigen::VectorXd::Zero(n);
   base_external_ = Eigen::VectorXd::Zero(nb);
   base_q_ = base_q_d_ = base_qd_d_ = base_qdd_d_ = Eigen::VectorXd::Zero(nb);
+  previous_base_velocity_ = Eigen::VectorXd::Zero(nb);
 }
 
 void WholeBodyController::reset(const Eigen::Ref<const Eigen::VectorXd>& q,
@@ -57,6 +58,7 @@ void WholeBodyController::reset(const Eigen::Ref<const Eigen::VectorXd>& q,
   ik_->reset(q, qd);
   observer_.reset();
   friction_observer_.reset();
+  has_previous_base_velocity_ = false;
   if (admittance_) {
     Eigen::VectorXd base_velocity(base_joints_.size());
     for (int i = 0; i < static_cast<int>(base_joints_.size()); ++i) {
@@ -96,10 +98,16 @@ const WholeBodyController::Command& WholeBodyController::compute(
   if (admittance_) {
     admittance_->step(dt_, base_q_, base_q_d_, base_qd_d_, base_qdd_d_,
                       config_.base_external_from_observer ? &base_external_ : nullptr);
+    const bool measured = config_.base_acceleration == BaseAccelerationUse::kMeasured;
     for (int i = 0; i < nb; ++i) {
-      base_acceleration_[base_joints_[i]] = admittance_->acceleration()[i];
-      command_.base_velocity[base_joints_[i]] = admittance_->velocity()[i];
+      const int j = base_joints_[i];
+      const double measured_acceleration =
+          has_previous_base_velocity_ ? (qd_[j] - previous_base_velocity_[i]) / dt_ : 0.0;
+      base_acceleration_[j] = measured ? measured_acceleration : admittance_->acceleration()[i];
+      command_.base_velocity[j] = admittance_->velocity()[i];
+      previous_base_velocity_[i] = qd_[j];
     }
+    has_previous_base_velocity_ = true;
   }
   // 4. The upper body.
   const ImpedanceInput input{

@@ -32,6 +32,16 @@
 
 namespace jolt::wholebody {
 
+// Which base acceleration qdd_b the decoupling term u_comp = [0; M_qb qdd_b + C_qb qd_b] uses
+// (seed 003 eq. of section 2.2.3 assumes the base realises the admittance's qdd_b).
+enum class BaseAccelerationUse {
+  kCommanded,  // the admittance's qdd_b (the seed's)
+  // The base's own, the finite difference of the measured base velocity over the last step:
+  // a velocity-servoed platform follows its command with its own bandwidth, and on a torso
+  // yaw joint the difference M_qb (qdd_b,actual - qdd_b) is what the impedance then feels.
+  kMeasured,
+};
+
 struct WholeBodyControlConfig {
   JointImpedanceConfig impedance;
   BaseAdmittanceConfig admittance;  // one entry per base joint (unused without a base)
@@ -42,6 +52,7 @@ struct WholeBodyControlConfig {
   bool base_external_from_observer = true;
   // Correction of the drives' friction from the torque sensors (off by default).
   control::DriveFrictionObserverConfig friction_observer;
+  BaseAccelerationUse base_acceleration = BaseAccelerationUse::kCommanded;
 
   static constexpr double kDefaultObserverGain = 100.0;  // [1/s]
   static constexpr double kMinObserverGain = 1.0, kMaxObserverGain = 1e4;
@@ -51,6 +62,9 @@ struct WholeBodyControlConfig {
     a->Visit("observer_gain", &observer_gain, config::Range(kMinObserverGain, kMaxObserverGain));
     a->Visit("base_external_from_observer", &base_external_from_observer);
     a->Visit("friction_observer", &friction_observer);
+    a->VisitChoice("base_acceleration", &base_acceleration,
+                   {{"commanded", BaseAccelerationUse::kCommanded},
+                    {"measured", BaseAccelerationUse::kMeasured}});
   }
 };
 
@@ -103,6 +117,8 @@ class WholeBodyController {
   Command command_;
   Eigen::VectorXd q_, qd_, external_torque_, base_acceleration_, base_external_;
   Eigen::VectorXd base_q_, base_q_d_, base_qd_d_, base_qdd_d_;
+  Eigen::VectorXd previous_base_velocity_;  // measured, for BaseAccelerationUse::kMeasured
+  bool has_previous_base_velocity_ = false;
 };
 
 }  // namespace jolt::wholebody
