@@ -27,3 +27,130 @@ velocity_servo:
   joints: [base_x_joint, base_y_joint, base_yaw_joint]
   bandwidth: 2.0
   acceleration_limits: [1.0, 1.0, 1.5]
+# Collision capsules (the URDF's *_capsule collision geometry, ESTIMATED there: link frame to
+# the next joint's origin), frame coordinates [m]; yumi_pad_<r|l> covers the 8 x 8 x 1 cm wrist
+# pad (a box in the URDF).
+capsules:
+  - {name: yumi_body, frame: yumi_body, a: [0, 0, 0.08], b: [0, 0, 0.28], radius: 0.12}
+  - {name: yumi_link_1_l, frame: yumi_link_1_l, a: [0, 0, 0], b: [0.03, 0, 0.1], radius: 0.05}
+  - {name: yumi_link_2_l, frame: yumi_link_2_l, a: [0, 0, 0], b: [-0.03, 0.17283, 0], radius: 0.045}
+  - {name: yumi_link_3_l, frame: yumi_link_3_l, a: [0, 0, 0], b: [-0.04188, 0, 0.07873], radius: 0.045}
+  - {name: yumi_link_4_l, frame: yumi_link_4_l, a: [0, 0, 0], b: [0.0405, 0.16461, 0], radius: 0.04}
+  - {name: yumi_link_5_l, frame: yumi_link_5_l, a: [0, 0, 0], b: [-0.027, 0, 0.10039], radius: 0.04}
+  - {name: yumi_link_6_l, frame: yumi_link_6_l, a: [0, 0, 0], b: [0.027, 0.029, 0], radius: 0.035}
+  - {name: yumi_link_7_l, frame: yumi_link_7_l, a: [0, 0, 0], b: [0, 0, 0.036], radius: 0.035}
+  - {name: yumi_pad_l, frame: yumi_flange_l, a: [-0.03, 0, 0.005], b: [0.03, 0, 0.005], radius: 0.045}
+  - {name: yumi_link_1_r, frame: yumi_link_1_r, a: [0, 0, 0], b: [0.03, 0, 0.1], radius: 0.05}
+  - {name: yumi_link_2_r, frame: yumi_link_2_r, a: [0, 0, 0], b: [-0.03, 0.17283, 0], radius: 0.045}
+  - {name: yumi_link_3_r, frame: yumi_link_3_r, a: [0, 0, 0], b: [-0.04188, 0, 0.07873], radius: 0.045}
+  - {name: yumi_link_4_r, frame: yumi_link_4_r, a: [0, 0, 0], b: [0.0405, 0.16461, 0], radius: 0.04}
+  - {name: yumi_link_5_r, frame: yumi_link_5_r, a: [0, 0, 0], b: [-0.027, 0, 0.10039], radius: 0.04}
+  - {name: yumi_link_6_r, frame: yumi_link_6_r, a: [0, 0, 0], b: [0.027, 0.029, 0], radius: 0.035}
+  - {name: yumi_link_7_r, frame: yumi_link_7_r, a: [0, 0, 0], b: [0, 0, 0.036], radius: 0.035}
+  - {name: yumi_pad_r, frame: yumi_flange_r, a: [-0.03, 0, 0.005], b: [0.03, 0, 0.005], radius: 0.045}
+# Capsule pairs for self and arm-arm collision: every pair of the capsules above, not
+# overlapping at every sample (neighbours at a joint), that comes closer than 2 cm somewhere in
+# the joint range (2e5 uniform samples of torso and arms; 101 of the 136). None is closer than
+# 2 cm at home_q. Not covered: the platform's box (the arms work above it).
+self_collision_pairs:
+  - [yumi_body, yumi_link_2_r]
+  - [yumi_body, yumi_link_3_r]
+  - [yumi_body, yumi_link_4_r]
+  - [yumi_body, yumi_link_5_r]
+  - [yumi_body, yumi_link_6_r]
+  - [yumi_body, yumi_link_7_r]
+  - [yumi_body, yumi_pad_r]
+  - [yumi_body, yumi_link_2_l]
+  - [yumi_body, yumi_link_3_l]
+  - [yumi_body, yumi_link_4_l]
+  - [yumi_body, yumi_link_5_l]
+  - [yumi_body, yumi_link_6_l]
+  - [yumi_body, yumi_link_7_l]
+  - [yumi_body, yumi_pad_l]
+  - [yumi_link_1_r, yumi_link_4_r]
+  - [yumi_link_1_r, yumi_link_5_r]
+  - [yumi_link_1_r, yumi_link_6_r]
+  - [yumi_link_1_r, yumi_link_7_r]
+  - [yumi_link_1_r, yumi_pad_r]
+  - [yumi_link_1_r, yumi_link_2_l]
+  - [yumi_link_1_r, yumi_link_3_l]
+  - [yumi_link_1_r, yumi_link_4_l]
+  - [yumi_link_1_r, yumi_link_5_l]
+  - [yumi_link_1_r, yumi_link_6_l]
+  - [yumi_link_1_r, yumi_link_7_l]
+  - [yumi_link_1_r, yumi_pad_l]
+  - [yumi_link_2_r, yumi_link_5_r]
+  - [yumi_link_2_r, yumi_link_6_r]
+  - [yumi_link_2_r, yumi_link_7_r]
+  - [yumi_link_2_r, yumi_pad_r]
+  - [yumi_link_2_r, yumi_link_1_l]
+  - [yumi_link_2_r, yumi_link_2_l]
+  - [yumi_link_2_r, yumi_link_3_l]
+  - [yumi_link_2_r, yumi_link_4_l]
+  - [yumi_link_2_r, yumi_link_5_l]
+  - [yumi_link_2_r, yumi_link_6_l]
+  - [yumi_link_2_r, yumi_link_7_l]
+  - [yumi_link_2_r, yumi_pad_l]
+  - [yumi_link_3_r, yumi_link_1_l]
+  - [yumi_link_3_r, yumi_link_2_l]
+  - [yumi_link_3_r, yumi_link_3_l]
+  - [yumi_link_3_r, yumi_link_4_l]
+  - [yumi_link_3_r, yumi_link_5_l]
+  - [yumi_link_3_r, yumi_link_6_l]
+  - [yumi_link_3_r, yumi_link_7_l]
+  - [yumi_link_3_r, yumi_pad_l]
+  - [yumi_link_4_r, yumi_link_6_r]
+  - [yumi_link_4_r, yumi_link_7_r]
+  - [yumi_link_4_r, yumi_pad_r]
+  - [yumi_link_4_r, yumi_link_1_l]
+  - [yumi_link_4_r, yumi_link_2_l]
+  - [yumi_link_4_r, yumi_link_3_l]
+  - [yumi_link_4_r, yumi_link_4_l]
+  - [yumi_link_4_r, yumi_link_5_l]
+  - [yumi_link_4_r, yumi_link_6_l]
+  - [yumi_link_4_r, yumi_link_7_l]
+  - [yumi_link_4_r, yumi_pad_l]
+  - [yumi_link_5_r, yumi_link_1_l]
+  - [yumi_link_5_r, yumi_link_2_l]
+  - [yumi_link_5_r, yumi_link_3_l]
+  - [yumi_link_5_r, yumi_link_4_l]
+  - [yumi_link_5_r, yumi_link_5_l]
+  - [yumi_link_5_r, yumi_link_6_l]
+  - [yumi_link_5_r, yumi_link_7_l]
+  - [yumi_link_5_r, yumi_pad_l]
+  - [yumi_link_6_r, yumi_link_1_l]
+  - [yumi_link_6_r, yumi_link_2_l]
+  - [yumi_link_6_r, yumi_link_3_l]
+  - [yumi_link_6_r, yumi_link_4_l]
+  - [yumi_link_6_r, yumi_link_5_l]
+  - [yumi_link_6_r, yumi_link_6_l]
+  - [yumi_link_6_r, yumi_link_7_l]
+  - [yumi_link_6_r, yumi_pad_l]
+  - [yumi_link_7_r, yumi_link_1_l]
+  - [yumi_link_7_r, yumi_link_2_l]
+  - [yumi_link_7_r, yumi_link_3_l]
+  - [yumi_link_7_r, yumi_link_4_l]
+  - [yumi_link_7_r, yumi_link_5_l]
+  - [yumi_link_7_r, yumi_link_6_l]
+  - [yumi_link_7_r, yumi_link_7_l]
+  - [yumi_link_7_r, yumi_pad_l]
+  - [yumi_pad_r, yumi_link_1_l]
+  - [yumi_pad_r, yumi_link_2_l]
+  - [yumi_pad_r, yumi_link_3_l]
+  - [yumi_pad_r, yumi_link_4_l]
+  - [yumi_pad_r, yumi_link_5_l]
+  - [yumi_pad_r, yumi_link_6_l]
+  - [yumi_pad_r, yumi_link_7_l]
+  - [yumi_pad_r, yumi_pad_l]
+  - [yumi_link_1_l, yumi_link_4_l]
+  - [yumi_link_1_l, yumi_link_5_l]
+  - [yumi_link_1_l, yumi_link_6_l]
+  - [yumi_link_1_l, yumi_link_7_l]
+  - [yumi_link_1_l, yumi_pad_l]
+  - [yumi_link_2_l, yumi_link_5_l]
+  - [yumi_link_2_l, yumi_link_6_l]
+  - [yumi_link_2_l, yumi_link_7_l]
+  - [yumi_link_2_l, yumi_pad_l]
+  - [yumi_link_4_l, yumi_link_6_l]
+  - [yumi_link_4_l, yumi_link_7_l]
+  - [yumi_link_4_l, yumi_pad_l]
