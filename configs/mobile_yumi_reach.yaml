@@ -115,9 +115,12 @@ controller:
     constraints:
       joint_position: {margin: 0.05, gain: 3}
       joint_velocity: {scale: 0.8}
+      # Self and arm-arm collision: the profile's 101 capsule pairs (configs/robots/mobile_yumi.yaml),
+      # the distance CBF of the Panda's (docs/controller.md), in the IK's top level.
+      self_collision: {influence: 0.1, safety: 0.01, gain_distance: 25, gain_velocity: 10}
   whole_body:
     levels:
-      - {name: limits, constraints: [joint_position, joint_velocity]}
+      - {name: limits, constraints: [joint_position, joint_velocity, self_collision]}
       - {name: hands, tasks: [right_hand, left_hand]}
       - {name: posture, tasks: [posture]}
     # Upper body (torso, left arm, right arm): M_d = M_qq, so tau = M_qq qdd_d + D e_dot + K e + n.

@@ -643,6 +643,13 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
   }
   const Eigen::VectorXd effort = model_->effortLimits();
   for (int i = 0; i < nv; ++i) {
+    // The whole-body law's impedance torques have no bound of their own (the QP law's do: its
+    // torque rows): a large tracking error saturates at the drive's limit, counted, instead of
+    // stopping the robot.
+    if (whole_body_ && std::isfinite(tau[i]) && std::abs(tau[i]) > effort[i]) {
+      tau[i] = std::clamp(tau[i], -effort[i], effort[i]);
+      heartbeat_.count("torque_saturated");
+    }
     if (!std::isfinite(tau[i]) || std::abs(tau[i]) > effort[i]) {
       reject("bad_torque", "torque[" + std::to_string(i) + "] = " + std::to_string(tau[i]));
       return std::nullopt;

@@ -67,6 +67,41 @@ TEST(ControllerWholeBody, CommandsTheBaseInVelocityModeAndTheUpperBodyInTorque) 
   EXPECT_EQ(node.lastStatus().qp_status, int8_t{jolt_msgs::control_status_t::QP_OPTIMAL});
 }
 
+// A tracking error beyond what the drives can give (damping 1e4 Nm s/rad against 3 rad/s on
+// every upper-body joint) saturates each torque at its effort limit, counted, and the robot keeps
+// getting commands (regression: the node dropped every such command as bad_torque, and the
+// drives braked).
+TEST(ControllerWholeBody, TorquesBeyondTheEffortLimitsSaturateInsteadOfStoppingTheRobot) {
+  constexpr double kDamping = 1e4;   // [Nm s/rad] the impedance config's upper bound
+  constexpr double kVelocity = 3.0;  // [rad/s]
+  std::string damping = "[";
+  for (int j = kBaseJoints; j < kJoints; ++j) {
+    damping += (j > kBaseJoints ? ", " : "") + std::to_string(kDamping);
+  }
+  damping += "]";
+  lcmio::Bus bus("memq://");
+  ControllerNode node(
+      config::loadString("include: " + kScenario +
+                             "\ncontroller:\n  whole_body:\n    impedance: {damping: " + damping +
+                             "}\n",
+                         "saturating.yaml"),
+      bus);
+  const Eigen::VectorXd effort = node.model().effortLimits();
+  for (int64_t seq = 0; seq < 3; ++seq) {
+    jolt_msgs::robot_state_t state = startState(seq);
+    for (int j = kBaseJoints; j < kJoints; ++j) state.qd[j] = kVelocity;
+    const auto command = node.onState(state);
+    ASSERT_TRUE(command.has_value()) << "seq " << seq;
+    for (int j = kBaseJoints; j < kJoints; ++j) {
+      EXPECT_LE(std::abs(command->tau_feedforward[j]), effort[j]) << "joint " << j;
+    }
+    // Every upper-body joint is pushed against: its torque sits at the limit.
+    EXPECT_DOUBLE_EQ(std::abs(command->tau_feedforward[kJoints - 1]), effort[kJoints - 1]);
+  }
+  EXPECT_GE(node.heartbeat().counters().at("torque_saturated"), 3 * (kJoints - kBaseJoints));
+  EXPECT_EQ(node.heartbeat().counters().count("rejected_state_bad_torque"), 0u);
+}
+
 void expectConfigError(const config::Node& root, const std::string& expected) {
   lcmio::Bus bus("memq://");
   try {

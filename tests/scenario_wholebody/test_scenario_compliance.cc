@@ -295,6 +295,70 @@ TEST(BasePushInMujoco, TheBaseYieldsAsTheAdmittancePredicts) {
   EXPECT_EQ(samples.bound_violations, 0);
 }
 
+// Contacts in SIM_TRUTH of the robot's bodies with each other (self and arm-arm), over a
+// lock-step run of `config` tweaked by `tweak`.
+int robotRobotContacts(const std::string& config, double duration,
+                       const std::function<void(YAML::Node&)>& tweak, std::string* first) {
+  YAML::Node yaml = config::resolvedFile(config);
+  tweak(yaml);
+  const config::Node root(yaml, config, "");
+  sim::Simulator simulator(sim_node::parseConfig(root).sim);
+  sim::CommandGate gate(simulator.limits(), sim::GatePolicy{}, simulator.velocityServos());
+  lcmio::Bus bus("memq://");
+  controller::ControllerNode controller(root, bus);
+  std::set<std::string> robot_bodies;
+  for (const model::Frame& frame : controller.model().frames()) robot_bodies.insert(frame.name);
+  int contacts = 0;
+  for (int step = 0; step < static_cast<int>(duration / kDt); ++step) {
+    const auto command = controller.onState(sim_node::toMessage(simulator.state()));
+    EXPECT_TRUE(command.has_value()) << "step " << step;
+    if (!command) break;
+    gate.offer(sim_node::fromMessage(*command), simulator.seq());
+    simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
+    for (const sim::ContactInfo& contact : simulator.truth().contacts) {
+      if (robot_bodies.count(contact.body1) && robot_bodies.count(contact.body2)) {
+        ++contacts;
+        if (first->empty()) *first = contact.body1 + "/" + contact.body2;
+      }
+    }
+  }
+  return contacts;
+}
+
+// Issue 16 "inequality tasks such as joint limits and arm-arm/self collision at the top": each
+// hand sent to the other's start pose, so the arms would cross. With the profile's capsule pairs
+// in the IK's top level (self_collision, configs/mobile_yumi_reach.yaml) the hands give way and
+// the arms never touch; without them they collide (the rows are what keeps them apart).
+TEST(CrossingHandsInMujoco, TheSelfCollisionRowsKeepTheArmsApart) {
+  const std::string config = std::string(JOLT_SOURCE_DIR) + "/configs/mobile_yumi_reach.yaml";
+  constexpr double kCrossingDuration = 6.0;  // [s]
+  auto crossing = [](YAML::Node& yaml) {
+    YAML::Node tasks = yaml["controller"]["sequence"][1]["tasks"];
+    // Each hand to the other's start position (configs/mobile_yumi_reach.yaml), own orientation.
+    tasks["right_hand"]["target"] =
+        std::vector<double>{0.4974, 0.2146, 0.9557, 0.6754, -0.2551, 0.6621, -0.2008};
+    tasks["left_hand"]["target"] =
+        std::vector<double>{0.4965, -0.2856, 0.9523, 0.6122, 0.4194, 0.6236, 0.2459};
+  };
+  std::string first_with, first_without;
+  const int with_rows = robotRobotContacts(config, kCrossingDuration, crossing, &first_with);
+  const int without_rows = robotRobotContacts(
+      config, kCrossingDuration,
+      [&](YAML::Node& yaml) {
+        crossing(yaml);
+        yaml["controller"]["qp"]["constraints"].remove("self_collision");
+        YAML::Node top = yaml["controller"]["whole_body"]["levels"][0];
+        top["constraints"] = std::vector<std::string>{"joint_position", "joint_velocity"};
+      },
+      &first_without);
+  std::printf(
+      "crossing hands: %d robot-robot contact samples with the self_collision rows, %d "
+      "without (first: %s)\n",
+      with_rows, without_rows, first_without.c_str());
+  EXPECT_EQ(with_rows, 0) << "first: " << first_with;
+  EXPECT_GT(without_rows, 0) << "the crossing must collide without the rows, else it tests nothing";
+}
+
 // Issue 16 "Reach beyond the arms": no arm-arm or self contact, and no contact with the
 // workstation, along the whole reach of configs/mobile_yumi_reach.yaml (SIM_TRUTH contacts).
 TEST(ReachInMujoco, TheRobotTouchesNeitherItselfNorTheWorkstation) {
