@@ -6,3 +6,11 @@ jolt_add_test(NAME test_scenario_compliance
   LABELS integration
   TIMEOUT 180)
 add_dependencies(test_scenario_compliance jolt_assets)
+# The bimanual carry (configs/mobile_yumi_bimanual.yaml, issue 16): relative_pose below the right
+# hand, in MuJoCo lock-step in one process.
+jolt_add_test(NAME test_scenario_bimanual
+  SOURCES test_scenario_bimanual.cc
+  LIBS jolt_controller_node jolt_sim_node yaml-cpp
+  LABELS integration
+  TIMEOUT 180)
+add_dependencies(test_scenario_bimanual jolt_assets)
