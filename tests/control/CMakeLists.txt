@@ -9,3 +9,7 @@ add_dependencies(test_qp_controller jolt_assets)
 jolt_add_test(NAME test_self_collision SOURCES test_self_collision.cc LIBS jolt::control_yaml
               LABELS unit TIMEOUT 60)
 add_dependencies(test_self_collision jolt_assets)
+# Its own binary: the counting allocator replaces the global operator new.
+jolt_add_test(NAME test_task_kinds_alloc SOURCES test_task_kinds_alloc.cc LIBS jolt::control_kinds
+              LABELS unit TIMEOUT 60)
+add_dependencies(test_task_kinds_alloc jolt_assets)
