@@ -1,14 +1,62 @@
 // The allocation guarantee of relative_pose_task.h and manipulability_task.h: update() does not
-// touch the heap once the task is built (the counting allocator replaces operator new in this
-// binary only).
+// touch the heap once the task is built. Eigen allocates with std::malloc, not operator new, so
+// jolt/test_assets/counting_allocator.h (operator new only) would not see an Eigen temporary:
+// this binary interposes malloc itself (glibc: the executable's malloc wins, __libc_* forward).
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <cerrno>
+#include <cstddef>
 #include <string>
 
 #include "jolt/control/kinds/manipulability_task.h"
 #include "jolt/control/kinds/relative_pose_task.h"
 #include "jolt/model/algorithms.h"
-#include "jolt/test_assets/counting_allocator.h"
+
+extern "C" {
+void* __libc_malloc(std::size_t size);
+void* __libc_calloc(std::size_t count, std::size_t size);
+void* __libc_realloc(void* p, std::size_t size);
+void* __libc_memalign(std::size_t alignment, std::size_t size);
+void __libc_free(void* p);
+}
+
+namespace {
+std::atomic<bool> g_count_allocations{false};
+std::atomic<long> g_allocations{0};
+void count() {
+  if (g_count_allocations.load(std::memory_order_relaxed)) ++g_allocations;
+}
+}  // namespace
+
+extern "C" {
+void* malloc(std::size_t size) {
+  count();
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t count_, std::size_t size) {
+  count();
+  return __libc_calloc(count_, size);
+}
+void* realloc(void* p, std::size_t size) {
+  count();
+  return __libc_realloc(p, size);
+}
+void* memalign(std::size_t alignment, std::size_t size) {
+  count();
+  return __libc_memalign(alignment, size);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t size) {
+  count();
+  return __libc_memalign(alignment, size);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
+  count();
+  *out = __libc_memalign(alignment, size);
+  return *out ? 0 : ENOMEM;
+}
+void free(void* p) { __libc_free(p); }
+}
 
 namespace jolt::control {
 namespace {
@@ -36,7 +84,7 @@ TEST(TaskKindsAllocation, UpdatesDoNotAllocate) {
     g_count_allocations = false;
     EXPECT_EQ(g_allocations.load(), 0) << task->name();
   }
-  // The counter counts (a vacuous zero would pass the loop above).
+  // The counter sees Eigen's heap (a vacuous zero would pass the loop above).
   g_allocations = 0;
   g_count_allocations = true;
   const Eigen::MatrixXd copy = relative.jacobian();
