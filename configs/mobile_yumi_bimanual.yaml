@@ -14,11 +14,12 @@ scenario:
 expect:
   phases: [settle, reach_right, stay]
   max_phase_timeouts: 0
-  # The left hand's relative pose error: tests/scenario_wholebody test_scenario_bimanual measures
-  # it along the whole run from the simulated joint positions.
+  # left_hand is the relative pose (below): its error at the measured state, within the bound
+  # tests/scenario_wholebody test_scenario_bimanual checks along the whole run (3e-4 m;
+  # tools/launch measured 5e-8 m at the end).
   final_errors:
     - {error: right_hand.position_m, max: 0.01}
-    - {error: left_hand.position_m, max: 0.005}
+    - {error: left_hand.position_m, max: 0.0003}
   final_positions:
     - {frame: yumi_contact_r, target: [0.4965, -1.2856, 0.9523], max: 0.01}
   bounds: {requested: 0, carried: 0, motion: 0}
