@@ -7,7 +7,9 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <random>
+#include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "control_fixtures.h"
@@ -15,6 +17,7 @@
 #include "jolt/control/kinds/manipulability_task.h"
 #include "jolt/control/kinds/relative_pose_task.h"
 #include "jolt/control/qp_controller.h"
+#include "jolt/control/sequencer.h"
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/test_assets/panda.h"
@@ -251,6 +254,74 @@ TEST(RelativePoseTask, TheQpTracksARelativePose) {
   model::Data data(panda());
   model::forwardKinematics(panda(), data, plant.q);
   EXPECT_LT((task->relativePose(panda(), data).translation() - target.position).norm(), 1e-4);
+}
+
+// A phase target [x, y, z] of the pose of the hand in link 1 (a min-jerk trajectory in link 1's
+// axes from the measured relative pose) ends on the sequencer's position criterion, which reads
+// the kind's <name>.position_m; relative_to and bad sizes are errors naming the key.
+TEST(RelativePoseTask, APhaseTargetMovesTheRelativePose) {
+  auto controller = pandaController(kRelativeQp);
+  auto* task = controller->taskAs<RelativePoseTask>("hand_in_link1");
+  model::Data data(panda());
+  model::forwardKinematics(panda(), data, readyPosture());
+  const Eigen::Vector3d goal =
+      task->relativePose(panda(), data).translation() + Eigen::Vector3d(0.03, 0.0, -0.02);
+  std::ostringstream yaml;
+  yaml << "- name: move\n  tasks: {hand_in_link1: {target: [" << goal.x() << ", " << goal.y()
+       << ", " << goal.z() << "], duration_s: 1.0}}\n"
+       << "  until: {ee_position_error_below: 0.001, pose_task: hand_in_link1, settle_s: 0.2,\n"
+       << "          timeout_s: 5}\n";
+  Sequencer sequencer = test_fixtures::sequenceFrom(yaml.str(), *controller);
+  test_assets::PandaPlant plant;
+  int k = 0;
+  for (; k < 5000 && !sequencer.finished(); ++k) {
+    sequencer.update(k * 1e-3, plant.q, *controller);
+    const ControlResult& result = controller->compute(
+        k * 1e-3, plant.q, plant.qd, k == 0 ? Eigen::VectorXd() : plant.tau_applied);
+    ASSERT_FALSE(result.fallback_active) << k << ": " << result.message;
+    plant.step(result.tau, 1e-3);
+  }
+  ASSERT_TRUE(sequencer.finished());
+  EXPECT_FALSE(sequencer.failed());
+  EXPECT_GT(k, 1000);  // not before the 1 s trajectory
+  EXPECT_LT(k, 2000);  // on its criterion, not the timeout
+  model::forwardKinematics(panda(), data, plant.q);
+  EXPECT_LT((task->relativePose(panda(), data).translation() - goal).norm(), 1e-3);
+
+  for (const auto& [setting, key] :
+       {std::pair<std::string, std::string>{"{target: [0, 0, 0.1], relative_to: box}",
+                                            "[0].tasks.hand_in_link1.relative_to"},
+        {"{target: [0, 0, 0.1, 1, 0]}", "[0].tasks.hand_in_link1.target"}}) {
+    try {
+      test_fixtures::sequenceFrom("- name: a\n  tasks: {hand_in_link1: " + setting + "}\n",
+                                  *controller);
+      ADD_FAILURE() << setting << " accepted";
+    } catch (const config::ConfigError& error) {
+      EXPECT_NE(std::string(error.what()).find(key), std::string::npos) << error.what();
+    }
+  }
+}
+
+// Planner targets: 7 positions (a in b) and 0 or 6 rates; other sizes and zero quaternions are
+// rejected with their reason.
+TEST(RelativePoseTask, PlannerTargetsAreDecodedOrRejected) {
+  RelativePoseTask task("rel", panda(), panda().frameId("panda_contact"),
+                        panda().frameId("panda_link1"));
+  const std::vector<double> pose = {0.1, 0.2, 0.3, 1, 0, 0, 0}, twist = {1, 2, 3, 4, 5, 6};
+  const std::vector<double> short_pose = {0.1, 0.2, 0.3}, zero = {0.1, 0.2, 0.3, 0, 0, 0, 0};
+  const std::vector<double> none;
+  const TargetLimits limits;
+  const TargetDecode good = task.decodeTarget({&pose, &twist, &twist}, limits);
+  ASSERT_NE(good.reference, nullptr) << good.detail;
+  good.reference->applyTo(task);
+  EXPECT_TRUE(task.reference().velocity.isApprox(Eigen::Map<const Vector6d>(twist.data())));
+  EXPECT_EQ(task.decodeTarget({&short_pose, &none, &none}, limits).reason, "size");
+  EXPECT_EQ(task.decodeTarget({&zero, &none, &none}, limits).reason, "bad_quaternion");
+  // Rates without accelerations read as zero accelerations.
+  const TargetDecode no_acceleration = task.decodeTarget({&pose, &twist, &none}, limits);
+  ASSERT_NE(no_acceleration.reference, nullptr);
+  no_acceleration.reference->applyTo(task);
+  EXPECT_TRUE(task.reference().acceleration.isZero());
 }
 
 constexpr const char* kManipulabilityQp = R"(
