@@ -1,6 +1,6 @@
 jolt_add_test(NAME test_control
   SOURCES test_joint_hold.cc test_task_axes.cc test_sequencer_objects.cc test_impact_object.cc
-          test_drive_friction_observer.cc
+          test_drive_friction_observer.cc test_task_kinds.cc
   LIBS jolt::control_yaml LABELS unit TIMEOUT 60)
 add_dependencies(test_control jolt_assets)
 jolt_add_test(NAME test_qp_controller SOURCES test_qp_controller.cc LIBS jolt::control_yaml
@@ -9,3 +9,7 @@ add_dependencies(test_qp_controller jolt_assets)
 jolt_add_test(NAME test_self_collision SOURCES test_self_collision.cc LIBS jolt::control_yaml
               LABELS unit TIMEOUT 60)
 add_dependencies(test_self_collision jolt_assets)
+# Its own binary: the counting allocator replaces the global operator new.
+jolt_add_test(NAME test_task_kinds_alloc SOURCES test_task_kinds_alloc.cc LIBS jolt::control_kinds
+              LABELS unit TIMEOUT 60)
+add_dependencies(test_task_kinds_alloc jolt_assets)
