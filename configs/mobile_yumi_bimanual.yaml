@@ -36,7 +36,7 @@ controller:
         relative_to_frame: yumi_contact_r
   whole_body:
     levels:
-      - {name: limits, constraints: [joint_position, joint_velocity]}
+      - {name: limits, constraints: [joint_position, joint_velocity, self_collision]}
       - {name: right_hand, tasks: [right_hand]}
       - {name: bimanual, tasks: [left_hand]}
       - {name: posture, tasks: [posture]}
