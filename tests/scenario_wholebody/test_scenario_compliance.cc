@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <set>
 #include <string>
 #include <vector>
@@ -25,6 +26,7 @@
 
 #include "controller_node.h"
 #include "jolt/model/algorithms.h"
+#include "jolt/wholebody/null_space_potentials.h"
 #include "sim_node.h"
 
 namespace jolt {
@@ -357,6 +359,91 @@ TEST(CrossingHandsInMujoco, TheSelfCollisionRowsKeepTheArmsApart) {
       with_rows, without_rows, first_without.c_str());
   EXPECT_EQ(with_rows, 0) << "first: " << first_with;
   EXPECT_GT(without_rows, 0) << "the crossing must collide without the rows, else it tests nothing";
+}
+
+// Issue 16 "Null-space torque hierarchy" inside the whole-body cycle, in MuJoCo: the reach of
+// configs/mobile_yumi_reach.yaml with the null-space stage on (safety: joint-limit and
+// capsule-pair potentials; performance: the right hand's manipulability; W = M, in the null
+// space of both hands). The stage's torques act in every cycle; the hands still arrive, nothing
+// touches, no bound is crossed. (What the stage does NOT do here: raise the manipulability. The
+// joint impedance tracks the IK's reference in every joint and takes the null-space torque as a
+// static bias: w changes by < 1e-6 m^3; docs/wholebody.md.)
+struct ReachEnd {
+  double right_error = 0.0, left_error = 0.0;  // [m] to the phase targets
+  double largest_stage_torque = 0.0;           // [Nm] over the run
+  int robot_contacts = 0;
+  int64_t bound_violations = 0;
+};
+
+ReachEnd reachWithNullSpace(bool null_space) {
+  const std::string config = std::string(JOLT_SOURCE_DIR) + "/configs/mobile_yumi_reach.yaml";
+  YAML::Node yaml = config::resolvedFile(config);
+  if (null_space) {
+    YAML::Node stage = yaml["controller"]["whole_body"]["null_space"];
+    stage["main_frames"] = std::vector<std::string>{"yumi_contact_r", "yumi_contact_l"};
+    stage["metric"] = "dynamic";
+    stage["joint_limits"]["gain"] = 5.0;
+    stage["joint_limits"]["margin"] = 0.2;
+    stage["collision"]["gain"] = 200.0;
+    stage["collision"]["margin"] = 0.05;
+    stage["manipulability"]["gain"] = 20.0;
+    stage["manipulability"]["frame"] = "yumi_contact_r";
+  }
+  const config::Node root(yaml, config, "");
+  sim::Simulator simulator(sim_node::parseConfig(root).sim);
+  sim::CommandGate gate(simulator.limits(), sim::GatePolicy{}, simulator.velocityServos());
+  lcmio::Bus bus("memq://");
+  controller::ControllerNode controller(root, bus);
+  std::set<std::string> robot_bodies;
+  for (const model::Frame& frame : controller.model().frames()) robot_bodies.insert(frame.name);
+  constexpr double kReachDuration = 14.0;  // [s] the reach settles by ~11 s
+  ReachEnd end;
+  for (int step = 0; step < static_cast<int>(kReachDuration / kDt); ++step) {
+    const auto command = controller.onState(sim_node::toMessage(simulator.state()));
+    EXPECT_TRUE(command.has_value()) << "step " << step;
+    if (!command) break;
+    if (const wholebody::NullSpacePotentials* stage = controller.wholeBody()->nullSpace()) {
+      end.largest_stage_torque = std::max(end.largest_stage_torque, stage->torque().norm());
+    }
+    gate.offer(sim_node::fromMessage(*command), simulator.seq());
+    simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
+    for (const sim::ContactInfo& contact : simulator.truth().contacts) {
+      end.robot_contacts += robot_bodies.count(contact.body1) || robot_bodies.count(contact.body2);
+    }
+  }
+  const model::Model& model = controller.model();
+  model::Data data(model);
+  const Eigen::Map<const Eigen::VectorXd> q(simulator.state().q.data(), model.nv());
+  model::forwardKinematics(model, data, q);
+  const YAML::Node targets = yaml["controller"]["sequence"][1]["tasks"];
+  const auto error = [&](const char* frame, const char* task) {
+    const Eigen::Vector3d target(targets[task]["target"][0].as<double>(),
+                                 targets[task]["target"][1].as<double>(),
+                                 targets[task]["target"][2].as<double>());
+    return (model::framePose(model, data, model.frameId(frame)).translation() - target).norm();
+  };
+  end.right_error = error("yumi_contact_r", "right_hand");
+  end.left_error = error("yumi_contact_l", "left_hand");
+  end.bound_violations = simulator.truth().total_bound_violations;
+  return end;
+}
+
+TEST(ReachInMujoco, TheNullSpaceStageActsInTheLoopAndLeavesTheHandsArriving) {
+  const ReachEnd without = reachWithNullSpace(false);
+  const ReachEnd with = reachWithNullSpace(true);
+  std::printf(
+      "reach, null-space stage off / on: right hand %.2f / %.2f mm, left %.2f / %.2f mm from "
+      "target; largest stage torque %.3f Nm; robot contacts %d / %d\n",
+      1e3 * without.right_error, 1e3 * with.right_error, 1e3 * without.left_error,
+      1e3 * with.left_error, with.largest_stage_torque, without.robot_contacts,
+      with.robot_contacts);
+  constexpr double kArrived = 0.01;  // [m] the scenario's position criterion
+  EXPECT_GT(with.largest_stage_torque, 0.1) << "the stage must act";
+  EXPECT_EQ(without.largest_stage_torque, 0.0);
+  EXPECT_LT(with.right_error, kArrived);
+  EXPECT_LT(with.left_error, kArrived);
+  EXPECT_EQ(with.robot_contacts, 0);
+  EXPECT_EQ(with.bound_violations, 0);
 }
 
 // Issue 16 "Reach beyond the arms": no arm-arm or self contact, and no contact with the

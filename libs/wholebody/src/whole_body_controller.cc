@@ -24,7 +24,8 @@ std::vector<bool> torqueJoints(int n, const std::vector<int>& base_joints) {
 
 WholeBodyController::WholeBodyController(const model::Model& model, WholeBodyIk* ik,
                                          std::vector<int> base_joints,
-                                         const WholeBodyControlConfig& config, double dt)
+                                         const WholeBodyControlConfig& config, double dt,
+                                         const model::RobotProfile* robot)
     : model_(&model),
       ik_(ik),
       base_joints_(std::move(base_joints)),
@@ -42,6 +43,10 @@ WholeBodyController::WholeBodyController(const model::Model& model, WholeBodyIk*
   const int n = model.nv();
   const int nb = static_cast<int>(base_joints_.size());
   if (nb > 0) admittance_ = std::make_unique<BaseAdmittance>(nb, config.admittance);
+  if (config.null_space.enabled()) {
+    null_space_ = std::make_unique<NullSpacePotentials>(model, impedance_.upperBodyJoints(),
+                                                        config.null_space, robot);
+  }
   command_.tau = Eigen::VectorXd::Zero(n);
   command_.base_velocity = Eigen::VectorXd::Zero(n);
   q_ = Eigen::VectorXd::Zero(n);
@@ -115,6 +120,8 @@ const WholeBodyController::Command& WholeBodyController::compute(
   impedance_.compute(*model_, data_, input, &command_.tau);
   // 5. The drives' friction correction (0 on the base joints).
   if (config_.friction_observer.enabled()) command_.tau += friction_observer_.correction();
+  // 6. The null-space potentials.
+  if (null_space_) command_.tau += null_space_->compute(q_, qd_);
   return command_;
 }
 

@@ -11,7 +11,10 @@
 //   4. joint impedance with base/upper-body decoupling (joint_impedance.h): the upper-body
 //      torques, with tau_ext measured, ignored, or M_d = M_qq (config);
 //   5. the drives' friction the feed-forward model missed, from the joint torque sensors
-//      (jolt/control/drive_friction_observer.h; off unless `friction_observer` is configured).
+//      (jolt/control/drive_friction_observer.h; off unless `friction_observer` is configured);
+//   6. the null-space potentials (null_space_potentials.h; off unless `null_space` is
+//      configured): safety (joint limits, self collision) in the null space of the hands,
+//      performance (manipulability) below it.
 // Outputs: torques for the upper-body joints (0 on the base) and the velocity command of the
 // base joints (their joint drives are velocity servos: ROBOT_COMMAND MODE_VELOCITY).
 // Allocation: none per cycle after construction (with allocation-free kinds).
@@ -28,6 +31,7 @@
 #include "jolt/model/model.h"
 #include "jolt/wholebody/base_admittance.h"
 #include "jolt/wholebody/joint_impedance.h"
+#include "jolt/wholebody/null_space_potentials.h"
 #include "jolt/wholebody/whole_body_ik.h"
 
 namespace jolt::wholebody {
@@ -53,6 +57,7 @@ struct WholeBodyControlConfig {
   // Correction of the drives' friction from the torque sensors (off by default).
   control::DriveFrictionObserverConfig friction_observer;
   BaseAccelerationUse base_acceleration = BaseAccelerationUse::kCommanded;
+  NullSpacePotentialsConfig null_space;
 
   static constexpr double kDefaultObserverGain = 100.0;  // [1/s]
   static constexpr double kMinObserverGain = 1.0, kMaxObserverGain = 1e4;
@@ -65,16 +70,19 @@ struct WholeBodyControlConfig {
     a->VisitChoice("base_acceleration", &base_acceleration,
                    {{"commanded", BaseAccelerationUse::kCommanded},
                     {"measured", BaseAccelerationUse::kMeasured}});
+    a->Visit("null_space", &null_space);
   }
 };
 
 class WholeBodyController {
  public:
   // `ik` is owned by the caller and outlives the controller; `base_joints` the model indices of
-  // the velocity-servoed base (empty for a fixed base). Throws std::invalid_argument naming the
-  // bad config entry.
+  // the velocity-servoed base (empty for a fixed base); `robot` the profile the collision
+  // potential takes its capsule pairs from (may be nullptr without one). Throws
+  // std::invalid_argument naming the bad config entry.
   WholeBodyController(const model::Model& model, WholeBodyIk* ik, std::vector<int> base_joints,
-                      const WholeBodyControlConfig& config, double dt);
+                      const WholeBodyControlConfig& config, double dt,
+                      const model::RobotProfile* robot = nullptr);
 
   // Starts the IK reference and the admittance at the measured state; forgets the observer.
   void reset(const Eigen::Ref<const Eigen::VectorXd>& q,
@@ -102,6 +110,8 @@ class WholeBodyController {
   const BaseAdmittance* admittance() const { return admittance_.get(); }
   // The friction correction the last command carried (0 when the observer is off), n.
   const Eigen::VectorXd& frictionCorrection() const { return friction_observer_.correction(); }
+  // The null-space stage (nullptr when off).
+  const NullSpacePotentials* nullSpace() const { return null_space_.get(); }
 
  private:
   const model::Model* model_;
@@ -113,6 +123,7 @@ class WholeBodyController {
   control::MomentumObserver observer_;
   JointImpedance impedance_;
   control::DriveFrictionObserver friction_observer_;
+  std::unique_ptr<NullSpacePotentials> null_space_;
   std::unique_ptr<BaseAdmittance> admittance_;
   Command command_;
   Eigen::VectorXd q_, qd_, external_torque_, base_acceleration_, base_external_;
