@@ -12,3 +12,12 @@ target_compile_definitions(bench_controller PRIVATE JOLT_SOURCE_DIR="${JOLT_SOUR
 if(TARGET jolt_assets)
   add_dependencies(bench_controller jolt_assets)
 endif()
+
+# The node's whole-body law (mobile YuMi, null-space stage on) beside its Panda QP law: median /
+# p99 of onState (docs/wholebody.md).
+add_executable(bench_whole_body_law bench/bench_whole_body_law.cc)
+target_link_libraries(bench_whole_body_law PRIVATE jolt_controller_node jolt::cli)
+target_compile_definitions(bench_whole_body_law PRIVATE JOLT_SOURCE_DIR="${JOLT_SOURCE_DIR}")
+if(TARGET jolt_assets)
+  add_dependencies(bench_whole_body_law jolt_assets)
+endif()
