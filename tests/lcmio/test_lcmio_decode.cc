@@ -6,12 +6,9 @@
 #include <jolt_msgs/robot_state_t.hpp>
 #include <jolt_msgs/task_targets_t.hpp>
 
-#include <atomic>
 #include <cstdint>
-#include <cstdlib>
 #include <limits>
 #include <map>
-#include <new>
 #include <stdexcept>
 #include <type_traits>
 #include <vector>
@@ -19,28 +16,8 @@
 #include "jolt/lcmio/bus.h"
 #include "jolt/lcmio/decode.h"
 #include "jolt/lcmio/heartbeat.h"
+#include "jolt/test_assets/counting_allocator.h"
 #include "jolt/test_assets/lcm_bytes.h"
-
-// The largest single allocation while tracking is on: the oracle for "no allocation beyond what
-// the buffer can hold". Replacing the global operator new is allowed once per program.
-namespace {
-std::atomic<bool> g_tracking{false};
-std::atomic<size_t> g_largest_allocation{0};
-}  // namespace
-
-// GCC's -Wmismatched-new-delete cannot see that this operator new pairs with the free() below.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(size_t size) {
-  if (g_tracking.load(std::memory_order_relaxed)) {
-    size_t seen = g_largest_allocation.load();
-    while (size > seen && !g_largest_allocation.compare_exchange_weak(seen, size)) {
-    }
-  }
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
 
 namespace jolt::lcmio {
 namespace {
@@ -139,10 +116,12 @@ TEST(Regression_Defect4_HugeJointCount,
   bus.subscribe<robot_state_t>("ROBOT_STATE",
                                [&](const robot_state_t&, const ReceiveInfo&) { ++delivered; });
   bus.raw().publish("ROBOT_STATE", bad.data().data(), static_cast<unsigned>(bad.size()));
+  // The oracle is the largest single allocation (counting_allocator.h), not a count of zero:
+  // memq delivery allocates LCM's own small receive buffers on the way.
   g_largest_allocation = 0;
-  g_tracking = true;
+  g_count_allocations = true;
   bus.handlePending();
-  g_tracking = false;
+  g_count_allocations = false;
   EXPECT_EQ(delivered, 0);
   EXPECT_EQ(bus.decodeFailures().at("ROBOT_STATE"), 1);
   constexpr size_t kBound = 64 * 1024;  // LCM's own receive buffers are far below this

@@ -8,11 +8,8 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <atomic>
-#include <cstdlib>
 #include <fstream>
 #include <memory>
-#include <new>
 #include <random>
 #include <sstream>
 #include <string>
@@ -21,20 +18,7 @@
 #include "jolt/model/inverse_kinematics.h"
 #include "jolt/model/model.h"
 #include "jolt/model/robot_profile.h"
-
-// Heap allocation counter for the allocation-free test: counts only while enabled.
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-[[gnu::noinline]] void* operator new(std::size_t size) {
-  if (g_count_allocations.load(std::memory_order_relaxed)) ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "jolt/test_assets/counting_allocator.h"
 
 namespace jolt::model {
 namespace {
