@@ -30,6 +30,9 @@ void MomentumObserver::reset() {
   residual_.setZero(nv);
   beta_.setZero(nv);
   mdot_qd_.setZero(nv);
+  momentum_.setZero(nv);
+  q_shifted_.setZero(nv);
+  mdot_minus_.setZero(nv);
 }
 
 void MomentumObserver::computeBeta(const Eigen::Ref<const Eigen::VectorXd>& q,
@@ -38,10 +41,12 @@ void MomentumObserver::computeBeta(const Eigen::Ref<const Eigen::VectorXd>& q,
   const double speed = qd.lpNorm<Eigen::Infinity>();
   if (speed > 0.0) {
     const double epsilon = 1e-6 / speed;
-    const Eigen::VectorXd q_plus = q + epsilon * qd;
-    const Eigen::VectorXd q_minus = q - epsilon * qd;
-    mdot_qd_ = model::massMatrix(model_, scratch_, q_plus) * qd;
-    mdot_qd_ -= model::massMatrix(model_, scratch_, q_minus) * qd;
+    // Preallocated operands and noalias products: no heap in the 1 kHz loop.
+    q_shifted_ = q + epsilon * qd;
+    mdot_qd_.noalias() = model::massMatrix(model_, scratch_, q_shifted_) * qd;
+    q_shifted_ = q - epsilon * qd;
+    mdot_minus_.noalias() = model::massMatrix(model_, scratch_, q_shifted_) * qd;
+    mdot_qd_ -= mdot_minus_;
     mdot_qd_ /= 2.0 * epsilon;
   } else {
     mdot_qd_.setZero();
@@ -66,12 +71,12 @@ const Eigen::VectorXd& MomentumObserver::update(const Eigen::Ref<const Eigen::Ve
     integral_ += dt * (tau - beta_ + residual_);
   }
   model::update(model_, data_, q, qd);
-  const Eigen::VectorXd momentum = data_.mass_matrix * qd;
+  momentum_.noalias() = data_.mass_matrix * qd;
   if (!initialised_) {
-    initial_momentum_ = momentum;
+    initial_momentum_ = momentum_;
     initialised_ = true;
   }
-  residual_ = gain_.cwiseProduct(momentum - initial_momentum_ - integral_);
+  residual_ = gain_.cwiseProduct(momentum_ - initial_momentum_ - integral_);
   computeBeta(q, qd);
   return residual_;
 }

@@ -35,7 +35,7 @@ class MomentumObserver {
 
   // One state sample: measured q, qd and the torque tau that acted on the links during the
   // step that ended at this sample, dt the time since the previous sample [s] (ignored for the
-  // first). Returns the residual r [Nm].
+  // first). Returns the residual r [Nm]. Does not allocate (workspace sized at construction).
   const Eigen::VectorXd& update(const Eigen::Ref<const Eigen::VectorXd>& q,
                                 const Eigen::Ref<const Eigen::VectorXd>& qd,
                                 const Eigen::Ref<const Eigen::VectorXd>& tau, double dt);
@@ -57,6 +57,8 @@ class MomentumObserver {
   double threshold_;
   bool initialised_ = false;
   Eigen::VectorXd initial_momentum_, integral_, residual_, beta_, mdot_qd_;
+  // Workspace of update(): p = M qd, q +- epsilon qd, M(q - epsilon qd) qd.
+  Eigen::VectorXd momentum_, q_shifted_, mdot_minus_;
 };
 
 }  // namespace jolt::control
