@@ -75,7 +75,8 @@ void NullSpaceHierarchy::compute(const Eigen::Ref<const Eigen::MatrixXd>& mass_m
     }
     gram_[i].noalias() = stacked_.topRows(above) * weighted_transpose_.leftCols(above);
     gram_factor_[i].compute(gram_[i]);
-    const Eigen::VectorXd& pivots = gram_factor_[i].vectorD();
+    // The diagonal expression itself: binding it to a const VectorXd& copied it to the heap.
+    const auto pivots = gram_factor_[i].vectorD();
     if (!(pivots.minCoeff() > kProjectionRankTolerance * pivots.maxCoeff())) {
       rank_deficient_from_ = i;
       projector.setZero();
