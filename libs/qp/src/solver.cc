@@ -391,9 +391,15 @@ bool Solver::factorizeHessian(const Problem& p) {
       return false;
     }
   }
-  // J = U^-1: solve U J = I (J is upper triangular).
-  J_.setIdentity();
-  U.triangularView<Eigen::Upper>().solveInPlace(J_);
+  // J = U^-1: solve U J = I column by column. J is upper triangular, so column j involves only
+  // U's leading (j+1) x (j+1) block. Vector solves need no workspace; the one matrix solve's
+  // blocking workspace goes to the heap beyond Eigen's 128 KiB stack limit (n = 140, the MPC).
+  J_.setZero();
+  for (int j = 0; j < n; ++j) {
+    auto column = J_.col(j).head(j + 1);
+    column[j] = 1.0;
+    U.topLeftCorner(j + 1, j + 1).triangularView<Eigen::Upper>().solveInPlace(column);
+  }
   return true;
 }
 
