@@ -10,6 +10,7 @@
 #include "jolt/control/kinds/collision_avoidance.h"
 #include "jolt/control/kinds/ee_pose_task.h"
 #include "jolt/control/kinds/impact_constraint.h"
+#include "jolt/test_assets/counting_allocator.h"
 
 namespace jolt::controller {
 namespace {
@@ -29,6 +30,10 @@ jolt_msgs::robot_state_t state(int64_t seq, int64_t utime) {
   msg.tau_commanded.assign(7, 0.0);
   return msg;
 }
+
+constexpr int kWarmUpStates = 5;
+constexpr int kCountedCycles = 200;
+constexpr double kPeriod = 1e-3;  // [s], the 1 kHz loop
 
 jolt_msgs::task_target_t poseTarget(double x, double y, double z) {
   jolt_msgs::task_target_t target{};
@@ -223,6 +228,38 @@ TEST(ControllerNodeQp, AttachedImpactSurfacesFollowTheirObjectAndTyposAreConfigE
     EXPECT_NE(what.find("contacts[0].object"), std::string::npos) << what;
     EXPECT_NE(what.find("'Box'"), std::string::npos) << what;
   }
+}
+
+// The task-space QP law's 1 kHz step (QpController::compute with panda_reach's tasks and
+// constraints as the node builds them, on memq://) does not touch the heap after warm-up
+// (qp_controller.h): counted with the malloc-family counter, so Eigen temporaries count. The
+// state moves along the QP's own accelerations, so task errors and active rows change.
+TEST(ControllerNodeQp, TheQpLawStepDoesNotAllocateAfterWarmUp) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(qpConfig(), bus);
+  for (int seq = 1; seq <= kWarmUpStates; ++seq) {
+    ASSERT_TRUE(node.onState(state(seq, 1000 * seq)).has_value());
+  }
+  control::QpController& qp = *node.qp();
+  const jolt_msgs::robot_state_t start = state(kWarmUpStates, 1000 * kWarmUpStates);
+  Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(start.q.data(), 7);
+  Eigen::VectorXd qd = Eigen::VectorXd::Zero(7);
+  Eigen::VectorXd tau_previous = node.qp()->compute(kWarmUpStates * kPeriod, q, qd, qd).tau;
+  int optimal = 0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int cycle = 1; cycle <= kCountedCycles; ++cycle) {
+    const control::ControlResult& result =
+        qp.compute((kWarmUpStates + cycle) * kPeriod, q, qd, tau_previous);
+    optimal += result.status == qp::Status::kOptimal;
+    tau_previous = result.tau;
+    qd += kPeriod * result.qdd;
+    q += kPeriod * qd;
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(optimal, kCountedCycles);
+  EXPECT_GT(qd.norm(), 0.0);  // the arm moved: not the same problem every cycle
 }
 
 }  // namespace

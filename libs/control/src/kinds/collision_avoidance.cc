@@ -288,8 +288,9 @@ void CollisionAvoidance::update(const ControlContext& context, Eigen::Ref<Eigen:
     const Eigen::Vector3d& n = result.normal;
     const Eigen::Vector3d r = result.robot_point - frame_pose.translation();
     const Eigen::Vector3d r_cross_n = r.cross(n);
-    A.row(row).head(nv) = n.transpose() * frame_jacobian_.topRows<3>() +
-                          r_cross_n.transpose() * frame_jacobian_.bottomRows<3>();
+    // noalias: a sum of products is otherwise evaluated into a heap temporary row first.
+    A.row(row).head(nv).noalias() = n.transpose() * frame_jacobian_.topRows<3>() +
+                                    r_cross_n.transpose() * frame_jacobian_.bottomRows<3>();
     const Eigen::Vector3d w = frame_velocity.tail<3>();
     const double normal_bias = n.dot(frame_bias.head<3>()) + r_cross_n.dot(frame_bias.tail<3>()) +
                                n.dot(w.cross(w.cross(r)));
