@@ -8,3 +8,8 @@ add_dependencies(test_qp_controller jolt_assets)
 jolt_add_test(NAME test_self_collision SOURCES test_self_collision.cc LIBS jolt::control_yaml
               LABELS unit TIMEOUT 60)
 add_dependencies(test_self_collision jolt_assets)
+# Allocation guarantees (the counting allocator replaces global allocation functions: its own
+# binary).
+jolt_add_test(NAME test_control_allocation SOURCES test_control_allocation.cc
+              LIBS jolt::control_yaml LABELS unit TIMEOUT 60)
+add_dependencies(test_control_allocation jolt_assets)

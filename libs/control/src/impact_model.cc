@@ -197,7 +197,7 @@ void ImpactModel::update(const model::Data& data, double dt,
   // Lambda = (J M^-1 J^T)^-1 with M^-1 J^T from the L^T D L factor (no explicit M^-1).
   minv_jt_ = jacobian_.transpose();
   model::solveM(model_, data, minv_jt_);
-  inverse_inertia_ = jacobian_ * minv_jt_;
+  inverse_inertia_.noalias() = jacobian_ * minv_jt_;  // 3 x dynamic: no aliased temporary
   const Eigen::Matrix3d& inverse_inertia = inverse_inertia_;
   const Eigen::LDLT<Eigen::Matrix3d> factor(inverse_inertia);
   const Eigen::Vector3d pivots = factor.vectorD().cwiseAbs();

@@ -118,14 +118,15 @@ void ImpactConstraint::update(const ControlContext& context, Eigen::Ref<Eigen::M
   if (context.numLambda() > 0) {
     A.block(nv, nv, nv, context.numLambda()) = -context.contact_torque_map;
   }
-  const Eigen::VectorXd torque_offset = context.data->bias + maps.torque_jump.offset;
+  // The offset h + dtau stays an expression (a VectorXd of it was a heap temporary per cycle).
+  const auto torque_offset = context.data->bias + maps.torque_jump.offset;
   lower.segment(nv, nv) = -bounds_.torque - torque_offset;
   upper.segment(nv, nv) = bounds_.torque - torque_offset;
 
   // Normal impulsive force n^T F <= F_max.
   if (has_force_row_) {
     const Eigen::Vector3d& n = contact.normal;
-    A.block(2 * nv, 0, 1, nv) = n.transpose() * maps.impulsive_force.linear;
+    A.block(2 * nv, 0, 1, nv).noalias() = n.transpose() * maps.impulsive_force.linear;
     upper[2 * nv] = contact.max_impulsive_force - n.dot(maps.impulsive_force.offset);
   }
 }

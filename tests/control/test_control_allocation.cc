@@ -1,0 +1,97 @@
+// Allocation guarantees of the control library's 1 kHz pieces, counted with the shared counting
+// allocator (operator new and the malloc family, so Eigen temporaries count): the strike
+// controller of configs/vision_strike.yaml with its impact constraint active (impact_model.h:
+// "no allocation without supports"; qp_controller.h: no allocation per cycle), and the
+// momentum observer (momentum_observer.h).
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <memory>
+
+#include "control_fixtures.h"
+#include "jolt/control/kinds/impact_constraint.h"
+#include "jolt/control/momentum_observer.h"
+#include "jolt/test_assets/counting_allocator.h"
+
+namespace jolt::control {
+namespace {
+
+using namespace test_fixtures;  // NOLINT(build/namespaces): the shared fixtures
+
+constexpr int kCountedCycles = 100;
+constexpr double kPeriod = 1e-3;            // [s]
+constexpr double kApproachSpeed = 0.3;      // [m/s] of the contact point towards the face
+constexpr double kGapToTheFace = 0.02;      // [m], inside the contact's impact zone
+constexpr double kFaceOffset = 0.06;        // [m], the face's -x offset in the box (kStrikeQp)
+constexpr double kObserverGain = 50.0;      // [1/s]
+constexpr double kObserverThreshold = 5.0;  // [Nm]
+
+ImpactConstraint* impactConstraintOf(QpController& controller) {
+  for (const auto& constraint : controller.constraints()) {
+    if (auto* impact = dynamic_cast<ImpactConstraint*>(constraint.get())) return impact;
+  }
+  return nullptr;
+}
+
+// Joint velocities moving the contact point at `velocity` (least norm).
+Eigen::VectorXd jointVelocityFor(const Eigen::VectorXd& q, const Eigen::Vector3d& velocity) {
+  model::Data data(panda());
+  model::update(panda(), data, q, Eigen::VectorXd::Zero(panda().nv()));
+  model::Matrix6Xd J(6, panda().nv());
+  model::frameJacobian(panda(), data, contactFrame(), J);
+  return J.topRows<3>().completeOrthogonalDecomposition().solve(velocity);
+}
+
+// The strike: the contact point approaches the box's -x face 2 cm ahead, so the impact rows are
+// live (in the zone, approaching) in every counted cycle.
+TEST(ControlAllocation, TheStrikeControllerCycleWithTheImpactActiveDoesNotAllocate) {
+  std::unique_ptr<QpController> controller = strikeController();
+  ImpactConstraint* impact = impactConstraintOf(*controller);
+  ASSERT_NE(impact, nullptr);
+  const Eigen::VectorXd q0 = readyPosture();
+  Eigen::VectorXd qd = jointVelocityFor(q0, Eigen::Vector3d(kApproachSpeed, 0.0, 0.0));
+  Eigen::VectorXd q = q0;
+  {
+    model::Data data(panda());
+    model::update(panda(), data, q, qd);
+    const Eigen::Vector3d contact = model::framePose(panda(), data, contactFrame()).translation();
+    const Eigen::Vector3d box = contact + Eigen::Vector3d(kGapToTheFace + kFaceOffset, 0.0, 0.0);
+    ASSERT_TRUE(impact->setObjectPose("box", boxPose(Eigen::Matrix3d::Identity(), box)));
+  }
+  Eigen::VectorXd tau_previous = controller->compute(0.0, q, qd, Eigen::VectorXd()).tau;
+  ASSERT_TRUE(impact->active()) << "the strike must be in the impact zone";
+  int active_cycles = 0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int cycle = 1; cycle <= kCountedCycles; ++cycle) {
+    const ControlResult& result = controller->compute(cycle * kPeriod, q, qd, tau_previous);
+    active_cycles += impact->active();
+    tau_previous = result.tau;
+    q += kPeriod * qd;  // keeps approaching: the impact rows stay live
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(active_cycles, kCountedCycles);
+  EXPECT_TRUE(tau_previous.allFinite());
+}
+
+TEST(ControlAllocation, TheMomentumObserverUpdateDoesNotAllocate) {
+  MomentumObserver observer(panda(), Eigen::VectorXd::Constant(panda().nv(), kObserverGain),
+                            kObserverThreshold);
+  Eigen::VectorXd q = movingQ();
+  const Eigen::VectorXd qd = movingQd();
+  const Eigen::VectorXd tau = Eigen::VectorXd::Constant(panda().nv(), 1.0);
+  observer.update(q, qd, tau, kPeriod);  // the first sample initialises p(0)
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int cycle = 0; cycle < kCountedCycles; ++cycle) {
+    q += kPeriod * qd;
+    observer.update(q, qd, tau, kPeriod);
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_GT(observer.residualNorm(), 0.0);  // tau is not the dynamics: the residual moved
+}
+
+}  // namespace
+}  // namespace jolt::control
