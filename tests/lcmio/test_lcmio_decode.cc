@@ -128,6 +128,35 @@ TEST(Regression_Defect4_HugeJointCount,
   EXPECT_LT(g_largest_allocation.load(), kBound);
 }
 
+// decode.h's steady state: a reused object keeps its arrays' capacity, so the stream's next
+// ROBOT_STATE of the same size decodes without touching the heap (the 1 kHz state path), counted
+// with the malloc family too.
+TEST(DecodeSteadyState, TheNextStateOfTheSameSizeDoesNotAllocate) {
+  constexpr int kJoints = 7;
+  constexpr int kStates = 10;
+  std::vector<std::vector<uint8_t>> buffers;
+  for (int seq = 1; seq <= kStates; ++seq) {
+    const robot_state_t state = makeState(seq, kJoints);
+    buffers.emplace_back(state.getEncodedSize());
+    ASSERT_EQ(state.encode(buffers.back().data(), 0, static_cast<int>(buffers.back().size())),
+              static_cast<int>(buffers.back().size()));
+  }
+  robot_state_t received{};
+  ASSERT_TRUE(decode(buffers[0].data(), static_cast<int64_t>(buffers[0].size()), received));
+  int decoded = 0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int i = 1; i < kStates; ++i) {
+    decoded += decode(buffers[i].data(), static_cast<int64_t>(buffers[i].size()), received).ok;
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(decoded, kStates - 1);
+  EXPECT_EQ(received.seq, kStates);
+  ASSERT_EQ(received.q.size(), static_cast<size_t>(kJoints));
+  EXPECT_DOUBLE_EQ(received.tau_commanded[kJoints - 1], 0.4 * (kJoints - 1));
+}
+
 // A message decoded into the object of the previous one kept that one's arrays where the new
 // count was 0 (lcm-gen skips resize for empty arrays): every delivered message must be exactly
 // what was received.
