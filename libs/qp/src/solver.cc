@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
+#include <cstddef>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -391,9 +392,17 @@ bool Solver::factorizeHessian(const Problem& p) {
       return false;
     }
   }
-  // J = U^-1: solve U J = I column by column. J is upper triangular, so column j involves only
-  // U's leading (j+1) x (j+1) block. Vector solves need no workspace; the one matrix solve's
-  // blocking workspace goes to the heap beyond Eigen's 128 KiB stack limit (n = 140, the MPC).
+  // J = U^-1: solve U J = I. The blocked matrix solve's two packing buffers hold at most n x n
+  // doubles each, on the stack up to Eigen's EIGEN_STACK_ALLOCATION_LIMIT and on the heap beyond
+  // (n = 140, the MPC: 156800 bytes). There J is built column by column instead: J is upper
+  // triangular, so column j involves only U's leading (j+1) x (j+1) block, and vector solves need
+  // no workspace. Below the limit the blocked solve is kept, so the results (and the golden
+  // streams) are unchanged.
+  if (static_cast<std::size_t>(n) * n * sizeof(double) <= EIGEN_STACK_ALLOCATION_LIMIT) {
+    J_.setIdentity();
+    U.triangularView<Eigen::Upper>().solveInPlace(J_);
+    return true;
+  }
   J_.setZero();
   for (int j = 0; j < n; ++j) {
     auto column = J_.col(j).head(j + 1);
