@@ -14,6 +14,7 @@
 #include "jolt/control/kinds/self_collision_avoidance.h"
 #include "jolt/control/qp_controller.h"
 #include "jolt/control/yaml/controller_config.h"
+#include "jolt/test_assets/counting_allocator.h"
 #include "jolt/test_assets/panda.h"
 
 namespace jolt::control {
@@ -147,6 +148,44 @@ TEST(SelfCollision, RelativeJacobianAndBiasMatchFiniteDifferences) {
     }
   }
   EXPECT_EQ(checked, 20 * 6);
+}
+
+// self_collision_avoidance.h: no allocation per cycle, every pair active (the capsule poses,
+// the distance, the relative Jacobian and Jdot qd of each row), counted with the malloc family.
+TEST(SelfCollision, UpdateDoesNotAllocate) {
+  constexpr int kCycles = 20;
+  constexpr double kPeriod = 1e-3;  // [s]
+  CollisionGains gains;
+  gains.influence = 10.0;  // every pair active
+  SelfCollisionAvoidance constraint(panda(), pandaCapsules(), gains, kPairs);
+  model::Data data(panda());
+  Eigen::VectorXd q = test_assets::readyPosture();
+  const Eigen::VectorXd qd =
+      (Eigen::VectorXd(7) << 0.1, -0.2, 0.15, 0.3, -0.1, 0.2, 0.05).finished();
+  ControlContext context;
+  context.model = &panda();
+  context.data = &data;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(constraint.numRows(), 7);
+  Eigen::VectorXd lower(constraint.numRows()), upper(constraint.numRows());
+  BoundSet bounds;
+  bounds.reset(7);
+  model::update(panda(), data, q, qd);
+  constraint.update(context, A, lower, upper, bounds);  // warm-up
+  int finite_rows = 0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int cycle = 0; cycle < kCycles; ++cycle) {
+    q += kPeriod * qd;
+    model::update(panda(), data, q, qd);
+    A.setZero();
+    lower.setConstant(-kInfinity);
+    upper.setConstant(kInfinity);
+    constraint.update(context, A, lower, upper, bounds);
+    finite_rows += (lower.array() > -kInfinity).count();
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(finite_rows, kCycles * constraint.numRows());
 }
 
 TEST(SelfCollision, RowsInactiveBeyondTheInfluenceDistance) {

@@ -37,7 +37,9 @@ inline void pointNormalRow(const model::Matrix6Xd& jacobian, const model::Vector
                            const model::Vector6d& bias, const Eigen::Vector3d& r,
                            const Eigen::Vector3d& n, Row&& row, double* normal_bias) {
   const Eigen::Vector3d r_cross_n = r.cross(n);
-  row = n.transpose() * jacobian.topRows<3>() + r_cross_n.transpose() * jacobian.bottomRows<3>();
+  // noalias: a sum of products is otherwise evaluated into a heap temporary row first.
+  row.noalias() =
+      n.transpose() * jacobian.topRows<3>() + r_cross_n.transpose() * jacobian.bottomRows<3>();
   const Eigen::Vector3d w = velocity.tail<3>();
   *normal_bias = n.dot(bias.head<3>()) + r_cross_n.dot(bias.tail<3>()) + n.dot(w.cross(w.cross(r)));
 }
