@@ -2,13 +2,17 @@
 // allocator (operator new and the malloc family, so Eigen temporaries count): the strike
 // controller of configs/vision_strike.yaml with its impact constraint active (impact_model.h:
 // "no allocation without supports"; qp_controller.h: no allocation per cycle), and the
-// momentum observer (momentum_observer.h).
+// momentum observer (momentum_observer.h), the hitting law's inertia shaping and null-space
+// projector (hitting.h) and the impact identifier's per-sample update (impact_identifier.h).
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <cmath>
 #include <memory>
 
 #include "control_fixtures.h"
+#include "jolt/control/hitting.h"
+#include "jolt/control/impact_identifier.h"
 #include "jolt/control/kinds/impact_constraint.h"
 #include "jolt/control/momentum_observer.h"
 #include "jolt/test_assets/counting_allocator.h"
@@ -91,6 +95,56 @@ TEST(ControlAllocation, TheMomentumObserverUpdateDoesNotAllocate) {
   g_count_allocations = false;
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_GT(observer.residualNorm(), 0.0);  // tau is not the dynamics: the residual moved
+}
+
+// hitting.h: InertiaShaping allocates in its constructor only; nullSpaceProjector not at all.
+TEST(ControlAllocation, TheInertiaShapingAndTheNullSpaceProjectorDoNotAllocate) {
+  hitting::InertiaShaping shaping(panda(), contactFrame());
+  model::Data data(panda());
+  Eigen::VectorXd q = movingQ();
+  const Eigen::VectorXd qd = movingQd();
+  Eigen::VectorXd gradient(panda().nv()), workspace(panda().nv());
+  Eigen::MatrixXd projector(panda().nv(), panda().nv());
+  const Eigen::Matrix3d target = 2.0 * Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d direction(1.0, 0.5, 0.0);
+  model::update(panda(), data, q, qd);
+  shaping.update(data);  // warm-up
+  double objectives = 0.0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int cycle = 0; cycle < kCountedCycles; ++cycle) {
+    q += kPeriod * qd;
+    model::update(panda(), data, q, qd);
+    shaping.update(data);
+    objectives += shaping.directionalInertiaGradient(direction, gradient);
+    objectives += shaping.steinGradient(target, gradient);
+    hitting::nullSpaceProjector(shaping.jacobian(), projector, workspace);
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_TRUE(std::isfinite(objectives));
+  EXPECT_NEAR(projector.trace(), panda().nv() - 3, 1e-9);  // rank-3 J: a 4-dim null space
+}
+
+// impact_identifier.h: update() allocates nothing (the history ring is sized at construction).
+TEST(ControlAllocation, TheImpactIdentifierUpdateDoesNotAllocate) {
+  ImpactIdentifier identifier(panda(), Eigen::VectorXd::Constant(panda().nv(), kObserverGain));
+  Eigen::VectorXd q = movingQ();
+  const Eigen::VectorXd qd = movingQd();
+  const Eigen::VectorXd residual = Eigen::VectorXd::Constant(panda().nv(), 0.1);
+  identifier.update(0, q, qd, residual, kPeriod);  // the first sample
+  int outcomes = 0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int cycle = 1; cycle <= 2 * ImpactIdentifier::kHistory; ++cycle) {
+    q += kPeriod * qd;
+    outcomes += identifier.update(1000 * cycle, q, qd, residual, kPeriod) !=
+                ImpactIdentifier::Outcome::kNone;
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(outcomes, 0);  // no phase followed: a quiet stream
+  EXPECT_FALSE(identifier.following());
 }
 
 }  // namespace
