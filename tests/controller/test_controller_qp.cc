@@ -10,6 +10,7 @@
 #include "jolt/control/kinds/collision_avoidance.h"
 #include "jolt/control/kinds/ee_pose_task.h"
 #include "jolt/control/kinds/impact_constraint.h"
+#include "jolt/test_assets/counting_allocator.h"
 
 namespace jolt::controller {
 namespace {
@@ -29,6 +30,10 @@ jolt_msgs::robot_state_t state(int64_t seq, int64_t utime) {
   msg.tau_commanded.assign(7, 0.0);
   return msg;
 }
+
+constexpr int kWarmUpStates = 5;
+constexpr int kCountedCycles = 200;
+constexpr double kPeriod = 1e-3;  // [s], the 1 kHz loop
 
 jolt_msgs::task_target_t poseTarget(double x, double y, double z) {
   jolt_msgs::task_target_t target{};
@@ -223,6 +228,71 @@ TEST(ControllerNodeQp, AttachedImpactSurfacesFollowTheirObjectAndTyposAreConfigE
     EXPECT_NE(what.find("contacts[0].object"), std::string::npos) << what;
     EXPECT_NE(what.find("'Box'"), std::string::npos) << what;
   }
+}
+
+// The task-space QP law's 1 kHz step (QpController::compute with panda_reach's tasks and
+// constraints as the node builds them, on memq://) does not touch the heap after warm-up
+// (qp_controller.h): counted with the malloc-family counter, so Eigen temporaries count. The
+// state moves along the QP's own accelerations, so task errors and active rows change.
+TEST(ControllerNodeQp, TheQpLawStepDoesNotAllocateAfterWarmUp) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(qpConfig(), bus);
+  for (int seq = 1; seq <= kWarmUpStates; ++seq) {
+    ASSERT_TRUE(node.onState(state(seq, 1000 * seq)).has_value());
+  }
+  control::QpController& qp = *node.qp();
+  const jolt_msgs::robot_state_t start = state(kWarmUpStates, 1000 * kWarmUpStates);
+  Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(start.q.data(), 7);
+  Eigen::VectorXd qd = Eigen::VectorXd::Zero(7);
+  Eigen::VectorXd tau_previous = node.qp()->compute(kWarmUpStates * kPeriod, q, qd, qd).tau;
+  int optimal = 0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int cycle = 1; cycle <= kCountedCycles; ++cycle) {
+    const control::ControlResult& result =
+        qp.compute((kWarmUpStates + cycle) * kPeriod, q, qd, tau_previous);
+    optimal += result.status == qp::Status::kOptimal;
+    tau_previous = result.tau;
+    qd += kPeriod * result.qdd;
+    q += kPeriod * qd;
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(optimal, kCountedCycles);
+  EXPECT_GT(qd.norm(), 0.0);  // the arm moved: not the same problem every cycle
+}
+
+// The node's whole 1 kHz step (ControllerNode::onState on memq://: checks, observer, sequencer,
+// the QP law, CONTROL_STATUS) after warm-up. DISABLED: it allocates 14 times per cycle, all in
+// procs/controller/controller_node.cc (the QP law itself does not: the test above):
+//   onState: `Eigen::VectorXd tau` sized by computeQp's `*tau = result.tau`; the VectorXd copies
+//   `velocity_limit = model_->velocityLimits()` and `effort = model_->effortLimits()` (returned
+//   by value); a fresh robot_command_t per cycle, whose mode / tau_feedforward / q_desired /
+//   qd_desired / stiffness / damping assign() allocate (6), returned by value in the optional;
+//   heartbeat_.setState(..., "serving " + state_channel_) builds a std::string;
+//   fillTaskErrors: task_names.clear() + push_back of labels longer than the small-string
+//   buffer ("ee_pose.position_m"): 3 strings;
+//   fillPoseTargets -> warnOutsideWorkspace: `key = status_.phase + "/" + task` every cycle,
+//   before the inside/already-warned check.
+// Fixing them changes onState's interface (a command filled in place) and the status filling;
+// left to the owner of controller_node.cc.
+TEST(ControllerNodeQp, DISABLED_TheWholeNodeStepDoesNotAllocateAfterWarmUp) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(qpConfig(), bus);
+  for (int seq = 1; seq <= kWarmUpStates; ++seq) {
+    ASSERT_TRUE(node.onState(state(seq, 1000 * seq)).has_value());
+  }
+  std::vector<jolt_msgs::robot_state_t> states;
+  for (int seq = kWarmUpStates + 1; seq <= kWarmUpStates + kCountedCycles; ++seq) {
+    states.push_back(state(seq, 1000 * seq));
+  }
+  int answered = 0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (const jolt_msgs::robot_state_t& next : states) answered += node.onState(next).has_value();
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(answered, kCountedCycles);
 }
 
 }  // namespace

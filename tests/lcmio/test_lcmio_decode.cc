@@ -6,12 +6,9 @@
 #include <jolt_msgs/robot_state_t.hpp>
 #include <jolt_msgs/task_targets_t.hpp>
 
-#include <atomic>
 #include <cstdint>
-#include <cstdlib>
 #include <limits>
 #include <map>
-#include <new>
 #include <stdexcept>
 #include <type_traits>
 #include <vector>
@@ -19,28 +16,8 @@
 #include "jolt/lcmio/bus.h"
 #include "jolt/lcmio/decode.h"
 #include "jolt/lcmio/heartbeat.h"
+#include "jolt/test_assets/counting_allocator.h"
 #include "jolt/test_assets/lcm_bytes.h"
-
-// The largest single allocation while tracking is on: the oracle for "no allocation beyond what
-// the buffer can hold". Replacing the global operator new is allowed once per program.
-namespace {
-std::atomic<bool> g_tracking{false};
-std::atomic<size_t> g_largest_allocation{0};
-}  // namespace
-
-// GCC's -Wmismatched-new-delete cannot see that this operator new pairs with the free() below.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(size_t size) {
-  if (g_tracking.load(std::memory_order_relaxed)) {
-    size_t seen = g_largest_allocation.load();
-    while (size > seen && !g_largest_allocation.compare_exchange_weak(seen, size)) {
-    }
-  }
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
 
 namespace jolt::lcmio {
 namespace {
@@ -139,14 +116,45 @@ TEST(Regression_Defect4_HugeJointCount,
   bus.subscribe<robot_state_t>("ROBOT_STATE",
                                [&](const robot_state_t&, const ReceiveInfo&) { ++delivered; });
   bus.raw().publish("ROBOT_STATE", bad.data().data(), static_cast<unsigned>(bad.size()));
+  // The oracle is the largest single allocation (counting_allocator.h), not a count of zero:
+  // memq delivery allocates LCM's own small receive buffers on the way.
   g_largest_allocation = 0;
-  g_tracking = true;
+  g_count_allocations = true;
   bus.handlePending();
-  g_tracking = false;
+  g_count_allocations = false;
   EXPECT_EQ(delivered, 0);
   EXPECT_EQ(bus.decodeFailures().at("ROBOT_STATE"), 1);
   constexpr size_t kBound = 64 * 1024;  // LCM's own receive buffers are far below this
   EXPECT_LT(g_largest_allocation.load(), kBound);
+}
+
+// decode.h's steady state: a reused object keeps its arrays' capacity, so the stream's next
+// ROBOT_STATE of the same size decodes without touching the heap (the 1 kHz state path), counted
+// with the malloc family too.
+TEST(DecodeSteadyState, TheNextStateOfTheSameSizeDoesNotAllocate) {
+  constexpr int kJoints = 7;
+  constexpr int kStates = 10;
+  std::vector<std::vector<uint8_t>> buffers;
+  for (int seq = 1; seq <= kStates; ++seq) {
+    const robot_state_t state = makeState(seq, kJoints);
+    buffers.emplace_back(state.getEncodedSize());
+    ASSERT_EQ(state.encode(buffers.back().data(), 0, static_cast<int>(buffers.back().size())),
+              static_cast<int>(buffers.back().size()));
+  }
+  robot_state_t received{};
+  ASSERT_TRUE(decode(buffers[0].data(), static_cast<int64_t>(buffers[0].size()), received));
+  int decoded = 0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int i = 1; i < kStates; ++i) {
+    decoded += decode(buffers[i].data(), static_cast<int64_t>(buffers[i].size()), received).ok;
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(decoded, kStates - 1);
+  EXPECT_EQ(received.seq, kStates);
+  ASSERT_EQ(received.q.size(), static_cast<size_t>(kJoints));
+  EXPECT_DOUBLE_EQ(received.tau_commanded[kJoints - 1], 0.4 * (kJoints - 1));
 }
 
 // A message decoded into the object of the previous one kept that one's arrays where the new
