@@ -489,7 +489,7 @@ void ControllerNode::buildWholeBody(const config::Node& section) {
   try {
     ik_ = std::make_unique<wholebody::WholeBodyIk>(*model_, std::move(levels), qp_->options().dt);
     whole_body_ = std::make_unique<wholebody::WholeBodyController>(
-        *model_, ik_.get(), base_joints, config.control, qp_->options().dt);
+        *model_, ik_.get(), base_joints, config.control, qp_->options().dt, &robot_);
     // The friction the QP law would compensate (controller.qp.joint_friction), the seed's F_q.
     whole_body_->setFriction(qp_->options().friction);
   } catch (const std::invalid_argument& error) {
