@@ -11,9 +11,11 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 
+#include "jolt/config/config.h"
 #include "jolt/control/kinds/ee_pose_task.h"
 #include "jolt/control/kinds/joint_position_limit.h"
 #include "jolt/control/kinds/posture_task.h"
+#include "jolt/control/yaml/controller_config.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
 #include "jolt/test_assets/counting_allocator.h"
@@ -449,6 +451,8 @@ TEST_F(MobileYumi, OneCycleDoesNotAllocate) {
 
 // The whole controller's cycle (observer, IK over ee_pose / posture / joint_position kinds,
 // admittance, impedance) does not touch the heap either (whole_body_controller.h).
+// Every stage on: the friction observer, the base's measured acceleration and the null-space
+// potentials (joint limits, the profile's 101 capsule pairs, manipulability), each active.
 TEST_F(MobileYumi, TheWholeBodyControllerCycleDoesNotAllocate) {
   std::mt19937 rng(41);
   randomState(rng);
@@ -463,18 +467,34 @@ TEST_F(MobileYumi, TheWholeBodyControllerCycleDoesNotAllocate) {
   config.impedance.inertia.assign(n() - 3, 1.0);
   config.admittance.inertia = {40.0, 40.0, 8.0};
   config.admittance.damping = {80.0, 80.0, 10.0};
-  WholeBodyController controller(model_, &ik, {0, 1, 2}, config, 1e-3);
+  config.friction_observer.bandwidth = 500.0;
+  config.base_acceleration = BaseAccelerationUse::kMeasured;
+  config.null_space.main_frames = {"yumi_contact_r", "yumi_contact_l"};
+  config.null_space.joint_limits.gain = 5.0;
+  config.null_space.joint_limits.margin = 3.0;  // every joint inside it: the level is active
+  config.null_space.collision.gain = 200.0;
+  config.null_space.collision.margin = 0.5;  // some pairs within it
+  config.null_space.manipulability.gain = 20.0;
+  config.null_space.manipulability.frame = "yumi_contact_r";
+  const model::RobotProfile profile = control::robotProfileFromConfig(
+      config::loadString("robot: mobile_yumi\n", "mobile_yumi_profile"));
+  WholeBodyController controller(model_, &ik, {0, 1, 2}, config, 1e-3, &profile);
   controller.reset(q_, qd_);
   const Eigen::VectorXd tau_measured = randomVector(n(), rng);
-  controller.compute(0.0, q_, qd_, tau_measured,
-                     tau_measured);  // first cycle initialises the observer
+  const Eigen::VectorXd tau_applied = tau_measured + randomVector(n(), rng);
+  controller.compute(0.0, q_, qd_, tau_measured, tau_applied);  // initialises the observer
+  ASSERT_NE(controller.nullSpace(), nullptr);
+  EXPECT_TRUE(controller.nullSpace()->safetyActive());
   g_allocations = 0;
   g_count_allocations = true;
-  for (int cycle = 1; cycle <= 10; ++cycle)
-    controller.compute(cycle * 1e-3, q_, qd_, tau_measured, tau_measured);
+  for (int cycle = 1; cycle <= 10; ++cycle) {
+    controller.compute(cycle * 1e-3, q_, qd_, tau_measured, tau_applied);
+  }
   g_count_allocations = false;
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_TRUE(controller.externalTorque().allFinite());
+  EXPECT_GT(controller.frictionCorrection().norm(), 0.0);
+  EXPECT_GT(controller.nullSpace()->torque().norm(), 0.0);
 }
 
 }  // namespace
