@@ -26,6 +26,7 @@
 #include "controller_node.h"
 #include "jolt/control/kinds/relative_pose_task.h"
 #include "jolt/model/algorithms.h"
+#include "lockstep_run.h"
 #include "sim_node.h"
 
 namespace jolt {
@@ -43,11 +44,9 @@ constexpr double kReferenceBound = 1e-9;  // [m] the IK's own relative drift
 constexpr double kArrival = 0.01;         // [m] the scenario's right-hand criterion
 
 TEST(BimanualInMujoco, TheLeftHandKeepsItsPoseRelativeToTheRight) {
-  const config::Node root = config::loadFile(kConfig);
-  sim::Simulator simulator(sim_node::parseConfig(root).sim);
-  sim::CommandGate gate(simulator.limits(), sim::GatePolicy{}, simulator.velocityServos());
-  lcmio::Bus bus("memq://");
-  controller::ControllerNode controller(root, bus);
+  test_assets::LockstepRun lockstep(config::loadFile(kConfig));
+  const sim::Simulator& simulator = lockstep.simulator();
+  const controller::ControllerNode& controller = lockstep.controller();
   const model::Model& model = controller.model();
   ASSERT_NE(controller.wholeBody(), nullptr);
   const wholebody::WholeBodyIk& ik = controller.wholeBody()->ik();
@@ -64,9 +63,9 @@ TEST(BimanualInMujoco, TheLeftHandKeepsItsPoseRelativeToTheRight) {
   Eigen::Vector3d right_start = Eigen::Vector3d::Zero();
   const int steps = static_cast<int>(kDuration / kDt);
   for (int step = 0; step < steps; ++step) {
-    const jolt_msgs::robot_state_t state = sim_node::toMessage(simulator.state());
-    const auto command = controller.onState(state);
-    ASSERT_TRUE(command.has_value()) << "state " << state.seq << " rejected";
+    const bool commanded = lockstep.step();
+    const jolt_msgs::robot_state_t& state = lockstep.state();
+    ASSERT_TRUE(commanded) << "state " << state.seq << " rejected";
     const Eigen::Map<const Eigen::VectorXd> q(state.q.data(), model.nv());
     model::forwardKinematics(model, data, q);
     const Eigen::Isometry3d measured = relative->relativePose(model, data);
@@ -88,8 +87,6 @@ TEST(BimanualInMujoco, TheLeftHandKeepsItsPoseRelativeToTheRight) {
     gain_angular =
         std::max(gain_angular,
                  Eigen::JacobiSVD<Eigen::MatrixXd>(jacobian.bottomRows<3>()).singularValues()[0]);
-    gate.offer(sim_node::fromMessage(*command), simulator.seq());
-    simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
   }
   const Eigen::Map<const Eigen::VectorXd> q(simulator.state().q.data(), model.nv());
   model::forwardKinematics(model, data, q);

@@ -27,6 +27,7 @@
 #include "controller_node.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/wholebody/null_space_potentials.h"
+#include "lockstep_run.h"
 #include "sim_node.h"
 
 namespace jolt {
@@ -55,12 +56,9 @@ struct Samples {
 Samples run(double duration, const std::function<void(YAML::Node&)>& tweak) {
   YAML::Node yaml = config::resolvedFile(kConfig);
   if (tweak) tweak(yaml);
-  const config::Node root(yaml, kConfig, "");
-  sim::Simulator simulator(sim_node::parseConfig(root).sim);
-  sim::CommandGate gate(simulator.limits(), sim::GatePolicy{}, simulator.velocityServos());
-  lcmio::Bus bus("memq://");
-  controller::ControllerNode controller(root, bus);
-  const model::Model& model = controller.model();
+  test_assets::LockstepRun lockstep(config::Node(yaml, kConfig, ""));
+  const sim::Simulator& simulator = lockstep.simulator();
+  const model::Model& model = lockstep.controller().model();
   model::Data data(model);
   const int n = model.nv();
   const int m = n - kNumBase;
@@ -79,15 +77,13 @@ Samples run(double duration, const std::function<void(YAML::Node&)>& tweak) {
   const Eigen::Map<const Eigen::VectorXd> desired_inertia(samples.desired_inertia.data(), m);
   const int steps = static_cast<int>(duration / kDt);
   for (int step = 0; step < steps; ++step) {
-    const jolt_msgs::robot_state_t state = sim_node::toMessage(simulator.state());
-    const auto command = controller.onState(state);
-    EXPECT_TRUE(command.has_value()) << "state " << state.seq << " rejected";
-    if (!command) break;
-    const wholebody::WholeBodyIk& ik = controller.wholeBody()->ik();
+    const bool commanded = lockstep.step();
+    const jolt_msgs::robot_state_t& state = lockstep.state();
+    EXPECT_TRUE(commanded) << "state " << state.seq << " rejected";
+    if (!commanded) break;
+    const wholebody::WholeBodyIk& ik = lockstep.controller().wholeBody()->ik();
     const Eigen::VectorXd q_d = ik.q(), qd_d = ik.qd(), qdd_d = ik.qdd();
     const Eigen::Map<const Eigen::VectorXd> q(state.q.data(), n), qd(state.qd.data(), n);
-    gate.offer(sim_node::fromMessage(*command), simulator.seq());
-    simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
     const Eigen::Map<const Eigen::VectorXd> qd_next(simulator.state().qd.data(), n);
     const Eigen::Map<const Eigen::VectorXd> tau_external(simulator.truth().tau_external.data(), n);
     const Eigen::VectorXd load = -tau_external.tail(m);  // the seed's tau_ext
@@ -303,26 +299,13 @@ int robotRobotContacts(const std::string& config, double duration,
                        const std::function<void(YAML::Node&)>& tweak, std::string* first) {
   YAML::Node yaml = config::resolvedFile(config);
   tweak(yaml);
-  const config::Node root(yaml, config, "");
-  sim::Simulator simulator(sim_node::parseConfig(root).sim);
-  sim::CommandGate gate(simulator.limits(), sim::GatePolicy{}, simulator.velocityServos());
-  lcmio::Bus bus("memq://");
-  controller::ControllerNode controller(root, bus);
-  std::set<std::string> robot_bodies;
-  for (const model::Frame& frame : controller.model().frames()) robot_bodies.insert(frame.name);
+  test_assets::LockstepRun lockstep(config::Node(yaml, config, ""));
   int contacts = 0;
   for (int step = 0; step < static_cast<int>(duration / kDt); ++step) {
-    const auto command = controller.onState(sim_node::toMessage(simulator.state()));
-    EXPECT_TRUE(command.has_value()) << "step " << step;
-    if (!command) break;
-    gate.offer(sim_node::fromMessage(*command), simulator.seq());
-    simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
-    for (const sim::ContactInfo& contact : simulator.truth().contacts) {
-      if (robot_bodies.count(contact.body1) && robot_bodies.count(contact.body2)) {
-        ++contacts;
-        if (first->empty()) *first = contact.body1 + "/" + contact.body2;
-      }
-    }
+    const bool commanded = lockstep.step();
+    EXPECT_TRUE(commanded) << "step " << step;
+    if (!commanded) break;
+    contacts += lockstep.robotRobotContacts(first);
   }
   return contacts;
 }
@@ -389,29 +372,21 @@ ReachEnd reachWithNullSpace(bool null_space) {
     stage["manipulability"]["gain"] = 20.0;
     stage["manipulability"]["frame"] = "yumi_contact_r";
   }
-  const config::Node root(yaml, config, "");
-  sim::Simulator simulator(sim_node::parseConfig(root).sim);
-  sim::CommandGate gate(simulator.limits(), sim::GatePolicy{}, simulator.velocityServos());
-  lcmio::Bus bus("memq://");
-  controller::ControllerNode controller(root, bus);
-  std::set<std::string> robot_bodies;
-  for (const model::Frame& frame : controller.model().frames()) robot_bodies.insert(frame.name);
+  test_assets::LockstepRun lockstep(config::Node(yaml, config, ""));
+  const sim::Simulator& simulator = lockstep.simulator();
   constexpr double kReachDuration = 14.0;  // [s] the reach settles by ~11 s
   ReachEnd end;
   for (int step = 0; step < static_cast<int>(kReachDuration / kDt); ++step) {
-    const auto command = controller.onState(sim_node::toMessage(simulator.state()));
-    EXPECT_TRUE(command.has_value()) << "step " << step;
-    if (!command) break;
-    if (const wholebody::NullSpacePotentials* stage = controller.wholeBody()->nullSpace()) {
+    const bool commanded = lockstep.step();
+    EXPECT_TRUE(commanded) << "step " << step;
+    if (!commanded) break;
+    if (const wholebody::NullSpacePotentials* stage =
+            lockstep.controller().wholeBody()->nullSpace()) {
       end.largest_stage_torque = std::max(end.largest_stage_torque, stage->torque().norm());
     }
-    gate.offer(sim_node::fromMessage(*command), simulator.seq());
-    simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
-    for (const sim::ContactInfo& contact : simulator.truth().contacts) {
-      end.robot_contacts += robot_bodies.count(contact.body1) || robot_bodies.count(contact.body2);
-    }
+    end.robot_contacts += lockstep.robotContacts();
   }
-  const model::Model& model = controller.model();
+  const model::Model& model = lockstep.controller().model();
   model::Data data(model);
   const Eigen::Map<const Eigen::VectorXd> q(simulator.state().q.data(), model.nv());
   model::forwardKinematics(model, data, q);
@@ -450,29 +425,17 @@ TEST(ReachInMujoco, TheNullSpaceStageActsInTheLoopAndLeavesTheHandsArriving) {
 // workstation, along the whole reach of configs/mobile_yumi_reach.yaml (SIM_TRUTH contacts).
 TEST(ReachInMujoco, TheRobotTouchesNeitherItselfNorTheWorkstation) {
   const std::string config = std::string(JOLT_SOURCE_DIR) + "/configs/mobile_yumi_reach.yaml";
-  const config::Node root = config::loadFile(config);
-  sim::Simulator simulator(sim_node::parseConfig(root).sim);
-  sim::CommandGate gate(simulator.limits(), sim::GatePolicy{}, simulator.velocityServos());
-  lcmio::Bus bus("memq://");
-  controller::ControllerNode controller(root, bus);
-  std::set<std::string> robot_bodies;
-  for (const model::Frame& frame : controller.model().frames()) robot_bodies.insert(frame.name);
+  test_assets::LockstepRun lockstep(config::loadFile(config));
+  const sim::Simulator& simulator = lockstep.simulator();
+  controller::ControllerNode& controller = lockstep.controller();
   constexpr double kReachDuration = 14.0;  // [s] the reach settles by ~11 s
   int robot_contacts = 0, samples_with_contacts = 0;
   std::string first;
   for (int step = 0; step < static_cast<int>(kReachDuration / kDt); ++step) {
-    const auto command = controller.onState(sim_node::toMessage(simulator.state()));
-    ASSERT_TRUE(command.has_value());
-    gate.offer(sim_node::fromMessage(*command), simulator.seq());
-    simulator.step(gate.decide(simulator.seq(), simulator.state().q, simulator.state().qd));
+    ASSERT_TRUE(lockstep.step()) << "step " << step;
     samples_with_contacts += !simulator.truth().contacts.empty();
-    for (const sim::ContactInfo& contact : simulator.truth().contacts) {
-      // Any contact of a robot body: with itself, the other arm, or the workstation.
-      if (robot_bodies.count(contact.body1) || robot_bodies.count(contact.body2)) {
-        ++robot_contacts;
-        if (first.empty()) first = contact.body1 + "/" + contact.body2;
-      }
-    }
+    // Any contact of a robot body: with itself, the other arm, or the workstation.
+    robot_contacts += lockstep.robotContacts(&first);
   }
   EXPECT_EQ(robot_contacts, 0) << "first: " << first;
   const Eigen::Map<const Eigen::VectorXd> q(simulator.state().q.data(), controller.model().nv());
