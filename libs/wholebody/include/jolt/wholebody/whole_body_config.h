@@ -16,6 +16,11 @@
 //       admittance: {inertia: [3], damping: [3], stiffness: [3]}
 //       observer_gain: 500
 //       base_external_from_observer: true
+//       friction_observer: {bandwidth: 2000, max_correction: 1.0}   # drive_friction_observer.h
+//       base_acceleration: commanded | measured                     # whole_body_controller.h
+//       null_space: {main_frames: [...], metric: static | dynamic,  # null_space_potentials.h
+//                    joint_limits: {gain, margin}, collision: {gain, margin},
+//                    manipulability: {gain, frame, rows, joints}}
 // Every declared task and constraint must be in exactly one level (a declared one the IK
 // ignored would be a silent typo); the constraints' variable bounds hold at every level.
 #pragma once
