@@ -14,7 +14,9 @@
 
 #include "control_fixtures.h"
 #include "jolt/config/config.h"
+#include "jolt/control/kinds/ee_pose_task.h"
 #include "jolt/control/kinds/manipulability_task.h"
+#include "jolt/control/kinds/posture_task.h"
 #include "jolt/control/kinds/relative_pose_task.h"
 #include "jolt/control/qp_controller.h"
 #include "jolt/control/sequencer.h"
@@ -322,6 +324,26 @@ TEST(RelativePoseTask, PlannerTargetsAreDecodedOrRejected) {
   ASSERT_NE(no_acceleration.reference, nullptr);
   no_acceleration.reference->applyTo(task);
   EXPECT_TRUE(task.reference().acceleration.isZero());
+}
+
+// task.h allows a planner target's accelerations to be empty (zero) with rates given: ee_pose
+// and posture read them as zero and reject any other size (regression: both read 6 / nv
+// accelerations past the end of an empty vector).
+TEST(PlannerTargets, RatesWithoutAccelerationsReadAsZero_RegressionReadPastTheEnd) {
+  const TargetLimits limits;
+  const std::vector<double> none, pose = {0.4, 0.0, 0.5, 1, 0, 0, 0}, twist = {1, 2, 3, 4, 5, 6};
+  const std::vector<double> three = {1, 2, 3};
+  EndEffectorPoseTask hand("hand", panda(), panda().frameId("panda_contact"));
+  const TargetDecode pose_decoded = hand.decodeTarget({&pose, &twist, &none}, limits);
+  ASSERT_NE(pose_decoded.reference, nullptr) << pose_decoded.detail;
+  pose_decoded.reference->applyTo(hand);
+  EXPECT_TRUE(hand.reference().acceleration.isZero());
+  EXPECT_EQ(hand.decodeTarget({&pose, &twist, &three}, limits).reason, "size");
+  PostureTask posture("posture", panda());
+  const std::vector<double> q(panda().nv(), 0.1), qd(panda().nv(), 0.2);
+  const TargetDecode posture_decoded = posture.decodeTarget({&q, &qd, &none}, limits);
+  ASSERT_NE(posture_decoded.reference, nullptr) << posture_decoded.detail;
+  EXPECT_EQ(posture.decodeTarget({&q, &qd, &three}, limits).reason, "size");
 }
 
 constexpr const char* kManipulabilityQp = R"(

@@ -208,8 +208,10 @@ TargetDecode EndEffectorPoseTask::decodeTarget(const TargetValues& values,
   const std::vector<double>& velocity = *values.velocity;
   const std::vector<double>& acceleration = *values.acceleration;
   constexpr int kTwist = 6;
+  // acceleration: empty (zero) or the size of velocity (task.h).
   if (static_cast<int>(position.size()) != kFullPose ||
-      (!velocity.empty() && static_cast<int>(velocity.size()) != kTwist)) {
+      (!velocity.empty() && static_cast<int>(velocity.size()) != kTwist) ||
+      (!acceleration.empty() && acceleration.size() != velocity.size())) {
     return TargetDecode::rejected(
         "size", "pose target for '" + name() + "' needs 7 positions, 0 or 6 rates");
   }
@@ -230,7 +232,9 @@ TargetDecode EndEffectorPoseTask::decodeTarget(const TargetValues& values,
   reference.orientation = rotation.normalized();
   if (static_cast<int>(velocity.size()) == kTwist) {
     reference.velocity = Eigen::Map<const Vector6d>(velocity.data());
-    reference.acceleration = Eigen::Map<const Vector6d>(acceleration.data());
+    if (!acceleration.empty()) {
+      reference.acceleration = Eigen::Map<const Vector6d>(acceleration.data());
+    }
   }
   TargetDecode result;
   result.reference = std::make_unique<PoseTargetReference>(reference);

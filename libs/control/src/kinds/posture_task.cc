@@ -194,8 +194,10 @@ TargetDecode PostureTask::decodeTarget(const TargetValues& values, const TargetL
   const std::vector<double>& position = *values.position;
   const std::vector<double>& velocity = *values.velocity;
   const std::vector<double>& acceleration = *values.acceleration;
+  // acceleration: empty (zero) or the size of velocity (task.h).
   if (static_cast<int>(position.size()) != nv ||
-      (!velocity.empty() && static_cast<int>(velocity.size()) != nv)) {
+      (!velocity.empty() && static_cast<int>(velocity.size()) != nv) ||
+      (!acceleration.empty() && acceleration.size() != velocity.size())) {
     return TargetDecode::rejected(
         "size", "posture target for '" + name() + "' needs " + std::to_string(nv) + " values");
   }
@@ -203,7 +205,7 @@ TargetDecode PostureTask::decodeTarget(const TargetValues& values, const TargetL
   Eigen::VectorXd qd = Eigen::VectorXd::Zero(nv), qdd = Eigen::VectorXd::Zero(nv);
   if (static_cast<int>(velocity.size()) == nv) {
     qd = Eigen::Map<const Eigen::VectorXd>(velocity.data(), nv);
-    qdd = Eigen::Map<const Eigen::VectorXd>(acceleration.data(), nv);
+    if (!acceleration.empty()) qdd = Eigen::Map<const Eigen::VectorXd>(acceleration.data(), nv);
   }
   TargetDecode result;
   result.reference =
