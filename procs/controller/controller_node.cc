@@ -101,6 +101,10 @@ ControllerNode::ControllerNode(const config::Node& root, lcmio::Bus& bus)
   qd_.resize(nv);
   tau_previous_.setZero(nv);
   tau_measured_.setZero(nv);
+  tau_.setZero(nv);
+  velocity_limits_ = model_->velocityLimits();
+  effort_limits_ = model_->effortLimits();
+  serving_status_ = "serving " + state_channel_;
   tau_applied_.setZero(nv);
   if (config_.impact_detection) {
     observer_ = std::make_unique<control::MomentumObserver>(
@@ -238,15 +242,23 @@ void ControllerNode::fillQpStatus(const control::ControlResult& result) {
 }
 
 void ControllerNode::fillTaskErrors() {
-  status_.task_names.clear();
-  status_.task_errors.clear();
+  // Assigned into the existing entries: the label strings keep their capacity (no allocation per
+  // cycle once the set of labels is stable).
+  std::size_t count = 0;
   for (const auto& task : qp_->tasks()) {
-    for (size_t i = 0; i < task->errorLabels().size(); ++i) {
-      status_.task_names.push_back(task->errorLabels()[i]);
-      status_.task_errors.push_back(task->errorValues()[i]);
+    for (size_t i = 0; i < task->errorLabels().size(); ++i, ++count) {
+      if (count < status_.task_names.size()) {
+        status_.task_names[count] = task->errorLabels()[i];
+        status_.task_errors[count] = task->errorValues()[i];
+      } else {
+        status_.task_names.push_back(task->errorLabels()[i]);
+        status_.task_errors.push_back(task->errorValues()[i]);
+      }
     }
   }
-  status_.num_tasks = static_cast<int32_t>(status_.task_names.size());
+  status_.task_names.resize(count);
+  status_.task_errors.resize(count);
+  status_.num_tasks = static_cast<int32_t>(count);
   fillPoseTargets();
 }
 
@@ -268,8 +280,9 @@ void ControllerNode::warnOutsideWorkspace(const std::string& task,
   const control::TargetLimits& limits = config_.target_limits;
   const bool inside = (position.array() >= limits.workspace_min.array()).all() &&
                       (position.array() <= limits.workspace_max.array()).all();
+  if (inside) return;
   const std::string key = status_.phase + "/" + task;
-  if (inside || !warned_outside_.insert(key).second) return;
+  if (!warned_outside_.insert(key).second) return;
   char text[256];
   std::snprintf(text, sizeof(text),
                 "phase %s: %s reference (%.3f, %.3f, %.3f) m is outside the workspace",
@@ -280,12 +293,14 @@ void ControllerNode::warnOutsideWorkspace(const std::string& task,
 }
 
 void ControllerNode::fillPoseTargets() {
-  status_.pose_targets.clear();
+  // Filled into the existing entries (their strings keep their capacity), as fillTaskErrors.
+  std::size_t count = 0;
   Eigen::Isometry3d reference = Eigen::Isometry3d::Identity();
   for (const auto& task : qp_->tasks()) {
     if (!task->referencePose(&reference)) continue;
     const Eigen::Quaterniond q(reference.linear());
-    jolt_msgs::pose_target_t target{};
+    if (count == status_.pose_targets.size()) status_.pose_targets.emplace_back();
+    jolt_msgs::pose_target_t& target = status_.pose_targets[count++];
     target.task = task->name();
     target.frame = model_->frames()[task->frame()].name;
     for (int i = 0; i < 3; ++i) target.position[i] = reference.translation()[i];
@@ -295,9 +310,9 @@ void ControllerNode::fillPoseTargets() {
     target.orientation[3] = q.z();
     target.active = task->active();
     if (target.active) warnOutsideWorkspace(task->name(), reference.translation());
-    status_.pose_targets.push_back(target);
   }
-  status_.num_pose_targets = static_cast<int32_t>(status_.pose_targets.size());
+  status_.pose_targets.resize(count);
+  status_.num_pose_targets = static_cast<int32_t>(count);
 }
 
 void ControllerNode::detectImpact(const jolt_msgs::robot_state_t& state) {
@@ -569,12 +584,18 @@ bool ControllerNode::plausibleStamp(int64_t utime) const {
 
 std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
     const jolt_msgs::robot_state_t& state) {
+  const jolt_msgs::robot_command_t* command = step(state);
+  if (!command) return std::nullopt;
+  return *command;
+}
+
+const jolt_msgs::robot_command_t* ControllerNode::step(const jolt_msgs::robot_state_t& state) {
   const int nv = model_->nv();
   if (state.num_joints != nv || static_cast<int>(state.q.size()) != nv ||
       static_cast<int>(state.qd.size()) != nv) {
     reject("joint_count",
            "num_joints " + std::to_string(state.num_joints) + " != model nv " + std::to_string(nv));
-    return std::nullopt;
+    return nullptr;
   }
   // Every value the observer and the QP read must be finite before either sees it (the fuzz
   // campaign's forged -inf made the momentum observer throw out of the handler: issue 22).
@@ -588,7 +609,7 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
       if (!std::isfinite((*values)[i])) {
         reject("non_finite", "state seq " + std::to_string(state.seq) + ": " + name + "[" +
                                  std::to_string(i) + "] = " + std::to_string((*values)[i]));
-        return std::nullopt;
+        return nullptr;
       }
     }
   }
@@ -598,11 +619,11 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
   const lcmio::StreamStamp stamp{state.session_id, state.seq, state.utime};
   const Verdict verdict = stream_.check(stamp);
   if (verdict == Verdict::kRepeat && has_previous_command_) {
-    return last_command_;  // re-sent (lock-step re-publish): same answer, no second cycle
+    return &last_command_;  // re-sent (lock-step re-publish): same answer, no second cycle
   }
   if (lcmio::StateStreamGuard::isReject(verdict)) {
     reject(lcmio::StateStreamGuard::reasonName(verdict), stream_.describe(verdict, stamp));
-    return std::nullopt;
+    return nullptr;
   }
   if (verdict == Verdict::kResync && stream_.hasAnchor()) resynchronise(state);
   if (has_previous_command_) {
@@ -623,25 +644,25 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
   const auto start = std::chrono::steady_clock::now();
   if (first_utime_ < 0) first_utime_ = state.utime;
   if (observer_) detectImpact(state);
-  Eigen::VectorXd tau;
+  Eigen::VectorXd& tau = tau_;
   base_velocity_.setZero(nv);
   const bool ok = whole_body_ ? computeWholeBody(state, &tau)
                   : qp_       ? computeQp(state, &tau)
                               : computeHold(state, &tau);
-  if (!ok) return std::nullopt;
+  if (!ok) return nullptr;
   // Last line of defence before the drives: finite and within the effort limits; a base velocity
   // command finite and clamped to the joint's velocity limit (the admittance yields to pushes).
-  const Eigen::VectorXd velocity_limit = model_->velocityLimits();
+  const Eigen::VectorXd& velocity_limit = velocity_limits_;
   for (int i = 0; i < nv; ++i) {
     if (!velocity_joints_[i]) continue;
     if (!std::isfinite(base_velocity_[i])) {
       reject("bad_velocity",
              "velocity[" + std::to_string(i) + "] = " + std::to_string(base_velocity_[i]));
-      return std::nullopt;
+      return nullptr;
     }
     base_velocity_[i] = std::clamp(base_velocity_[i], -velocity_limit[i], velocity_limit[i]);
   }
-  const Eigen::VectorXd effort = model_->effortLimits();
+  const Eigen::VectorXd& effort = effort_limits_;
   for (int i = 0; i < nv; ++i) {
     // The whole-body law's impedance torques have no bound of their own (the QP law's do: its
     // torque rows): a large tracking error saturates at the drive's limit, counted, instead of
@@ -652,7 +673,7 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
     }
     if (!std::isfinite(tau[i]) || std::abs(tau[i]) > effort[i]) {
       reject("bad_torque", "torque[" + std::to_string(i) + "] = " + std::to_string(tau[i]));
-      return std::nullopt;
+      return nullptr;
     }
   }
   const double cycle_us =
@@ -667,7 +688,8 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
   tau_previous_ = tau;
   has_previous_command_ = true;
 
-  jolt_msgs::robot_command_t command{};
+  // Filled in place: the vectors keep their capacity, no allocation after the first cycle.
+  jolt_msgs::robot_command_t& command = last_command_;
   command.utime = state.utime;
   command.state_seq = state.seq;
   command.num_joints = nv;
@@ -684,7 +706,6 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
   }
   command.stiffness.assign(nv, 0.0);
   command.damping.assign(nv, 0.0);
-  last_command_ = command;
 
   status_.utime = state.utime;
   status_.state_seq = state.seq;
@@ -696,9 +717,9 @@ std::optional<jolt_msgs::robot_command_t> ControllerNode::onState(
     heartbeat_.setState(jolt_msgs::heartbeat_t::STATE_DEGRADED,
                         "QP fallback: " + status_.qp_message);
   } else {
-    heartbeat_.setState(jolt_msgs::heartbeat_t::STATE_READY, "serving " + state_channel_);
+    heartbeat_.setState(jolt_msgs::heartbeat_t::STATE_READY, serving_status_);
   }
-  return command;
+  return &command;
 }
 
 int ControllerNode::onTargets(const jolt_msgs::task_targets_t& targets) {
@@ -794,7 +815,7 @@ void ControllerNode::run(const std::atomic<bool>& stop) {
         }
         last_state_wall_utime = lcmio::wallUtime();
         reported_silence = false;
-        if (const auto command = onState(state)) {
+        if (const jolt_msgs::robot_command_t* command = step(state)) {
           bus_.publish(command_channel_, *command);
           bus_.publish(status_channel_, status_);
         }

@@ -93,6 +93,10 @@ class ControllerNode {
   // Never returns a non-finite torque or one beyond the effort limits, nor a base velocity
   // command (whole-body law) that is not finite or beyond the joint velocity limit (clamped).
   std::optional<jolt_msgs::robot_command_t> onState(const jolt_msgs::robot_state_t& state);
+  // The same cycle without a copy: the command filled in place (valid until the next call), or
+  // nullptr where onState returns none. The 1 kHz loop's entry: no heap allocation after
+  // warm-up (tested, the QP law).
+  const jolt_msgs::robot_command_t* step(const jolt_msgs::robot_state_t& state);
   // Planner targets for the QP tasks; each bad target (unknown task, wrong size, NaN, pose out
   // of the workspace) is rejected and counted (rejected_target_<reason>), the whole message when
   // its utime is more than kStampWindowUs from the state time (implausible_time). Returns the
@@ -206,6 +210,9 @@ class ControllerNode {
   int64_t rejected_ = 0;
   int64_t deadline_misses_ = 0;
   Eigen::VectorXd q_, qd_, tau_previous_;
+  Eigen::VectorXd tau_;                              // this cycle's torque
+  Eigen::VectorXd velocity_limits_, effort_limits_;  // the model's, read once
+  std::string serving_status_;                       // "serving <state channel>"
   bool has_previous_command_ = false;
 
   // Planner overrides, by task name (decoded by the task's kind), with the state utime they

@@ -262,21 +262,12 @@ TEST(ControllerNodeQp, TheQpLawStepDoesNotAllocateAfterWarmUp) {
   EXPECT_GT(qd.norm(), 0.0);  // the arm moved: not the same problem every cycle
 }
 
-// The node's whole 1 kHz step (ControllerNode::onState on memq://: checks, observer, sequencer,
-// the QP law, CONTROL_STATUS) after warm-up. DISABLED: it allocates 14 times per cycle, all in
-// procs/controller/controller_node.cc (the QP law itself does not: the test above):
-//   onState: `Eigen::VectorXd tau` sized by computeQp's `*tau = result.tau`; the VectorXd copies
-//   `velocity_limit = model_->velocityLimits()` and `effort = model_->effortLimits()` (returned
-//   by value); a fresh robot_command_t per cycle, whose mode / tau_feedforward / q_desired /
-//   qd_desired / stiffness / damping assign() allocate (6), returned by value in the optional;
-//   heartbeat_.setState(..., "serving " + state_channel_) builds a std::string;
-//   fillTaskErrors: task_names.clear() + push_back of labels longer than the small-string
-//   buffer ("ee_pose.position_m"): 3 strings;
-//   fillPoseTargets -> warnOutsideWorkspace: `key = status_.phase + "/" + task` every cycle,
-//   before the inside/already-warned check.
-// Fixing them changes onState's interface (a command filled in place) and the status filling;
-// left to the owner of controller_node.cc.
-TEST(ControllerNodeQp, DISABLED_TheWholeNodeStepDoesNotAllocateAfterWarmUp) {
+// The node's whole 1 kHz step (ControllerNode::step on memq://: checks, observer, sequencer, the
+// QP law, CONTROL_STATUS, the command filled in place) after warm-up. Regression: it allocated
+// 14 times per cycle (the torque vector, copies of the model's limits, a fresh robot_command_t
+// with 6 vectors, the heartbeat's status string, the task-error labels rebuilt, a workspace
+// warning key built before its check).
+TEST(ControllerNodeQp, TheWholeNodeStepDoesNotAllocateAfterWarmUp) {
   lcmio::Bus bus("memq://");
   ControllerNode node(qpConfig(), bus);
   for (int seq = 1; seq <= kWarmUpStates; ++seq) {
@@ -289,7 +280,7 @@ TEST(ControllerNodeQp, DISABLED_TheWholeNodeStepDoesNotAllocateAfterWarmUp) {
   int answered = 0;
   g_allocations = 0;
   g_count_allocations = true;
-  for (const jolt_msgs::robot_state_t& next : states) answered += node.onState(next).has_value();
+  for (const jolt_msgs::robot_state_t& next : states) answered += node.step(next) != nullptr;
   g_count_allocations = false;
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_EQ(answered, kCountedCycles);
