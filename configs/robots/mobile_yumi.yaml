@@ -15,6 +15,11 @@ mujoco:
     - [yumi_link_5_r, yumi_link_7_r]
     - [yumi_link_6_l, yumi_flange_l]
     - [yumi_link_6_r, yumi_flange_r]
+    # The upper arm and forearm around the elbow (joint 3 between them): their estimated
+    # capsules are within 2 cm at every joint angle (4 mm at home_q) and touched under a 100 N
+    # sideways push on the hand; the real links cannot (self_collision_pairs leaves them out too).
+    - [yumi_link_2_l, yumi_link_4_l]
+    - [yumi_link_2_r, yumi_link_4_r]
 # The base is velocity-controlled (seed 003 §2: "the mobile base is kinematically controlled":
 # a desired base velocity is sent and tracked). ESTIMATED platform figures: a 2 Hz velocity
 # loop, 1 m/s^2 and 1.5 rad/s^2.
