@@ -537,6 +537,8 @@ bool ControllerNode::computeWholeBody(const jolt_msgs::robot_state_t& state, Eig
       whole_body_started_ = true;
     }
     advanceTasks(time, state.utime);
+    whole_body_->setDrivesObeyed(state.command_state == jolt_msgs::robot_state_t::COMMAND_OK ||
+                                 state.command_state == jolt_msgs::robot_state_t::COMMAND_CLAMPED);
     const wholebody::WholeBodyController::Command& command =
         whole_body_->compute(time, q_, qd_, tau_measured_, tau_applied_);
     *tau = command.tau;

@@ -274,6 +274,29 @@ INSTANTIATE_TEST_SUITE_P(Variants, HandPush,
 
 // A 20 N push along x on the base (K_adm = 0): its velocity follows F / D (1 - e^{-t D / M})
 // within 10% (the observer's lag and the upper body's reaction are what can spoil it).
+// The friction observer in the cycle: a constant drive loss (applied - measured) is taken up
+// as the correction the command carries; once the drives brake, the correction is forgotten
+// (the brake's torque is not friction) and starts again from 0.
+TEST_F(CompliantWholeBody, TheFrictionCorrectionFollowsTheDrivesLossAndIsForgottenWhileBraking) {
+  constexpr double kLoss = 0.1;  // [Nm] per torque-driven joint
+  WholeBodyControlConfig c = config(ExternalTorqueUse::kIgnored, false);
+  c.friction_observer.bandwidth = 1000.0;
+  WholeBodyController controller(model_, ik_.get(), {0, 1, 2}, c, kDt);
+  const Eigen::VectorXd qd = Eigen::VectorXd::Zero(n_);
+  controller.reset(start_, qd);
+  Eigen::VectorXd measured = Eigen::VectorXd::Zero(n_);
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::VectorXd applied = measured + Eigen::VectorXd::Constant(n_, kLoss);
+    controller.compute(k * kDt, start_, qd, measured, applied);
+  }
+  for (int j = 0; j < n_; ++j) {
+    EXPECT_NEAR(controller.frictionCorrection()[j], j < kNumBase ? 0.0 : kLoss, 1e-9) << j;
+  }
+  controller.setDrivesObeyed(false);
+  controller.compute(50 * kDt, start_, qd, measured, Eigen::VectorXd::Constant(n_, 5.0));
+  EXPECT_EQ(controller.frictionCorrection().norm(), 0.0);
+}
+
 TEST_F(CompliantWholeBody, TheBaseYieldsAsTheAdmittancePredicts) {
   const Response response = run(config(ExternalTorqueUse::kMeasured, /*base_yields=*/true),
                                 {"base_link", Eigen::Vector3d(kPushForce, 0.0, 0.0)});

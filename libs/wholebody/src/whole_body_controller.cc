@@ -81,7 +81,10 @@ const WholeBodyController::Command& WholeBodyController::compute(
   q_ = q;
   qd_ = qd;
   // 5. (of the last step) What the drives lost beyond the friction model's feed-forward.
-  if (!friction_observer_.update(tau_applied, tau_measured, impedance_.frictionFeedforward())) {
+  if (!drives_obeyed_) {
+    friction_observer_.reset();
+  } else if (!friction_observer_.update(tau_applied, tau_measured,
+                                        impedance_.frictionFeedforward())) {
     throw std::invalid_argument("whole-body controller: non-finite drive torques");
   }
   // 1. tau_ext (seed load convention) from the observer's residual.

@@ -100,6 +100,11 @@ class WholeBodyController {
                          const Eigen::Ref<const Eigen::VectorXd>& tau_measured,
                          const Eigen::Ref<const Eigen::VectorXd>& tau_applied);
 
+  // Whether the drives applied the last command (robot_state_t command_state OK or CLAMPED).
+  // While they brake (or a reflex holds them) tau_commanded - tau_measured is the brake, not
+  // friction: the friction observer forgets its correction and starts again from 0.
+  void setDrivesObeyed(bool obeyed) { drives_obeyed_ = obeyed; }
+
   // The joint friction to compensate (joint_impedance.h setFriction).
   void setFriction(const control::JointFriction& friction) { impedance_.setFriction(friction); }
 
@@ -124,6 +129,7 @@ class WholeBodyController {
   JointImpedance impedance_;
   control::DriveFrictionObserver friction_observer_;
   std::unique_ptr<NullSpacePotentials> null_space_;
+  bool drives_obeyed_ = true;
   std::unique_ptr<BaseAdmittance> admittance_;
   Command command_;
   Eigen::VectorXd q_, qd_, external_torque_, base_acceleration_, base_external_;
