@@ -22,6 +22,7 @@
 #include "jolt/control/sequencer.h"
 #include "jolt/control/yaml/controller_config.h"
 #include "jolt/model/algorithms.h"
+#include "jolt/test_assets/mobile_yumi.h"
 #include "jolt/test_assets/panda.h"
 #include "jolt/test_assets/panda_profile.h"
 
@@ -38,13 +39,6 @@ const model::Model& mobileYumi() {
 }
 
 // configs/mobile_yumi_reach.yaml's start (chain order 1 2 7 3 4 5 6 per arm).
-Eigen::VectorXd yumiStart() {
-  Eigen::VectorXd q(18);
-  q << 0, 0, 0, 0, 0.051, -1.014, 0.157, 0.658, -2.752, 0.385, 1.396, 0.305, -1.069, -0.333, 0.504,
-      -0.236, -0.383, 1.640;
-  return q;
-}
-
 constexpr int kTrials = 10;
 constexpr double kStep = 1e-6;              // [rad] central differences of positions
 constexpr double kRateStep = 1e-5;          // [s] central differences in time
@@ -108,9 +102,10 @@ void checkRelativePose(const model::Model& model, const std::string& a, const st
 }
 
 TEST(RelativePoseTask, JacobianAndDriftMatchFiniteDifferencesOnTheMobileYumi) {
-  checkRelativePose(mobileYumi(), "yumi_contact_r", "yumi_contact_l", yumiStart(), 7);
+  checkRelativePose(mobileYumi(), "yumi_contact_r", "yumi_contact_l", test_assets::mobileYumiHome(),
+                    7);
   // One frame on the base side of the other's chain (the torso below the hand).
-  checkRelativePose(mobileYumi(), "yumi_contact_l", "torso_link", yumiStart(), 8);
+  checkRelativePose(mobileYumi(), "yumi_contact_l", "torso_link", test_assets::mobileYumiHome(), 8);
 }
 
 TEST(RelativePoseTask, JacobianAndDriftMatchFiniteDifferencesOnThePanda) {
@@ -167,10 +162,11 @@ std::vector<bool> rightArmOnly(const model::Model& model) {
 }
 
 TEST(ManipulabilityTask, GradientMatchesCentralDifferencesOnTheMobileYumi) {
-  checkGradient(mobileYumi(), "yumi_contact_r", 3, {}, yumiStart(), 11);
-  checkGradient(mobileYumi(), "yumi_contact_r", 6, {}, yumiStart(), 12);
-  checkGradient(mobileYumi(), "yumi_contact_r", 6, rightArmOnly(mobileYumi()), yumiStart(), 13);
-  checkGradient(mobileYumi(), "yumi_contact_l", 3, {}, yumiStart(), 14);
+  checkGradient(mobileYumi(), "yumi_contact_r", 3, {}, test_assets::mobileYumiHome(), 11);
+  checkGradient(mobileYumi(), "yumi_contact_r", 6, {}, test_assets::mobileYumiHome(), 12);
+  checkGradient(mobileYumi(), "yumi_contact_r", 6, rightArmOnly(mobileYumi()),
+                test_assets::mobileYumiHome(), 13);
+  checkGradient(mobileYumi(), "yumi_contact_l", 3, {}, test_assets::mobileYumiHome(), 14);
 }
 
 TEST(ManipulabilityTask, GradientMatchesCentralDifferencesOnThePanda) {
@@ -186,7 +182,8 @@ TEST(ManipulabilityTask, TheArmsManipulabilityIgnoresTheBase) {
   ManipulabilityTask task("m", model, model.frameId("yumi_contact_r"), 6, rightArmOnly(model));
   std::mt19937 rng(17);
   Eigen::VectorXd gradient(model.nv());
-  At here(model, yumiStart() + randomVector(rng, model.nv(), 0.3), Eigen::VectorXd::Zero(18));
+  At here(model, test_assets::mobileYumiHome() + randomVector(rng, model.nv(), 0.3),
+          Eigen::VectorXd::Zero(18));
   task.evaluate(model, here.data, gradient);
   for (const char* joint : {"base_x_joint", "base_y_joint", "base_yaw_joint"}) {
     EXPECT_LT(std::abs(gradient[model.jointId(joint)]), 1e-12) << joint;

@@ -10,9 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "jolt/config/config.h"
-#include "jolt/control/yaml/controller_config.h"
 #include "jolt/model/model.h"
+#include "jolt/test_assets/mobile_yumi.h"
 #include "jolt/wholebody/null_space_potentials.h"
 
 namespace jolt::wholebody {
@@ -22,12 +21,6 @@ const std::string kAssets = std::string(JOLT_BINARY_DIR) + "/assets/";
 constexpr int kNumBase = 3;
 constexpr int kSamples = 20;
 constexpr double kStep = 1e-6;  // [rad] central differences
-
-const model::RobotProfile& mobileYumi() {
-  static const model::RobotProfile profile = control::robotProfileFromConfig(
-      config::loadString("robot: mobile_yumi\n", "mobile_yumi_profile"));
-  return profile;
-}
 
 class Potentials : public ::testing::Test {
  protected:
@@ -61,7 +54,7 @@ class Potentials : public ::testing::Test {
 };
 
 TEST_F(Potentials, TheSafetyTorqueIsMinusTheGradientOfItsPotential) {
-  NullSpacePotentials potentials(model_, upper_, config_, &mobileYumi());
+  NullSpacePotentials potentials(model_, upper_, config_, &test_assets::mobileYumiProfile());
   std::mt19937_64 rng(11);
   int with_collision = 0, checked = 0;
   for (int sample = 0; checked < kSamples && sample < 2000; ++sample) {
@@ -72,7 +65,8 @@ TEST_F(Potentials, TheSafetyTorqueIsMinusTheGradientOfItsPotential) {
     // Which part is active: the collision part when tau differs from the joint-limit part alone.
     NullSpacePotentialsConfig limits_only = config_;
     limits_only.collision.gain = 0.0;
-    NullSpacePotentials joint_limits(model_, upper_, limits_only, &mobileYumi());
+    NullSpacePotentials joint_limits(model_, upper_, limits_only,
+                                     &test_assets::mobileYumiProfile());
     joint_limits.compute(q, qd);
     with_collision += (tau - joint_limits.safetyTorque()).norm() > 1e-9;
     ++checked;
@@ -95,7 +89,7 @@ TEST_F(Potentials, TheSafetyTorqueIsMinusTheGradientOfItsPotential) {
 TEST_F(Potentials, TheJointLimitTorquePushesOffTheLimitWithinTheMarginOnly) {
   config_.collision.gain = 0.0;
   config_.manipulability.gain = 0.0;
-  NullSpacePotentials potentials(model_, upper_, config_, &mobileYumi());
+  NullSpacePotentials potentials(model_, upper_, config_, &test_assets::mobileYumiProfile());
   const Eigen::VectorXd low = model_.lowerPositionLimits(), high = model_.upperPositionLimits();
   Eigen::VectorXd q = 0.5 * (low + high);
   for (int j = 0; j < kNumBase; ++j) q[j] = 0.0;
@@ -122,7 +116,7 @@ TEST_F(Potentials, TheJointLimitTorquePushesOffTheLimitWithinTheMarginOnly) {
 TEST_F(Potentials, ProjectedTorquesLeaveTheHandsAndTheSafetyLevelAlone) {
   for (const NullSpaceMetric metric : {NullSpaceMetric::kStatic, NullSpaceMetric::kDynamic}) {
     config_.metric = metric;
-    NullSpacePotentials potentials(model_, upper_, config_, &mobileYumi());
+    NullSpacePotentials potentials(model_, upper_, config_, &test_assets::mobileYumiProfile());
     std::mt19937_64 rng(5);
     int active = 0;
     for (int sample = 0; sample < kSamples; ++sample) {
@@ -177,14 +171,15 @@ TEST_F(Potentials, ConfigErrorsNameTheKey) {
   };
   NullSpacePotentialsConfig bad = config_;
   bad.main_frames = {"yumi_contact_r", "no_such_frame"};
-  expect(bad, &mobileYumi(), "null_space.main_frames[1]: no frame named 'no_such_frame'");
+  expect(bad, &test_assets::mobileYumiProfile(),
+         "null_space.main_frames[1]: no frame named 'no_such_frame'");
   bad = config_;
   bad.manipulability.frame = "nowhere";
-  expect(bad, &mobileYumi(), "null_space.manipulability.frame");
+  expect(bad, &test_assets::mobileYumiProfile(), "null_space.manipulability.frame");
   expect(config_, nullptr, "null_space.collision: the robot profile has no capsules");
   bad = config_;
   bad.manipulability.joints = {"yumi_joint_1_r", "no_joint"};
-  expect(bad, &mobileYumi(), "null_space.manipulability.joints[1]");
+  expect(bad, &test_assets::mobileYumiProfile(), "null_space.manipulability.joints[1]");
 }
 
 }  // namespace

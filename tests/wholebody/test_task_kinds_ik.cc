@@ -18,6 +18,7 @@
 #include "jolt/control/kinds/relative_pose_task.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
+#include "jolt/test_assets/mobile_yumi.h"
 #include "jolt/wholebody/whole_body_ik.h"
 
 namespace jolt::wholebody {
@@ -27,8 +28,6 @@ constexpr double kDt = 1e-3;
 constexpr double kPriorityTolerance = 1e-9;
 // [rad^2/(m^3 s^2)]: with the default damping 10 1/s, qd = 20 grad w (|grad w| ~ 0.02 m^3).
 constexpr double kAscentGain = 200.0;
-constexpr double kLeftArm[7] = {0.051, -1.014, 0.157, 0.658, -2.752, 0.385, 1.396};
-constexpr double kRightArm[7] = {0.305, -1.069, -0.333, 0.504, -0.236, -0.383, 1.640};
 
 class TaskKindsIkTest : public ::testing::Test {
  protected:
@@ -41,11 +40,7 @@ class TaskKindsIkTest : public ::testing::Test {
         relative_("left_in_right", model_, model_.frameId("yumi_contact_l"),
                   model_.frameId("yumi_contact_r")),
         posture_("posture", model_) {
-    start_ = Eigen::VectorXd::Zero(n_);
-    for (int i = 0; i < 7; ++i) {
-      start_[model_.jointId("yumi_joint_1_l") + i] = kLeftArm[i];
-      start_[model_.jointId("yumi_joint_1_r") + i] = kRightArm[i];
-    }
+    start_ = test_assets::mobileYumiHome();
     posture_.setReference(start_);
     posture_.setGains(Eigen::VectorXd::Constant(n_, 25.0), Eigen::VectorXd::Constant(n_, 10.0));
   }

@@ -19,6 +19,7 @@
 #include "jolt/control/kinds/posture_task.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
+#include "jolt/test_assets/mobile_yumi.h"
 #include "jolt/wholebody/whole_body_controller.h"
 
 namespace jolt::wholebody {
@@ -32,14 +33,11 @@ constexpr int kNumBase = 3;
 // M_d / m_ii and the "measured" loop rings), K_i = M_d,i w^2, D_i = 2 zeta sqrt(K_i M_d,i).
 constexpr double kNaturalFrequency = 20.0;  // [rad/s]
 constexpr double kDampingRatio = 0.7;
-constexpr double kPushForce = 20.0;          // [N] (issue 16)
-constexpr double kPushStart = 0.5;           // [s]
-constexpr double kPushDuration = 0.5;        // [s] (issue 16)
-constexpr double kRunTime = 2.5;             // [s]
-constexpr double kResponseTolerance = 0.10;  // natural frequency and damping (issue 16)
-constexpr double kLeftArm[7] = {0.051, -1.014, 0.157, 0.658, -2.752, 0.385, 1.396};
-constexpr double kRightArm[7] = {0.305, -1.069, -0.333, 0.504, -0.236, -0.383, 1.640};
-
+constexpr double kPushForce = 20.0;    // [N] (issue 16)
+constexpr double kPushStart = 0.5;     // [s]
+constexpr double kPushDuration = 0.5;  // [s] (issue 16)
+constexpr double kRunTime = 2.5;       // [s]
+constexpr double kResponseTolerance = 0.10;
 struct Push {
   std::string frame;
   Eigen::Vector3d force;  // world [N], applied at the frame origin
@@ -65,11 +63,7 @@ class CompliantWholeBody : public ::testing::Test {
     limits_ = std::make_unique<control::JointPositionLimit>(model_, 0.05, 5.0, deceleration);
     velocity_ = std::make_unique<control::JointVelocityLimit>(model_, model_.velocityLimits(),
                                                               deceleration);
-    start_ = Eigen::VectorXd::Zero(n_);
-    for (int i = 0; i < 7; ++i) {
-      start_[model_.jointId("yumi_joint_1_l") + i] = kLeftArm[i];
-      start_[model_.jointId("yumi_joint_1_r") + i] = kRightArm[i];
-    }
+    start_ = test_assets::mobileYumiHome();
     posture_->setReference(start_);
     posture_->setGains(Eigen::VectorXd::Constant(n_, 25.0), Eigen::VectorXd::Constant(n_, 10.0));
     model::Data data(model_);

@@ -16,6 +16,7 @@
 #include "jolt/control/kinds/posture_task.h"
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
+#include "jolt/test_assets/mobile_yumi.h"
 #include "jolt/wholebody/whole_body_ik.h"
 
 namespace jolt::wholebody {
@@ -25,9 +26,6 @@ const std::string kAssets = std::string(JOLT_BINARY_DIR) + "/assets/";
 constexpr double kDt = 1e-3;
 constexpr double kPriorityTolerance = 1e-9;
 constexpr double kIkAcceleration = 20.0;  // [rad/s^2] the reference's braking limit
-// The collision-free start of tests/sim test_velocity_servo (chain order 1 2 7 3 4 5 6).
-constexpr double kLeftArm[7] = {0.051, -1.014, 0.157, 0.658, -2.752, 0.385, 1.396};
-constexpr double kRightArm[7] = {0.305, -1.069, -0.333, 0.504, -0.236, -0.383, 1.640};
 
 class WholeBodyIkTest : public ::testing::Test {
  protected:
@@ -43,11 +41,7 @@ class WholeBodyIkTest : public ::testing::Test {
                                                                      /*gain=*/5.0, deceleration);
     velocity_limits_ = std::make_unique<control::JointVelocityLimit>(
         model_, model_.velocityLimits(), deceleration);
-    start_ = Eigen::VectorXd::Zero(n_);
-    for (int i = 0; i < 7; ++i) {
-      start_[model_.jointId("yumi_joint_1_l") + i] = kLeftArm[i];
-      start_[model_.jointId("yumi_joint_1_r") + i] = kRightArm[i];
-    }
+    start_ = test_assets::mobileYumiHome();
     posture_->setReference(start_);
     posture_->setGains(Eigen::VectorXd::Constant(n_, 25.0), Eigen::VectorXd::Constant(n_, 10.0));
   }

@@ -19,6 +19,7 @@
 #include "jolt/model/algorithms.h"
 #include "jolt/model/model.h"
 #include "jolt/test_assets/counting_allocator.h"
+#include "jolt/test_assets/mobile_yumi.h"
 #include "jolt/wholebody/base_admittance.h"
 #include "jolt/wholebody/joint_impedance.h"
 #include "jolt/wholebody/null_space.h"
@@ -476,9 +477,8 @@ TEST_F(MobileYumi, TheWholeBodyControllerCycleDoesNotAllocate) {
   config.null_space.collision.margin = 0.5;  // some pairs within it
   config.null_space.manipulability.gain = 20.0;
   config.null_space.manipulability.frame = "yumi_contact_r";
-  const model::RobotProfile profile = control::robotProfileFromConfig(
-      config::loadString("robot: mobile_yumi\n", "mobile_yumi_profile"));
-  WholeBodyController controller(model_, &ik, {0, 1, 2}, config, 1e-3, &profile);
+  WholeBodyController controller(model_, &ik, {0, 1, 2}, config, 1e-3,
+                                 &test_assets::mobileYumiProfile());
   controller.reset(q_, qd_);
   const Eigen::VectorXd tau_measured = randomVector(n(), rng);
   const Eigen::VectorXd tau_applied = tau_measured + randomVector(n(), rng);
