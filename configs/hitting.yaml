@@ -13,11 +13,24 @@ robot: panda       # configs/robots/panda.yaml: URDF, limits, capsules, self-col
 # panda_hitting_scene.yaml): the experiment generates the MuJoCo model from it.
 scene:
   include: scenes/panda_hitting_scene.yaml
+  # The aim and result camera: high to the robot's right, looking over the box's place and the
+  # slide area, so the box shows its top and one or two side tags (straight down from cam_top
+  # only the top tag is seen and the single-tag pose tilts by up to 15 deg).
+  cameras:
+    cam_side: {position: [0.9, -1.3, 1.0], look_at: [0.9, 0.0, 0.06], fovy: 60}
 
 sim:
   timestep: 0.001
   # Drive bounds qd_max, tau_max: the robot profile's (configs/robots/panda.yaml).
   tau_rate_max: []   # off (Panda: 1000 Nm/s), as in the impact scenarios: the strike's torque steps
+  # cam_side (the `scene:` above): the aim and result images.
+  cameras:
+    - {name: cam_side, width: 1280, height: 720}
+
+# jolt-vision's pipeline on the cam_top images: the box and its six tags come from the scene
+# declaration (scene::taggedObjects); detector and estimator at their defaults (docs/vision.md).
+vision:
+  cameras: [cam_side]
 
 hitting:
   box_centre: [0.65, 0.0, 0.06]   # initial box pose (yawed to face the hitting direction)
@@ -40,6 +53,19 @@ hitting:
   posture_time: 0.0
   free_roll: false
   null_space_weights: [1, 1, 1]
+  # Where the box really stands: box_centre and the goal direction off by up to these (uniform,
+  # drawn per goal index from placement_seed; every option meets the same box), which nobody
+  # tells the controller. box_pose_source: vision finds it in one cam_side image before the
+  # approach (the aim: the hitting line and the impact-aware constraints start from the
+  # estimate) and one after the box stopped (the result); when the box is not seen the arm holds
+  # and the run says so. truth: SIM_TRUTH's pose every cycle, no image (docs/hitting.md "Vision").
+  # The yaw error stays 0 here: the method hits along the line through the centre onto the
+  # face normal to it, and a frictionless face sends the box along its own normal, so a box
+  # turned by 5 deg leaves 16-21 deg off the line (measured; docs/hitting.md "Vision").
+  box_pose_source: vision
+  placement_error: [0.02, 0.02]   # [m] x, y
+  placement_yaw_error_deg: 0.0
+  placement_seed: 1
 
 # What the experiment must show (procs/logtool/include/jolt/logtool/verdicts.h `hitting`,
 # `bounds`, `max_fallbacks`): judged by the experiment itself over every option x goal below
@@ -57,7 +83,11 @@ expect:
     goals: [{distance: 0.4, angle_deg: 0}, {distance: 0.6, angle_deg: 20}]
     max_goal_error: 0.22            # [m] measured 0.210
     min_contact_speed_fraction: 0.75  # measured 0.761
-    max_box_speed_error: 0.06       # measured 0.030
+    max_box_speed_error: 0.10       # measured 0.083 (0.030 with the box where the robot is told)
+  # The aim and result estimates against SIM_TRUTH (the box at rest in both images): measured
+  # worst XX mm / YY deg over the 16 looks.
+  vision: {objects: [box], max_position_error: 0.008, max_orientation_error_deg: 2,
+           min_estimates: 16}
   bounds: {requested: 0, carried: 0, motion: 0}   # the impact-aware rows keep them
   max_fallbacks: 0
 
@@ -162,15 +192,50 @@ controller:
       # cycle. object_mass: the two-body impact with the free box (a rigid-surface model
       # would cap the pad at ~0.18 m/s: it predicts the Panda stopping against a wall).
       impact:
-        joint_velocity_bounds: [1.96, 1.96, 1.96, 1.96, 2.35, 2.35, 2.35]
+        # 0.9 of qd_max on joints 1-4, 0.84 on 5-7 (docs/hitting.md "Vision"): with the box
+        # 2 cm off its nominal place the fastest goal's hit (0.8 m at -30 deg, 1.14 m/s) took
+        # joint 5 from -1.83 to -2.9 rad/s (bound 2.61) where the pad-centre row predicted a
+        # jump of -0.02: the pad's edge struck first (pad tilt ~1.6 deg) and spun the wrist.
+        # The edge contacts below predict that; 2.35 (0.9) on 5-7 still left 3 of 80 runs
+        # flagged, 2.2 none (aimed from vision or from SIM_TRUTH).
+        joint_velocity_bounds: [1.96, 1.96, 1.96, 1.96, 2.2, 2.2, 2.2]
         torque_resilience_fraction: 1.0
         contacts:
           - name: box_face
             frame: panda_contact
             object: box
+            offset: [0, 0, 0]         # the pad centre
             normal: [-1, 0, 0]
             surface_point: [-0.06, 0, 0]
             restitution: 0.08   # calibrated: box / pad speed 1.003 at lambda_h 6.4 kg (docs/hitting.md)
+            impact_duration: 0.007
+            zone_distance: 0.05
+            max_impulsive_force: 2000
+            impulse_model: frictionless
+            object_mass: 0.5
+          # The pad's two vertical edges (the pad is 8 x 8 cm; y of panda_contact is horizontal
+          # in the hitting posture): a pad turned by a degree or two about the vertical strikes
+          # with one of them first, and the impulse there turns the wrist (the centre row cannot
+          # see that).
+          - name: box_face_left
+            frame: panda_contact
+            object: box
+            offset: [0, 0.04, 0]
+            normal: [-1, 0, 0]
+            surface_point: [-0.06, 0, 0]
+            restitution: 0.08
+            impact_duration: 0.007
+            zone_distance: 0.05
+            max_impulsive_force: 2000
+            impulse_model: frictionless
+            object_mass: 0.5
+          - name: box_face_right
+            frame: panda_contact
+            object: box
+            offset: [0, -0.04, 0]
+            normal: [-1, 0, 0]
+            surface_point: [-0.06, 0, 0]
+            restitution: 0.08
             impact_duration: 0.007
             zone_distance: 0.05
             max_impulsive_force: 2000

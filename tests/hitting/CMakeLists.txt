@@ -7,8 +7,11 @@ jolt_add_test(NAME test_hitting SOURCES test_hitting.cc LIBS jolt::control_yaml
 add_dependencies(test_hitting jolt_assets)
 
 add_library(jolt_hitting_experiment STATIC hitting_experiment.cc)
+# box_pose_source: vision renders the sim camera and runs jolt-vision's pipeline on it, the
+# way jolt-sim and jolt-vision convert images (sim_node::toMessage, vision_node::toImageView).
 target_link_libraries(jolt_hitting_experiment PUBLIC jolt::control_yaml jolt::sim jolt::scene_mjcf
-                                                     jolt::logtool jolt::config)
+                                                     jolt::logtool jolt::config jolt_sim_node
+                                                     jolt_vision_node mujoco::mujoco)
 target_include_directories(jolt_hitting_experiment PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                          ${JOLT_SOURCE_DIR}/tests/common)
 target_compile_definitions(jolt_hitting_experiment PRIVATE JOLT_BINARY_DIR="${CMAKE_BINARY_DIR}")

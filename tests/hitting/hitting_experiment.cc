@@ -1,10 +1,13 @@
 #include "hitting_experiment.h"
 
+#include <mujoco/mujoco.h>
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+
 #include <optional>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -22,8 +25,19 @@
 #include "jolt/sim/scene_mjcf.h"
 #include "jolt/sim/simulator.h"
 #include "jolt/test_assets/panda.h"
+#include "jolt/vision/pipeline.h"
+#include "sim_node.h"
+#include "vision_node.h"
 
 namespace jolt::hitting_experiment {
+
+// box_pose_source: vision. The config's first `sim.cameras` entry (size, render settings) and
+// its `vision:` section, as jolt-sim and jolt-vision read them.
+struct VisionSetup {
+  sim_node::CameraConfig camera;
+  vision::PipelineOptions pipeline;
+};
+
 namespace {
 
 using control::hitting::HittingLine;
@@ -43,6 +57,11 @@ constexpr double kMaxIkStep = 0.2;   // [rad]
 constexpr double kIkCentring = 0.1;  // null-space gain towards mid-range per iteration
 constexpr double kDegrees = M_PI / 180.0;
 constexpr const char* kWorldBody = "world";  // MuJoCo's world body: the table top's geom
+constexpr const char* kBox = "box";          // the scene's box: SIM_TRUTH and vision name it
+constexpr int64_t kUsPerSecond = 1000000;
+// Draws of the placement error: seed * kSeedStride + goal index seeds the generator.
+constexpr uint64_t kSeedStride = 1000003;
+constexpr double kUnitScale = 0x1.0p-53;  // 53 random bits -> [0, 1)
 
 // The experiment's `hitting:` section.
 struct Section {
@@ -56,7 +75,18 @@ struct Section {
   bool free_roll = false;  // the pad's roll about h is free (posture phase and approach)
   // The inertia option's weight (maximise, track, stein) against the DS's kDsWeight.
   Eigen::Vector3d null_space_weights = Eigen::Vector3d::Ones();
+  // Where the controller gets the box pose: SIM_TRUTH every cycle, or jolt-vision's pipeline
+  // once before the approach (and once after, for the result).
+  std::string box_pose_source = "truth";
+  // The box stands off box_centre by up to this (uniform, per goal index) [m] in x, y ...
+  Eigen::Vector2d placement_error = Eigen::Vector2d::Zero();
+  double placement_yaw_error_deg = 0.0;  // ... and turned by up to this off the goal direction
+  int placement_seed = 1;
   void Serialize(config::Archive* a) {
+    a->Visit("box_pose_source", &box_pose_source, config::OneOf({"truth", "vision"}));
+    a->Visit("placement_error", &placement_error, config::Range(0.0, 0.1));
+    a->Visit("placement_yaw_error_deg", &placement_yaw_error_deg, config::Range(0.0, 45.0));
+    a->Visit("placement_seed", &placement_seed, config::Range(0, 1 << 30));
     a->Visit("posture_time", &posture_time, config::Range(0.0, 60.0));
     a->Visit("free_roll", &free_roll);
     a->Visit("null_space_weights", &null_space_weights, config::Range(0.0, 1e3));
@@ -137,6 +167,22 @@ const sim::ObjectState& boxState(const sim::Simulator& sim) {
   throw std::runtime_error("hitting experiment: the scene has no body 'box' on SIM_TRUTH");
 }
 
+double uniform(std::mt19937_64& generator) {
+  return static_cast<double>(generator() >> 11) * kUnitScale;
+}
+
+// The box pose of a placement: centre `centre`, yawed by `yaw` [rad] about z.
+Eigen::Isometry3d placedPose(const Eigen::Vector3d& centre, double yaw) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = centre;
+  pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return pose;
+}
+
+double angleBetweenDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a.transpose() * b).angle() / kDegrees;
+}
+
 Eigen::Isometry3d boxPose(const sim::ObjectState& box) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   pose.translation() = Eigen::Vector3d(box.position[0], box.position[1], box.position[2]);
@@ -164,6 +210,58 @@ logtool::BoundFlags boundFlags(const sim::SimTruth& truth) {
   return flags;
 }
 
+// One look at the box: what jolt-vision's pipeline estimates from one image of the camera, at
+// the simulator's current state and time.
+struct Sighting {
+  bool seen = false;
+  std::string status;  // the estimator's message when not seen
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+};
+
+class Eye {
+ public:
+  Eye(const VisionSetup& setup, const sim::Simulator& sim)
+      : setup_(setup),
+        renderer_(sim.model(), setup.camera.width, setup.camera.height, setup.camera.render),
+        camera_id_(renderer_.cameraId(setup.camera.name)),
+        pipeline_(setup.pipeline),
+        view_(mj_makeData(sim.model())) {}
+  ~Eye() { mj_deleteData(view_); }
+  Eye(const Eye&) = delete;
+  Eye& operator=(const Eye&) = delete;
+
+  Sighting look(const sim::Simulator& sim) {
+    // A copy of the state: rendering needs mj_forward, which must not touch the simulation.
+    mju_copy(view_->qpos, sim.data()->qpos, sim.model()->nq);
+    mju_copy(view_->qvel, sim.data()->qvel, sim.model()->nv);
+    mj_forward(sim.model(), view_);
+    const sim::CameraImage image =
+        renderer_.render(view_, camera_id_, setup_.camera.width, setup_.camera.height, sim.utime());
+    const jolt_msgs::camera_image_t message = sim_node::toMessage(image, sim.seq());
+    const vision::FrameResult frame = pipeline_.process(
+        vision_node::toImageView(message), vision_node::toCamera(message), message.utime);
+    Sighting out;
+    out.status =
+        frame.status == vision::Status::kOk ? "no object 'box' in `vision:`" : frame.message;
+    for (const vision::ObjectEstimate& estimate : frame.objects) {
+      if (estimate.object_name != kBox) continue;
+      out.seen = estimate.status == vision::Status::kOk;
+      out.status = out.seen
+                       ? ""
+                       : std::string(vision::statusName(estimate.status)) + ": " + estimate.message;
+      out.pose = estimate.world_from_object;
+    }
+    return out;
+  }
+
+ private:
+  const VisionSetup& setup_;
+  sim::CameraRenderer renderer_;
+  int camera_id_;
+  vision::VisionPipeline pipeline_;
+  mjData* view_;
+};
+
 std::string format(const char* fmt, double value) {
   char text[64];
   std::snprintf(text, sizeof(text), fmt, value);
@@ -182,6 +280,46 @@ std::string hitName(const HitResult& r) {
          format("%.3f", r.goal.y()) + ")";
 }
 
+std::string missReason(const HitResult& r) {
+  if (!r.start_ok) return " (no start posture)";
+  if (!r.aim_seen) return " (box not seen: " + r.aim_status + ")";
+  return " (no impact)";
+}
+
+// expect.vision over the aim and result estimates of every hit against SIM_TRUTH at the image
+// time (the box rests in both images): the worst position and orientation error, and the count
+// of estimates (a missed look counts as none).
+void judgeVision(const logtool::VisionExpect& want, const std::vector<HitResult>& hits,
+                 std::vector<logtool::Verdict>* out) {
+  double worst_position = 0.0, worst_angle = 0.0;
+  int64_t estimates = 0, looks = 0;
+  for (const HitResult& r : hits) {
+    if (!r.start_ok) continue;
+    looks += r.aim_seen ? 2 : 1;  // no strike after a missed aim: no result image
+    estimates += (r.aim_seen ? 1 : 0) + (r.result_seen ? 1 : 0);
+    if (r.aim_seen) {
+      worst_position = std::max(worst_position, r.aim_position_error);
+      worst_angle = std::max(worst_angle, r.aim_yaw_error_deg);
+    }
+    if (r.result_seen) {
+      worst_position = std::max(worst_position, r.result_position_error);
+      worst_angle = std::max(worst_angle, r.result_yaw_error_deg);
+    }
+  }
+  const std::string count = std::to_string(estimates) + " of " + std::to_string(looks) + " looks";
+  out->push_back(verdictOf("vision estimates",
+                           estimates >= want.min_estimates && estimates == looks, count,
+                           "every look, >= " + std::to_string(want.min_estimates)));
+  out->push_back(verdictOf("vision position",
+                           estimates > 0 && worst_position <= want.max_position_error,
+                           format("%.1f mm", 1e3 * worst_position) + " worst over " + count,
+                           "<= " + format("%.1f mm", 1e3 * want.max_position_error)));
+  out->push_back(verdictOf("vision orientation",
+                           estimates > 0 && worst_angle <= want.max_orientation_error_deg,
+                           format("%.2f deg", worst_angle) + " worst over " + count,
+                           "<= " + format("%.2f deg", want.max_orientation_error_deg)));
+}
+
 }  // namespace
 
 std::vector<logtool::Verdict> judge(const logtool::ExpectConfig& expect,
@@ -197,7 +335,14 @@ std::vector<logtool::Verdict> judge(const logtool::ExpectConfig& expect,
   notApplicable(!expect.final_errors.empty(), "final errors");
   notApplicable(!expect.final_positions.empty(), "final positions");
   notApplicable(expect.clearance.has_value(), "clearance");
-  notApplicable(expect.vision.has_value(), "vision");
+  const bool used_vision =
+      std::any_of(hits.begin(), hits.end(), [](const HitResult& r) { return r.vision; });
+  if (expect.vision && !used_vision) {
+    out.push_back({"vision", logtool::Outcome::kNotApplicable,
+                   "box_pose_source: truth (no image is taken)", ""});
+  } else if (expect.vision) {
+    judgeVision(*expect.vision, hits, &out);
+  }
   notApplicable(expect.com.has_value(), "CoM margin");
   if (expect.hitting) {
     const logtool::HittingExpect& want = *expect.hitting;
@@ -216,8 +361,7 @@ std::vector<logtool::Verdict> judge(const logtool::ExpectConfig& expect,
     };
     for (const HitResult& r : hits) {
       if (!r.start_ok || !r.impacted) {
-        missed += (missed.empty() ? "; missed: " : ", ") + hitName(r) +
-                  (r.start_ok ? " (no impact)" : " (no start posture)");
+        missed += (missed.empty() ? "; missed: " : ", ") + hitName(r) + missReason(r);
         continue;
       }
       ++struck;
@@ -299,7 +443,10 @@ const char* optionName(Option option) {
 }
 
 Experiment::Experiment(const std::string& config_path, const std::string& assets_dir)
-    : root_(config::loadFile(config_path)), assets_dir_(assets_dir) {
+    : Experiment(config::loadFile(config_path), assets_dir) {}
+
+Experiment::Experiment(config::Node root, const std::string& assets_dir)
+    : root_(std::move(root)), assets_dir_(assets_dir) {
   const Section section = config::load<Section>(root_["hitting"]);
   std::optional<std::string> mjcf = sim::mjcfFromConfig(root_);
   if (!mjcf) root_.fail("the hitting experiment needs a `scene:` declaration");
@@ -320,6 +467,30 @@ Experiment::Experiment(const std::string& config_path, const std::string& assets
   angles_ = section.goal_angles_deg;
   sweep_distances_ = section.sweep_distances;
   sweep_angles_ = section.sweep_angles;
+  placement_range_ = Eigen::Vector3d(section.placement_error.x(), section.placement_error.y(),
+                                     section.placement_yaw_error_deg);
+  placement_seed_ = static_cast<uint64_t>(section.placement_seed);
+  vision_ = section.box_pose_source == "vision";
+  if (vision_) {
+    auto setup = std::make_shared<VisionSetup>();
+    const sim_node::SimNodeConfig sim_config = sim_node::parseConfig(root_);
+    if (sim_config.cameras.empty()) {
+      root_["hitting"].fail("box_pose_source: vision needs a camera in sim.cameras");
+    }
+    setup->camera = sim_config.cameras.front();
+    setup->pipeline = vision_node::parseConfig(root_).vision.pipeline;
+    vision_setup_ = std::move(setup);
+  }
+}
+
+PlacementError Experiment::placementError(int index) const {
+  std::mt19937_64 generator(placement_seed_ * kSeedStride + static_cast<uint64_t>(index));
+  PlacementError out;
+  for (int i = 0; i < 2; ++i) {
+    out.position[i] = placement_range_[i] * (2.0 * uniform(generator) - 1.0);
+  }
+  out.yaw_deg = placement_range_.z() * (2.0 * uniform(generator) - 1.0);
+  return out;
 }
 
 Eigen::Vector3d Experiment::goal(double distance, double angle_deg) const {
@@ -351,23 +522,28 @@ std::vector<Eigen::Vector3d> Experiment::goalGrid(int distances, int angles) con
   return goals;
 }
 
-HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
+HitResult Experiment::run(Option option, const Eigen::Vector3d& goal,
+                          const PlacementError& placement_error) const {
   HitResult out;
   out.option = option;
   out.goal = goal;
+  out.vision = vision_;
   const model::Model& m = panda();
-  const HittingLine line = control::hitting::hittingLine(box_centre_, goal);
-  const Eigen::Vector3d h = line.direction;
-  const Eigen::Vector3d lateral = Eigen::Vector3d::UnitZ().cross(h);
+  // The start posture comes from what the robot is told (box_centre); the line it hits along
+  // from where it finds the box (the aim, below).
+  const HittingLine nominal_line = control::hitting::hittingLine(box_centre_, goal);
+  const Eigen::Vector3d h_nominal = nominal_line.direction;
+  const Eigen::Vector3d lateral = Eigen::Vector3d::UnitZ().cross(h_nominal);
   const Eigen::Vector3d start =
-      box_centre_ - (box_half_size_ + approach_distance_) * h + lateral_offset_ * lateral;
+      box_centre_ - (box_half_size_ + approach_distance_) * h_nominal + lateral_offset_ * lateral;
   // Seeds: a grid over the shoulder, elbow and wrist pitch (q1 = q3 = q5 = 0) and both pad
   // rolls; the start is the solution with the largest joint-limit margin.
   Eigen::VectorXd q0;
   Eigen::Matrix3d pad;
+  bool pad_down = true;
   double best = -1.0;
   for (const bool down : {true, false}) {
-    const Eigen::Matrix3d rotation = padOrientation(h, down);
+    const Eigen::Matrix3d rotation = padOrientation(h_nominal, down);
     for (const double q2 : {0.2, 0.6, 1.0}) {
       for (const double q4 : {-2.4, -1.8}) {
         for (const double q6 : {0.5, 1.5, 2.5, 3.5}) {
@@ -379,6 +555,7 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
               best = limitMargin(q);
               q0 = q;
               pad = rotation;
+              pad_down = down;
             }
           }
         }
@@ -397,13 +574,40 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
   // The drive bounds of the robot profile (`robot: panda`), as jolt-sim takes them.
   options.qd_max = root_["robot"].getVector("velocity_limits", m.nv());
   options.tau_max = root_["robot"].getVector("effort_limits", m.nv());
-  const double yaw = std::atan2(h.y(), h.x());
+  // The box where it really stands: box_centre and the goal direction, off by the placement
+  // error nobody tells the controller.
+  const Eigen::Vector3d box_true_centre =
+      box_centre_ + Eigen::Vector3d(placement_error.position.x(), placement_error.position.y(), 0);
+  const double yaw = std::atan2(h_nominal.y(), h_nominal.x()) + placement_error.yaw_deg * kDegrees;
+  const Eigen::Isometry3d box_true_pose = placedPose(box_true_centre, yaw);
   sim::ObjectPlacement placement;
-  placement.object = "box";
-  placement.position = {box_centre_.x(), box_centre_.y(), box_centre_.z()};
+  placement.object = kBox;
+  placement.position = {box_true_centre.x(), box_true_centre.y(), box_true_centre.z()};
   placement.orientation = {std::cos(yaw / 2), 0.0, 0.0, std::sin(yaw / 2)};
   options.object_placements.push_back(placement);
   sim::Simulator sim(options);
+  out.box_start = box_true_centre;
+
+  // The aim: the box pose the hit is planned on (vision: one image now, the arm at its start).
+  std::optional<Eye> eye;
+  Eigen::Isometry3d box_aim_pose = box_true_pose;
+  if (vision_) {
+    eye.emplace(*vision_setup_, sim);
+    const Sighting aim = eye->look(sim);
+    out.aim_seen = aim.seen;
+    out.aim_status = aim.status;
+    if (!aim.seen) return out;  // the arm holds its start posture: no box, no strike
+    box_aim_pose = aim.pose;
+    out.aim_position_error = (aim.pose.translation() - box_true_centre).norm();
+    out.aim_plane_error = (aim.pose.translation() - box_true_centre).head<2>().norm();
+    out.aim_yaw_error_deg = angleBetweenDeg(aim.pose.linear(), box_true_pose.linear());
+  } else {
+    out.aim_seen = true;
+  }
+  out.box_aim = box_aim_pose.translation();
+  const HittingLine line = control::hitting::hittingLine(out.box_aim, goal);
+  const Eigen::Vector3d h = line.direction;
+  pad = padOrientation(h, pad_down);
 
   const config::Node& controller_section = root_["controller"];
   control::JointHoldGains gains{toEigen(controller_section["joint_hold"].getVector("stiffness")),
@@ -430,7 +634,7 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
         "configs/hitting.yaml: tasks hit, orientation, max_inertia, "
         "track_inertia, stein, pad_hold are required");
   }
-  hit->setLine(box_centre_, goal);
+  hit->setLine(out.box_aim, goal);
   control::PoseReference pad_reference;
   pad_reference.position = start;
   pad_reference.orientation = Eigen::Quaterniond(pad);
@@ -471,7 +675,7 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
   Eigen::VectorXd tau_previous = Eigen::VectorXd::Zero(m.nv());
   double lambda_before = 0.0, contact_before = 0.0, speed_before = 0.0, tilt_before = 0.0;
   double time = 0.0, impact_time = -1.0, still_since = -1.0, approach_start = 0.0;
-  const Eigen::Vector3d box_start = box_centre_;
+  const Eigen::Vector3d box_start = box_true_centre;
   control::hitting::InertiaShaping inertia(m, m.frameId("panda_contact"));
   model::Data inertia_data(m);
   auto lambdaAt = [&](const sim::RobotState& state) {
@@ -498,9 +702,11 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
     const sim::ObjectState& box = boxState(sim);
     const Eigen::Vector3d box_velocity(box.linear_velocity[0], box.linear_velocity[1],
                                        box.linear_velocity[2]);
-    const Eigen::Isometry3d box_pose = boxPose(box);
+    // Vision: the aim's estimate (the box rests until the hit; no image after it reaches the
+    // controller). Truth: SIM_TRUTH's pose every cycle.
+    const Eigen::Isometry3d box_pose = vision_ ? box_aim_pose : boxPose(box);
     for (const auto& constraint : controller->constraints()) {
-      constraint->setObjectPose("box", box_pose);
+      constraint->setObjectPose(kBox, box_pose);
     }
     if (!out.impacted && box_velocity.norm() > kImpactSpeed) {
       out.impacted = true;
@@ -517,6 +723,18 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
       model::forwardKinematics(m, data, toEigen(state.q));
       controller->task("brake")->hold(m, data, toEigen(state.q));
       controller->task("brake")->setWeight(kBrakeWeight);
+      // Aimed from vision, the box moves on unseen: the rows about it (the impact-aware rows)
+      // keep the face where it stood. They go on braking the arm as if the pad could strike
+      // it again, but become relaxable: when they conflict with the acceleration limits (the
+      // pad inside the stale zone, 3 ms after the hit) the QP drops them and says so instead
+      // of giving up (a joint-hold fallback cycle). With SIM_TRUTH they follow the box away.
+      if (vision_) {
+        for (const auto& constraint : controller->constraints()) {
+          for (const control::ObjectNeed& need : constraint->requiredObjects()) {
+            if (need.object == kBox) constraint->setRelaxable(true);
+          }
+        }
+      }
       hit->setWeight(0.0);
       max_inertia->setWeight(0.0);
       track_inertia->setWeight(0.0);
@@ -573,6 +791,23 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal) const {
       line.distance(Eigen::Vector3d(out.box_final.x(), out.box_final.y(), line.origin.z()));
   out.distance_error = (out.box_final - box_start).dot(h) - line.goal_distance;
   out.bound_violations = sim.truth().total_bound_violations;
+  if (eye) {
+    // The result: one image of the box where it stopped.
+    const Sighting result = eye->look(sim);
+    out.result_seen = result.seen;
+    if (result.seen) {
+      out.box_final_seen = result.pose.translation();
+      Eigen::Vector3d seen_miss = out.box_final_seen - goal;
+      seen_miss.z() = 0.0;
+      out.error_seen = seen_miss.norm();
+      out.result_position_error = (out.box_final_seen - out.box_final).norm();
+      out.result_yaw_error_deg = angleBetweenDeg(result.pose.linear(), boxPose(box).linear());
+    }
+  } else {
+    out.result_seen = true;
+    out.box_final_seen = out.box_final;
+    out.error_seen = out.error;
+  }
   return out;
 }
 
@@ -585,8 +820,7 @@ std::vector<logtool::Verdict> judgeSweep(const std::vector<HitResult>& runs) {
     if (r.start_ok && r.impacted) {
       ++struck;
     } else {
-      missed += (missed.empty() ? "; missed: " : ", ") + hitName(r) +
-                (r.start_ok ? " (no impact)" : " (no start posture)");
+      missed += (missed.empty() ? "; missed: " : ", ") + hitName(r) + missReason(r);
     }
     if (r.bound_violations > 0) ++flagged;
     if (!worst || r.bound_violations > worst->bound_violations) worst = &r;
@@ -612,7 +846,9 @@ void writeRunsCsv(std::ostream& out, const std::vector<HitResult>& runs) {
          "lambda_h_kg,lambda_h_min_kg,lambda_h_max_kg,contact_speed_mps,ds_speed_mps,"
          "box_speed_predicted_mps,box_speed_measured_mps,bound_samples,bounds_requested,"
          "bounds_carried,bounds_motion,qp_fallbacks,approach_s,pad_tilt_deg,launch_deg,"
-         "table_impacts,lambda_h_start_kg,lambda_h_posture_kg\n";
+         "table_impacts,lambda_h_start_kg,lambda_h_posture_kg,vision,box_start_x_m,box_start_y_m,"
+         "aim_seen,aim_error_mm,aim_plane_error_mm,aim_yaw_error_deg,result_seen,"
+         "result_error_mm,result_yaw_error_deg,error_seen_m\n";
   for (const HitResult& r : runs) {
     double lo = r.lambda_h.empty() ? 0.0 : r.lambda_h.front(), hi = lo;
     for (const double l : r.lambda_h) lo = std::min(lo, l), hi = std::max(hi, l);
@@ -620,7 +856,7 @@ void writeRunsCsv(std::ostream& out, const std::vector<HitResult>& runs) {
     std::snprintf(
         row, sizeof(row),
         "%s,%.4f,%.4f,%d,%d,%.5f,%.5f,%.5f,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%lld,"
-        "%lld,%lld,%lld,%d,%.4f,%.3f,%.3f,%d,%.4f,%.4f\n",
+        "%lld,%lld,%lld,%d,%.4f,%.3f,%.3f,%d,%.4f,%.4f",
         optionName(r.option), r.goal.x(), r.goal.y(), r.start_ok ? 1 : 0, r.impacted ? 1 : 0,
         r.error, r.lateral_error, r.distance_error, r.travel, r.lambda_h_impact, lo, hi,
         r.contact_speed, r.commanded_speed, r.predicted_box_speed, r.measured_box_speed,
@@ -628,6 +864,12 @@ void writeRunsCsv(std::ostream& out, const std::vector<HitResult>& runs) {
         static_cast<long long>(r.bounds.carried), static_cast<long long>(r.bounds.motion),
         r.qp_fallbacks, r.approach_time, r.pad_tilt_deg, r.launch_angle_deg, r.table_impacts,
         r.lambda_h_start, r.lambda_h_posture);
+    out << row;
+    std::snprintf(row, sizeof(row), ",%d,%.4f,%.4f,%d,%.2f,%.2f,%.3f,%d,%.2f,%.3f,%.5f\n",
+                  r.vision ? 1 : 0, r.box_start.x(), r.box_start.y(), r.aim_seen ? 1 : 0,
+                  1e3 * r.aim_position_error, 1e3 * r.aim_plane_error, r.aim_yaw_error_deg,
+                  r.result_seen ? 1 : 0, 1e3 * r.result_position_error, r.result_yaw_error_deg,
+                  r.error_seen);
     out << row;
   }
 }

@@ -1,4 +1,5 @@
-// jolt-hitting-sweep --config configs/hitting.yaml [--goals N]: the goal sweep of issue 20 (the
+// jolt-hitting-sweep --config configs/hitting.yaml [--goals N] [--box-pose-source truth|vision]
+// [--model-errors]: the goal sweep of issue 20 (the
 // config's goal grid, 20 goals; `--goals N` picks N of them evenly) for the plain baseline and
 // the three null-space options of seed 000 §6, in lock-step (tests/hitting/hitting_experiment.h).
 // Prints one line per run, the mean / max box error per option and the sweep's verdicts
@@ -13,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <yaml-cpp/yaml.h>
+
 #include "hitting_experiment.h"
 #include "jolt/cli/arg_parser.h"
 #include "jolt/lcmio/process_args.h"
@@ -25,12 +28,14 @@ using namespace jolt::hitting_experiment;
 constexpr int kExitFail = 1;
 constexpr const char* kCsvName = "hitting_runs.csv";
 
-// `count` of `grid` picked evenly (the first, then every size/count-th); all when count is 0 or
-// not smaller than the grid.
-std::vector<Eigen::Vector3d> pick(const std::vector<Eigen::Vector3d>& grid, int count) {
-  if (count <= 0 || count >= static_cast<int>(grid.size())) return grid;
-  std::vector<Eigen::Vector3d> out;
-  for (int i = 0; i < count; ++i) out.push_back(grid[i * grid.size() / count]);
+// The indices of `count` goals of a grid of `size` picked evenly (the first, then every
+// size/count-th); all when count is 0 or not smaller than the grid. The index also draws the
+// goal's box placement error (Experiment::placementError), so a goal meets the same box in a
+// short sweep as in the full one.
+std::vector<int> pick(int size, int count) {
+  std::vector<int> out;
+  if (count <= 0 || count >= size) count = size;
+  for (int i = 0; i < count; ++i) out.push_back(i * size / count);
   return out;
 }
 
@@ -39,14 +44,16 @@ void printRun(const HitResult& r) {
   for (double l : r.lambda_h) lo = std::min(lo, l), hi = std::max(hi, l);
   std::printf(
       "%-9s %6.3f %6.3f %8.4f %9.4f %10.4f %11.3f %9.3f %10.3f %10.3f %10lld %9d %10.3f "
-      "%10.3f %8.2f %10.2f%s\n",
+      "%10.3f %8.2f %10.2f %10.4f %9.1f %10.1f%s\n",
       optionName(r.option), r.goal.x(), r.goal.y(), r.error, r.lateral_error, r.distance_error,
       r.lambda_h_impact, r.contact_speed, r.predicted_box_speed, r.measured_box_speed,
       static_cast<long long>(r.bound_violations), r.qp_fallbacks, lo, hi, r.pad_tilt_deg,
-      r.launch_angle_deg,
-      !r.start_ok   ? "  (no start posture)"
-      : !r.impacted ? "  (no impact)"
-                    : "");
+      r.launch_angle_deg, r.error_seen, 1e3 * r.aim_position_error, 1e3 * r.result_position_error,
+      !r.start_ok      ? "  (no start posture)"
+      : !r.aim_seen    ? "  (box not seen)"
+      : !r.impacted    ? "  (no impact)"
+      : !r.result_seen ? "  (result not seen)"
+                       : "");
   std::fflush(stdout);
 }
 
@@ -59,19 +66,33 @@ struct Spread {
 };
 
 void printSummary(Option option, const std::vector<HitResult>& runs) {
-  Spread error, start, posture, impact;
+  Spread error, error_seen, start, posture, impact, aim_error, result_error;
   int total = 0;
+  bool vision = false;
   for (const HitResult& r : runs) {
     if (r.option != option) continue;
     ++total;
     if (!r.start_ok || !r.impacted) continue;
+    vision = vision || r.vision;
     error.add(r.error);
+    if (r.result_seen) error_seen.add(r.error_seen);
+    aim_error.add(r.aim_position_error);
+    if (r.result_seen) result_error.add(r.result_position_error);
     start.add(r.lambda_h_start);
     posture.add(r.lambda_h_posture);
     impact.add(r.lambda_h_impact);
   }
   std::printf("== %s: %d/%d hits, box error mean %.4f m, max %.4f m\n", optionName(option), error.n,
               total, error.mean(), error.n ? error.hi : 0.0);
+  if (vision && error.n > 0) {
+    std::printf(
+        "== %s: vision: box error seen mean %.4f m, max %.4f m (%d results seen); estimate vs "
+        "SIM_TRUTH at the aim mean %.1f mm, max %.1f mm; at the result mean %.1f mm, max %.1f "
+        "mm\n",
+        optionName(option), error_seen.mean(), error_seen.n ? error_seen.hi : 0.0, error_seen.n,
+        1e3 * aim_error.mean(), 1e3 * aim_error.hi, 1e3 * result_error.mean(),
+        result_error.n ? 1e3 * result_error.hi : 0.0);
+  }
   if (impact.n == 0) return;
   std::printf(
       "== %s: lambda_h mean (min..max) [kg]: start %.2f (%.2f..%.2f), after the posture phase "
@@ -80,32 +101,105 @@ void printSummary(Option option, const std::vector<HitResult>& runs) {
       impact.mean(), impact.lo, impact.hi);
 }
 
+// The prediction's model values off from the scene's (issue 20: the friction and mass the DS
+// and the impact rows use are config values): the factor on the box mass (hitting_ds's
+// object_mass and the impact contact's) and on the table friction (hitting_ds's friction).
+struct ModelError {
+  const char* name;
+  double mass_factor, friction_factor;
+};
+constexpr ModelError kModelErrors[] = {
+    {"as the scene", 1.0, 1.0},   {"mass x 0.5", 0.5, 1.0},       {"mass x 0.8", 0.8, 1.0},
+    {"mass x 1.25", 1.25, 1.0},   {"mass x 2", 2.0, 1.0},         {"friction x 0.5", 1.0, 0.5},
+    {"friction x 0.8", 1.0, 0.8}, {"friction x 1.25", 1.0, 1.25}, {"friction x 2", 1.0, 2.0},
+};
+constexpr const char* kBox = "box";  // the object of configs/hitting.yaml's impact contacts
+
+// The config with the prediction's box mass and friction scaled (edited by key; every impact
+// contact on the box).
+jolt::config::Node withModelError(const std::string& path, const ModelError& e) {
+  jolt::config::Node root = jolt::config::loadFile(path);
+  YAML::Node yaml = root.yaml();
+  YAML::Node hit = yaml["controller"]["qp"]["tasks"]["hit"];
+  hit["object_mass"] = e.mass_factor * hit["object_mass"].as<double>();
+  hit["friction"] = e.friction_factor * hit["friction"].as<double>();
+  bool found = false;
+  for (YAML::Node contact : yaml["controller"]["qp"]["constraints"]["impact"]["contacts"]) {
+    if (!contact["object"] || contact["object"].as<std::string>() != kBox) continue;
+    contact["object_mass"] = e.mass_factor * contact["object_mass"].as<double>();
+    found = true;
+  }
+  if (!found) root.fail(std::string("no impact contact on the object '") + kBox + "'");
+  return root;
+}
+
+// The baseline at `goals` for every model error: how far the box ends from the goal when the
+// prediction's mass or friction is off (the scene: 0.5 kg, mu 0.1).
+void modelErrorSweep(const std::string& config_path, const std::string& assets,
+                     const std::vector<int>& indices) {
+  std::printf(
+      "\nmodel error      box error mean / max [m]  distance error mean [m]  contact speed "
+      "mean [m/s]  box speed predicted / MuJoCo mean [m/s]  hits\n");
+  for (const ModelError& e : kModelErrors) {
+    const Experiment experiment(withModelError(config_path, e), assets);
+    const std::vector<Eigen::Vector3d> grid = experiment.sweepGoals();
+    Spread error, distance, contact, predicted, measured;
+    for (const int i : indices) {
+      const HitResult r = experiment.run(Option::kBaseline, grid[i], experiment.placementError(i));
+      if (!r.start_ok || !r.impacted) continue;
+      error.add(r.error);
+      distance.add(r.distance_error);
+      contact.add(r.contact_speed);
+      predicted.add(r.predicted_box_speed);
+      measured.add(r.measured_box_speed);
+    }
+    std::printf("%-16s %10.3f / %.3f %22.3f %22.3f %24.3f / %.3f %12d/%zu\n", e.name, error.mean(),
+                error.n ? error.hi : 0.0, distance.mean(), contact.mean(), predicted.mean(),
+                measured.mean(), error.n, indices.size());
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path;
+  std::string config_path, pose_source;
   int goals_wanted = 0;
+  bool model_errors = false;
   jolt::cli::ArgParser parser("jolt-hitting-sweep",
                               "the hitting experiment's goal sweep (issue 20), lock-step");
   parser.option("--config", &config_path, "FILE", "configs/hitting.yaml").required();
   parser.option("--goals", &goals_wanted, "N",
                 "N goals picked evenly from the config's grid (0: all of it)",
                 jolt::cli::AtLeast(0));
+  parser.option("--box-pose-source", &pose_source, "truth|vision",
+                "override hitting.box_pose_source (aim from SIM_TRUTH or from vision)");
+  parser.flag("--model-errors", &model_errors,
+              "then the baseline again with the prediction's box mass and friction off "
+              "(x 0.5 .. x 2)");
   parser.epilog(
       "Writes hitting_runs.csv into $JOLT_EXPERIMENT_DIR (else build/hitting-sweep).\n"
       "Exit status: 0 PASS, 1 FAIL, 78 usage or config error.");
   if (const int exit = parser.parseOrExitCode(argc, argv); exit >= 0) return exit;
   try {
-    const Experiment experiment(config_path, std::string(JOLT_BINARY_DIR) + "/assets");
-    const auto goals = pick(experiment.sweepGoals(), goals_wanted);
+    const std::string assets = std::string(JOLT_BINARY_DIR) + "/assets";
+    jolt::config::Node root = jolt::config::loadFile(config_path);
+    if (!pose_source.empty()) {
+      YAML::Node yaml = root.yaml();  // a handle: edits the loaded tree
+      yaml["hitting"]["box_pose_source"] = pose_source;
+    }
+    const Experiment experiment(root, assets);
+    const std::vector<Eigen::Vector3d> grid = experiment.sweepGoals();
+    const std::vector<int> indices = pick(static_cast<int>(grid.size()), goals_wanted);
     std::printf(
         "option    goal_x goal_y  error_m lateral_m distance_m  lambda_h_kg v_contact v_box_pred "
         "v_box_meas "
-        "violations fallbacks lambda_min lambda_max tilt_deg launch_deg\n");
+        "violations fallbacks lambda_min lambda_max tilt_deg launch_deg error_seen aim_mm "
+        "result_mm\n");
     std::vector<HitResult> runs;
     for (const Option option : kOptions) {
-      for (const auto& goal : goals) {
-        runs.push_back(experiment.run(option, goal));
+      for (const int i : indices) {
+        runs.push_back(experiment.run(option, grid[i], experiment.placementError(i)));
         printRun(runs.back());
       }
       printSummary(option, runs);
@@ -122,6 +216,7 @@ int main(int argc, char** argv) {
     std::printf("runs: %s (%zu rows)\n", csv.c_str(), runs.size());
     const std::vector<jolt::logtool::Verdict> verdicts = judgeSweep(runs);
     jolt::logtool::printVerdicts(std::cout, verdicts);
+    if (model_errors) modelErrorSweep(config_path, assets, indices);
     for (const jolt::logtool::Verdict& v : verdicts) {
       if (v.outcome == jolt::logtool::Outcome::kFail) return kExitFail;
     }

@@ -4,6 +4,7 @@
 // 000 §6), and a broken variant (tests/hitting/data/hitting_wrong_box_mass.yaml) FAILs it with
 // the measured values. The 20-goal sweep: build/bin/jolt-hitting-sweep.
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cstdio>
 #include <iostream>
@@ -18,6 +19,11 @@ namespace {
 using test_assets::verdictLine;
 
 const std::string kAssets = std::string(JOLT_BINARY_DIR) + "/assets";
+
+// The CI goals' placement errors (hitting.placement_error 2 cm, seed 1) move the box by more
+// than this; vision finds it within kAimTolerance (measured <= 3 mm, docs/hitting.md "Vision").
+constexpr double kMinPlacementOffset = 0.005;  // [m]
+constexpr double kAimTolerance = 0.006;        // [m]
 
 const Experiment& experiment() {
   static const Experiment e(std::string(JOLT_SOURCE_DIR) + "/configs/hitting.yaml", kAssets);
@@ -36,6 +42,13 @@ void print(const HitResult& r) {
       r.lateral_error, r.distance_error, r.contact_speed, r.commanded_speed, r.measured_box_speed,
       r.predicted_box_speed, static_cast<long long>(r.bound_violations), r.qp_fallbacks,
       r.approach_time);
+  if (r.vision) {
+    std::printf(
+        "  vision: aim %.1f mm (table plane %.1f mm, %.2f deg), result %.1f mm (%.2f deg), "
+        "error seen %.4f m\n",
+        1e3 * r.aim_position_error, 1e3 * r.aim_plane_error, r.aim_yaw_error_deg,
+        1e3 * r.result_position_error, r.result_yaw_error_deg, r.error_seen);
+  }
 }
 
 std::string printed(const std::vector<logtool::Verdict>& verdicts) {
@@ -55,12 +68,21 @@ bool passed(const std::vector<logtool::Verdict>& verdicts) {
 TEST(HittingExperiment, PassesItsOwnVerdictsForEveryOption) {
   const std::vector<Eigen::Vector3d> goals = experiment().expectGoals();
   ASSERT_FALSE(goals.empty()) << "configs/hitting.yaml: expect.hitting.goals";
+  ASSERT_TRUE(experiment().usesVision()) << "configs/hitting.yaml: hitting.box_pose_source";
   std::vector<HitResult> hits;
   for (const Option option : kOptions) {
-    for (const auto& goal : goals) {
-      hits.push_back(experiment().run(option, goal));
-      print(hits.back());
-      EXPECT_GT(hits.back().lambda_h_impact, 0.0);
+    for (size_t i = 0; i < goals.size(); ++i) {
+      const PlacementError placement = experiment().placementError(static_cast<int>(i));
+      hits.push_back(experiment().run(option, goals[i], placement));
+      const HitResult& r = hits.back();
+      print(r);
+      EXPECT_GT(r.lambda_h_impact, 0.0);
+      // The box stands off where the robot was told, and the hit is aimed where vision found
+      // it: the aim is near the true box, not at the nominal centre.
+      const double offset = (r.box_start - experiment().boxCentre()).norm();
+      EXPECT_GT(offset, kMinPlacementOffset)
+          << "placement error " << placement.position.transpose();
+      EXPECT_LT((r.box_aim - r.box_start).norm(), kAimTolerance) << optionName(option);
     }
   }
   const std::vector<logtool::Verdict> verdicts = judge(experiment().expect(), hits);
@@ -68,6 +90,7 @@ TEST(HittingExperiment, PassesItsOwnVerdictsForEveryOption) {
   EXPECT_TRUE(passed(verdicts)) << text;
   // Every check the config asks for was judged (none silently skipped).
   for (const char* check : {"hits", "goal error", "contact speed", "box speed prediction",
+                            "vision estimates", "vision position", "vision orientation",
                             "bounds requested", "bounds carried", "bounds motion", "fallbacks"}) {
     EXPECT_NE(text.find(verdictLine("PASS", check)), std::string::npos) << check << "\n" << text;
   }
@@ -82,7 +105,8 @@ TEST(HittingExperiment, WrongBoxMassFailsItsVerdictsWithTheMeasuredValues) {
       std::string(JOLT_SOURCE_DIR) + "/tests/hitting/data/hitting_wrong_box_mass.yaml", kAssets);
   const std::vector<Eigen::Vector3d> goals = broken.expectGoals();
   ASSERT_FALSE(goals.empty());
-  std::vector<HitResult> hits = {broken.run(Option::kBaseline, goals.front())};
+  std::vector<HitResult> hits = {
+      broken.run(Option::kBaseline, goals.front(), broken.placementError(0))};
   print(hits.front());
   const std::vector<logtool::Verdict> verdicts = judge(broken.expect(), hits);
   const std::string text = printed(verdicts);
@@ -142,11 +166,49 @@ TEST(HittingExperiment, PosturePhaseOrdersLambdaHAsSeedFigure9) {
   EXPECT_LT(baseline.lambda_h_impact, (1.0 - kHoldTolerance) * kLambdaStar);  // not by chance
 }
 
+// When the aim image does not show the box (the camera turned away from the table),
+// the arm does not strike: the run holds its start posture, counts no hit and says why; the
+// verdicts FAIL naming it.
+TEST(HittingExperiment, BoxNotSeenHoldsAndSaysSo) {
+  config::Node root = config::loadFile(std::string(JOLT_SOURCE_DIR) + "/configs/hitting.yaml");
+  // Looking away from the table, level: the box cannot be in the image.
+  YAML::Node yaml = root.yaml();  // a handle: edits the loaded tree
+  yaml["scene"]["cameras"]["cam_side"]["look_at"] = std::vector<double>{0.9, -5.0, 1.0};
+  const Experiment blind(root, kAssets);
+  const HitResult r = blind.run(Option::kBaseline, blind.expectGoals().front());
+  EXPECT_TRUE(r.start_ok);
+  EXPECT_FALSE(r.aim_seen);
+  EXPECT_FALSE(r.impacted);
+  EXPECT_NE(r.aim_status.find("not_seen"), std::string::npos) << r.aim_status;
+  const std::string text = printed(judge(blind.expect(), {r}));
+  EXPECT_NE(text.find(verdictLine("FAIL", "hits") + "0 of 1 struck the box; missed: baseline "),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("(box not seen: not_seen"), std::string::npos) << text;
+  EXPECT_NE(text.find(verdictLine("FAIL", "vision estimates") + "0 of 1 looks"), std::string::npos)
+      << text;
+}
+
+// box_pose_source: vision without a camera to look through names the key.
+TEST(HittingExperiment, VisionWithoutACameraNamesTheKey) {
+  config::Node root = config::loadFile(std::string(JOLT_SOURCE_DIR) + "/configs/hitting.yaml");
+  YAML::Node yaml = root.yaml();
+  yaml["sim"].remove("cameras");
+  try {
+    const Experiment e(root, kAssets);
+    FAIL() << "accepted box_pose_source: vision without sim.cameras";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("box_pose_source: vision needs a camera"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // The sweep's verdicts (jolt-hitting-sweep, tools/experiment hitting) on made-up runs: a run
 // that missed the box and a run with a bound flag each FAIL with the run named; clean runs PASS.
 TEST(HittingSweepVerdicts, FailNamesAMissedRunAndAFlaggedRun) {
   HitResult clean;
-  clean.start_ok = clean.impacted = true;
+  clean.start_ok = clean.impacted = clean.aim_seen = clean.result_seen = true;
   clean.goal = Eigen::Vector3d(1.05, 0.0, 0.06);
   const std::string pass = printed(judgeSweep({clean, clean}));
   EXPECT_NE(pass.find(verdictLine("PASS", "hits") + "2 of 2 struck the box"), std::string::npos)
