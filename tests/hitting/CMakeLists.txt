@@ -29,12 +29,16 @@ jolt_add_test(NAME test_hitting_kinds SOURCES test_hitting_kinds.cc LIBS jolt::c
 add_dependencies(test_hitting_kinds jolt_assets)
 
 # tools/experiment hitting -- --goals 2 runs the sweep's code into a run folder: the per-run CSV
-# (header + 4 options x 2 goals) and the sweep's PASS verdict land there.
+# (header + 4 options x 2 goals), the sweep's PASS verdict and the lambda_h curves (CSV, PNG)
+# land there.
 add_test(NAME test_experiment_hitting
          COMMAND bash -c
                  "dir=${CMAKE_BINARY_DIR}/test-runs/experiment_hitting; rm -rf $dir; mkdir -p $dir; \
                   JOLT_BUILD_DIR=${CMAKE_BINARY_DIR} ${JOLT_SOURCE_DIR}/tools/experiment hitting --run-dir $dir -- --goals 2 > $dir.out 2>&1 && \
                   test \$(wc -l < $dir/hitting_runs.csv) = 9 && \
                   grep -q '^option,goal_x_m,goal_y_m' $dir/hitting_runs.csv && \
-                  grep -q 'verdict: PASS (2 checks)' $dir/output.txt && test -s $dir/versions.txt")
+                  grep -q 'verdict: PASS (2 checks)' $dir/output.txt && test -s $dir/versions.txt && \
+                  grep -q '^option,t_s,lambda_h_kg' $dir/hitting_lambda_h.csv && \
+                  test \$(grep -c '^stein,' $dir/hitting_lambda_h.csv) -gt 10 && \
+                  test -s $dir/hitting_lambda_h.png")
 set_tests_properties(test_experiment_hitting PROPERTIES LABELS integration TIMEOUT 120)

@@ -11,6 +11,7 @@
 #include <exception>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@
 #include "hitting_experiment.h"
 #include "jolt/cli/arg_parser.h"
 #include "jolt/lcmio/process_args.h"
+#include "jolt/logtool/plot.h"
 #include "jolt/test_assets/experiment.h"
 
 namespace {
@@ -160,6 +162,56 @@ void modelErrorSweep(const std::string& config_path, const std::string& assets,
   }
 }
 
+// Seed 000 figure 9's curves: lambda_h along the posture phase and the approach, the four
+// options at one goal (the grid goal nearest the config's last `expect.hitting` goal, or the
+// first picked), as hitting_lambda_h.csv (option, t, lambda_h) and hitting_lambda_h.png, with
+// `track`'s lambda* and the approach's start marked.
+constexpr const char* kLambdaCsv = "hitting_lambda_h.csv";
+constexpr const char* kLambdaPlot = "hitting_lambda_h";
+constexpr double kSampleTime = 0.001 * kSamplePeriod;  // [s] between lambda_h samples (1 kHz)
+constexpr const char* kOptionStyles[] = {
+    "with lines lw 1.5 lc rgb '#1f77b4'", "with lines lw 1.5 lc rgb '#ff7f0e'",
+    "with lines lw 1.5 lc rgb '#2ca02c'", "with lines lw 1.5 lc rgb '#9467bd'"};
+
+void writeLambdaCurves(const std::string& dir, const std::vector<HitResult>& runs,
+                       const Eigen::Vector3d& goal, double posture_time, double lambda_star) {
+  std::ofstream csv(dir + "/" + kLambdaCsv);
+  csv << "option,t_s,lambda_h_kg\n";
+  std::ostringstream script;
+  script << "set terminal pngcairo size 1000,600\nset output '" << dir << "/" << kLambdaPlot
+         << ".png'\nset grid\nset xlabel 't [s] (posture phase, then the approach)'\n"
+         << "set ylabel 'lambda_h [kg]'\n"
+         << jolt::logtool::plot::kKeyOffData << jolt::logtool::plot::kBoundsInView;
+  char title[160];
+  std::snprintf(title, sizeof(title),
+                "directional inertia along h before the hit, goal (%.3f, %.3f) (seed 000 fig. 9)",
+                goal.x(), goal.y());
+  script << "set title '" << title << "'\n";
+  if (posture_time > 0.0) {
+    script << jolt::logtool::plot::phaseMarkers({{0.0, "posture"}, {posture_time, "approach"}});
+  }
+  std::string plots;
+  int series = 0;
+  for (const HitResult& r : runs) {
+    if ((r.goal - goal).norm() > 1e-9 || r.lambda_h.empty()) continue;
+    const std::string data = dir + "/" + kLambdaPlot + "_" + optionName(r.option) + ".dat";
+    std::ofstream out(data);
+    for (size_t i = 0; i < r.lambda_h.size(); ++i) {
+      const double t = static_cast<double>(i) * kSampleTime;
+      out << t << " " << r.lambda_h[i] << "\n";
+      csv << optionName(r.option) << "," << t << "," << r.lambda_h[i] << "\n";
+    }
+    plots += (plots.empty() ? "plot '" : ", '") + data + "' using 1:2 " +
+             kOptionStyles[series++ % 4] + " title '" + optionName(r.option) + "'";
+  }
+  if (plots.empty()) return;
+  plots += ", " + std::to_string(lambda_star) + " with lines lw 1 dt 2 lc rgb '#606060' title " +
+           "'lambda* of track'";
+  script << plots << "\n";
+  jolt::logtool::plot::runGnuplot(dir + "/" + kLambdaPlot + ".gp", script.str());
+  std::printf("lambda_h along the approach: %s/%s, %s.png\n", dir.c_str(), kLambdaCsv, kLambdaPlot);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -214,6 +266,20 @@ int main(int argc, char** argv) {
       return kExitFail;
     }
     std::printf("runs: %s (%zu rows)\n", csv.c_str(), runs.size());
+    // Figure 9's goal: the picked grid goal nearest the last CI goal.
+    Eigen::Vector3d curve_goal = grid[indices.front()];
+    const std::vector<Eigen::Vector3d> ci_goals = experiment.expectGoals();
+    if (!ci_goals.empty()) {
+      for (const int i : indices) {
+        if ((grid[i] - ci_goals.back()).norm() < (curve_goal - ci_goals.back()).norm()) {
+          curve_goal = grid[i];
+        }
+      }
+    }
+    const jolt::config::Node& track = root["controller"]["qp"]["tasks"]["track_inertia"];
+    writeLambdaCurves(jolt::test_assets::experimentOutputDir("hitting-sweep"), runs, curve_goal,
+                      root["hitting"].get<double>("posture_time", 0.0),
+                      track.get<double>("lambda_star"));
     const std::vector<jolt::logtool::Verdict> verdicts = judgeSweep(runs);
     jolt::logtool::printVerdicts(std::cout, verdicts);
     if (model_errors) modelErrorSweep(config_path, assets, indices);
