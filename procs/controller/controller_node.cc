@@ -615,6 +615,20 @@ const jolt_msgs::robot_command_t* ControllerNode::step(const jolt_msgs::robot_st
       }
     }
   }
+  // The wrist wrenches (robot_state_t ft_sensors) too: nothing reads them yet (issue 19's MPC
+  // will seed Lambda from them), but a state carrying a non-finite one is as malformed.
+  for (size_t k = 0; k < state.ft_sensors.size(); ++k) {
+    const jolt_msgs::ft_wrench_t& sensor = state.ft_sensors[k];
+    for (int a = 0; a < 6; ++a) {
+      const double value = a < 3 ? sensor.force[a] : sensor.torque[a - 3];
+      if (!std::isfinite(value)) {
+        reject("non_finite", "state seq " + std::to_string(state.seq) + ": ft_sensors[" +
+                                 std::to_string(k) + "]." + (a < 3 ? "force[" : "torque[") +
+                                 std::to_string(a % 3) + "] = " + std::to_string(value));
+        return nullptr;
+      }
+    }
+  }
   // Stream plausibility (session, seq, utime: jolt/lcmio/state_stream.h): one spoofed state
   // must not lock the real stream out, and a restarted simulator is followed.
   using Verdict = lcmio::StateStreamGuard::Verdict;

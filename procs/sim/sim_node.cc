@@ -66,6 +66,14 @@ jolt_msgs::robot_state_t toMessage(const sim::RobotState& state) {
   msg.tau_measured = state.tau_measured;
   msg.tau_commanded = state.tau_commanded;
   msg.command_state = static_cast<int8_t>(state.drive_state);
+  msg.num_ft_sensors = static_cast<int32_t>(state.ft_wrenches.size());
+  msg.ft_sensors.resize(state.ft_wrenches.size());
+  for (size_t k = 0; k < state.ft_wrenches.size(); ++k) {
+    jolt_msgs::ft_wrench_t& sensor = msg.ft_sensors[k];
+    sensor.frame = state.ft_frames[k];
+    std::copy(state.ft_wrenches[k].begin(), state.ft_wrenches[k].begin() + 3, sensor.force);
+    std::copy(state.ft_wrenches[k].begin() + 3, state.ft_wrenches[k].end(), sensor.torque);
+  }
   return msg;
 }
 

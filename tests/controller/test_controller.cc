@@ -67,6 +67,30 @@ TEST(ControllerNode, RejectsAndCountsBadStates) {
   EXPECT_EQ(node.lastStatus().rejected_messages, 3);
 }
 
+// A wrist F/T reading (robot_state_t ft_sensors, issue 19) is part of the state: a finite one is
+// accepted, a non-finite force or torque rejects the state and counts it like any other field.
+TEST(ControllerNode, RejectsAndCountsNonFiniteWristWrenches) {
+  lcmio::Bus bus("memq://");
+  ControllerNode node(config::loadString(kConfig, "test.yaml"), bus);
+  jolt_msgs::robot_state_t with_sensor = state(1);
+  with_sensor.num_ft_sensors = 1;
+  with_sensor.ft_sensors.resize(1);
+  with_sensor.ft_sensors[0].frame = "tray_ft_sensor";
+  with_sensor.ft_sensors[0].force[2] = -12.9;
+  EXPECT_TRUE(node.onState(with_sensor).has_value());
+  with_sensor.seq = 2;
+  with_sensor.utime = 2000;
+  with_sensor.ft_sensors[0].force[1] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(node.onState(with_sensor).has_value());
+  with_sensor.seq = 3;
+  with_sensor.utime = 3000;
+  with_sensor.ft_sensors[0].force[1] = 0.0;
+  with_sensor.ft_sensors[0].torque[2] = -std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(node.onState(with_sensor).has_value());
+  EXPECT_EQ(node.heartbeat().counter("rejected_state_non_finite"), 2);
+  EXPECT_EQ(node.lastStatus().rejected_messages, 2);
+}
+
 // Issue 22 defect 3: one spoofed ROBOT_STATE with seq 1e12 made the controller reject every
 // real state from then on (out_of_order). It is rejected as implausible and the real stream,
 // which continues from the last answered state, is answered.

@@ -136,6 +136,14 @@ class Campaign {
                                     m.qd = absurdArray();
                                     m.tau_measured = absurdArray();
                                     m.tau_commanded = absurdArray();
+                                    // A wrist wrench the controller must reject when non-finite.
+                                    m.ft_sensors.resize(1 + fuzzer_.rng().below(2));
+                                    m.num_ft_sensors = static_cast<int32_t>(m.ft_sensors.size());
+                                    for (jolt_msgs::ft_wrench_t& sensor : m.ft_sensors) {
+                                      sensor.frame = kForgedPrefix + std::string("ft");
+                                      for (double& f : sensor.force) f = absurdValue();
+                                      for (double& t : sensor.torque) t = absurdValue();
+                                    }
                                     if (fuzzer_.rng().chance(50)) m.seq = seq + 1;
                                   });
     add<jolt_msgs::task_targets_t>("TASK_TARGETS", {}, nullptr);

@@ -41,6 +41,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -195,6 +196,32 @@ class LogtoolTest : public ::testing::Test {
 
 // A re-published state (same seq, lock-step wait) is one state; a seq missing between the
 // first and the last one is a message the log lost, and the report says so.
+// ROBOT_STATE's wrist F/T sensors (issue 19) flatten to ft_<i>_frame, ft_<i>_force_0..2 [N] and
+// ft_<i>_torque_0..2 [Nm] after num_ft_sensors.
+TEST(LogtoolMessages, FlattensTheWristForceTorqueSensors) {
+  jolt_msgs::robot_state_t state{};
+  state.num_joints = 1;
+  state.q = state.qd = state.tau_measured = state.tau_commanded = {0.0};
+  state.num_ft_sensors = 1;
+  state.ft_sensors.resize(1);
+  state.ft_sensors[0].frame = "tray_ft_sensor";
+  state.ft_sensors[0].force[0] = 12.9;
+  state.ft_sensors[0].torque[2] = -0.25;
+  std::vector<uint8_t> buffer(state.getEncodedSize());
+  state.encode(buffer.data(), 0, static_cast<int>(buffer.size()));
+  Columns columns;
+  ASSERT_TRUE(
+      flatten("robot_state_t", buffer.data(), static_cast<int32_t>(buffer.size()), columns));
+  std::map<std::string, Column> by_name;
+  for (const Column& column : columns) by_name[column.name] = column;
+  EXPECT_EQ(by_name.at("num_ft_sensors").value, 1.0);
+  EXPECT_TRUE(by_name.at("ft_0_frame").is_text);
+  EXPECT_EQ(by_name.at("ft_0_frame").text, "tray_ft_sensor");
+  EXPECT_EQ(by_name.at("ft_0_force_0").value, 12.9);
+  EXPECT_EQ(by_name.at("ft_0_torque_2").value, -0.25);
+  EXPECT_EQ(by_name.count("ft_1_force_0"), 0u);
+}
+
 TEST(LogtoolReport, CountsRepublishedStatesOnceAndMissingStates) {
   TempDir tmp;
   const std::string base = tmp.path() + "/gaps";
@@ -630,11 +657,11 @@ TEST_F(LogtoolTest, ExportsFlattenedCsv) {
   std::getline(in, header);
   EXPECT_EQ(header,
             "log_utime,phase,utime,seq,q_0,q_1,qd_0,qd_1,tau_measured_0,tau_measured_1,"
-            "tau_commanded_0,tau_commanded_1,command_state,session_id");
+            "tau_commanded_0,tau_commanded_1,command_state,session_id,num_ft_sensors");
   std::string first;
   std::getline(in, first);
   // The first state comes before the first CONTROL_STATUS: no phase yet.
-  EXPECT_EQ(first, "1000000,,1000000,0,0,0.20000000000000001,0.5,-0.25,1,2,3,-4,0,0");
+  EXPECT_EQ(first, "1000000,,1000000,0,0,0.20000000000000001,0.5,-0.25,1,2,3,-4,0,0,0");
   // Then each row carries the phase of the last status (approach until k = 150, contact after).
   std::vector<std::string> rows;
   for (std::string row; std::getline(in, row);) rows.push_back(row);

@@ -74,6 +74,14 @@ void flattenState(const jolt_msgs::robot_state_t& m, Columns& out) {
   addArray(out, "tau_commanded", m.tau_commanded);
   addNumber(out, "command_state", m.command_state);
   addNumber(out, "session_id", m.session_id);
+  addNumber(out, "num_ft_sensors", m.num_ft_sensors);
+  for (size_t i = 0; i < m.ft_sensors.size(); ++i) {
+    const jolt_msgs::ft_wrench_t& sensor = m.ft_sensors[i];
+    const std::string prefix = "ft_" + std::to_string(i) + "_";
+    addText(out, prefix + "frame", sensor.frame);
+    addArray(out, prefix + "force", sensor.force);
+    addArray(out, prefix + "torque", sensor.torque);
+  }
 }
 
 void flattenCommand(const jolt_msgs::robot_command_t& m, Columns& out) {

@@ -85,6 +85,7 @@ Simulator::Simulator(const SimOptions& options) : options_(options), impacts_(op
     resolveObjects(options);
     for (int b = 0; b < model_->nbody; ++b) body_names_.push_back(nameOf(model_, mjOBJ_BODY, b));
     resolveRobotBodies();
+    resolveForceTorqueSensors();
     const ImpactLoadOptions& loads = options.impact_loads;
     if (!(loads.resilience_fraction > 0.0) || !std::isfinite(loads.resilience_fraction) ||
         !(loads.peak_load_factor > 0.0)) {
@@ -119,6 +120,25 @@ void Simulator::resolveRobotBodies() {
   for (int b = 1; b < model_->nbody; ++b) {
     if (is_robot_body_[model_->body_parentid[b]]) is_robot_body_[b] = true;
   }
+}
+
+void Simulator::resolveForceTorqueSensors() {
+  const mjModel* m = model_;
+  state_.ft_frames.clear();
+  ft_sensor_adr_.clear();
+  for (int force = 0; force < m->nsensor; ++force) {
+    if (m->sensor_type[force] != mjSENS_FORCE || m->sensor_objtype[force] != mjOBJ_SITE) continue;
+    for (int torque = 0; torque < m->nsensor; ++torque) {
+      if (m->sensor_type[torque] != mjSENS_TORQUE || m->sensor_objtype[torque] != mjOBJ_SITE ||
+          m->sensor_objid[torque] != m->sensor_objid[force]) {
+        continue;
+      }
+      state_.ft_frames.push_back(nameOf(m, mjOBJ_SITE, m->sensor_objid[force]));
+      ft_sensor_adr_.emplace_back(m->sensor_adr[force], m->sensor_adr[torque]);
+      break;
+    }
+  }
+  state_.ft_wrenches.assign(ft_sensor_adr_.size(), {});
 }
 
 void Simulator::resolveRobot(const SimOptions& options) {
@@ -654,6 +674,15 @@ void Simulator::extract(const std::vector<double>& qd_before, const DriveDecisio
         d->qfrc_actuator[dof] + passive + friction[dof] - m->dof_armature[dof] * qdd;
     state_.tau_commanded[i] = d->qfrc_actuator[dof];
     truth_.tau_actuator[i] = d->qfrc_actuator[dof];
+  }
+
+  // MuJoCo's pair is the parent's wrench on the sensor's subtree; report the load (simulator.h).
+  for (size_t k = 0; k < ft_sensor_adr_.size(); ++k) {
+    const auto [force, torque] = ft_sensor_adr_[k];
+    for (int a = 0; a < 3; ++a) {
+      state_.ft_wrenches[k][a] = -d->sensordata[force + a];
+      state_.ft_wrenches[k][3 + a] = -d->sensordata[torque + a];
+    }
   }
 
   truth_.utime = state_.utime;

@@ -45,12 +45,12 @@ std::string csvText(const std::string& text);
 
 // The fields of a message as named columns: scalars by field name, arrays as name_<i>, named
 // entries (counters, tasks, processes, task targets, pose targets, objects) as
-// prefix_<name>_field, contacts as contact_<i>_field, the first impact that ended the step as
-// impact_field. Booleans are 0/1; strings are text columns (names, messages, procman output).
-// Authenticated types give their auth session, counter and time (not the MAC bytes);
-// camera_image_t gives its metadata (the pixels become PNG frames: export.h). Every type of
-// typeName() has a flattener (flattenableTypes()). Returns false if `data` does not decode as
-// `type` or the type is unknown.
+// prefix_<name>_field, contacts as contact_<i>_field, wrist F/T sensors as ft_<i>_field, the
+// first impact that ended the step as impact_field. Booleans are 0/1; strings are text columns
+// (names, messages, procman output). Authenticated types give their auth session, counter and time
+// (not the MAC bytes); camera_image_t gives its metadata (the pixels become PNG frames: export.h).
+// Every type of typeName() has a flattener (flattenableTypes()). Returns false if `data` does not
+// decode as `type` or the type is unknown.
 bool flatten(const std::string& type, const void* data, int32_t size, Columns& out);
 std::vector<std::string> flattenableTypes();
 

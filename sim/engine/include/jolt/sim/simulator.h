@@ -9,12 +9,24 @@
 // motion this equals M_link qdd + c(q, qd) + g(q) - J_c^T f_c - tau_limit: the sensor sees the
 // loads contact forces put on the joint (statically in full, during impacts as far as the rotor
 // inertia resists them), exactly like Franka's tau_J.
+//
+// Force/torque sensors (RobotState::ft_wrenches): every MuJoCo <force> sensor at a site that has
+// a <torque> sensor at the same site is one wrist sensor, named by the site, in model sensor
+// order. MuJoCo's pair reports, in the site frame, the force and torque (about the site) that
+// the site body's parent exerts on the site body's subtree; the reported wrench is its negation,
+// the load the subtree (tray and what rests on it) exerts on the parent (the flange):
+//   ft_wrench = -[sensordata(force), sensordata(torque)].
+// A free body resting on the tray is not in the subtree; its contact forces on the tray are,
+// so at rest the reading is the weight of tray + object (tests/sim test_tray_sim). Like
+// tau_measured it comes from the forward pass of the step just taken (the acceleration that
+// acted over it).
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "jolt/sim/impact_tracker.h"
@@ -138,6 +150,8 @@ class Simulator {
   void resolveObjects(const SimOptions& options);
   void resolveVelocityServos(const SimOptions::VelocityServoOptions& options);
   void resolveRobotBodies();
+  // The force/torque sensor pairs (site with a <force> and a <torque> sensor); see the top.
+  void resolveForceTorqueSensors();
   void resolveDisturbances();
   void applyInitialState();
   void extract(const std::vector<double>& qd_before, const DriveDecision& decision);
@@ -159,6 +173,8 @@ class Simulator {
   std::vector<int> joint_ids_, qpos_adr_, dof_adr_, actuator_ids_;
   std::vector<double> nominal_damping_;
   std::vector<int> object_body_ids_;
+  // Per wrist sensor: the sensordata addresses of its force and torque triples.
+  std::vector<std::pair<int, int>> ft_sensor_adr_;
   JointLimits limits_;
   VelocityServos servos_;
   RobotState state_;

@@ -91,6 +91,11 @@ struct RobotState {
   std::vector<double> tau_measured;
   std::vector<double> tau_commanded;  // torque the actuators applied after saturation
   DriveState drive_state = DriveState::kBraking;
+  // Wrist force/torque sensors (robot_state_t ft_sensors, ft_wrench_t; simulator.h): per sensor its
+  // frame (the MuJoCo site's name) and the wrench [fx, fy, fz, tx, ty, tz] [N, Nm] its distal
+  // side exerts on its proximal side, in that frame. Empty for a robot without one.
+  std::vector<std::string> ft_frames;
+  std::vector<std::array<double, 6>> ft_wrenches;
 };
 
 struct ObjectState {
