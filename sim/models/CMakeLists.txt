@@ -4,7 +4,9 @@
 #   that load a scene file; scenarios generate theirs from their own `scene:`, the hitting
 #   experiment too), mobile_dual_arm.urdf, textures/ (tag36h11 box faces + tags.yaml); the
 #   mobile YuMi's; the composed dual Panda's: dual_panda.urdf (jolt_compose_urdf from
-#   configs/robots/dual_panda.yaml), dual_panda_robot.xml and dual_panda_scene.xml.
+#   configs/robots/dual_panda.yaml), dual_panda_robot.xml and dual_panda_scene.xml; the tray
+#   Panda's (issue 19): panda_tray.urdf (panda.urdf + urdf/tray_on_panda.urdf.part),
+#   panda_tray_robot.xml (with the F/T sensor pair) and panda_tray_scene.xml.
 # Anything loading the scene depends on jolt_assets and reads ${JOLT_ASSETS_DIR}.
 pkg_check_modules(JOLT_ASSETS_URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 pkg_check_modules(JOLT_ASSETS_APRILTAG REQUIRED IMPORTED_TARGET apriltag)
@@ -86,6 +88,28 @@ add_custom_command(
   DEPENDS jolt_urdf_to_mjcf ${JOLT_ASSETS_DIR}/dual_panda.urdf
   COMMENT "Generating dual_panda_robot.xml from dual_panda.urdf")
 
+# The Panda with a tray on its hand (issue 19; docs/tray.md): panda.urdf + the tray's links
+# (urdf/tray_on_panda.urdf.part), and its MJCF with the wrist force/torque sensor pair at the
+# site tray_ft_sensor (ROBOT_STATE ft_sensors). Robot profile configs/robots/panda_tray.yaml.
+add_custom_command(
+  OUTPUT ${JOLT_ASSETS_DIR}/panda_tray.urdf
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${JOLT_ASSETS_DIR}
+  COMMAND ${CMAKE_COMMAND} -DBASE=${source_dir}/urdf/panda.urdf
+          -DPART=${source_dir}/urdf/tray_on_panda.urdf.part -DNAME=panda_tray
+          -DOUT=${JOLT_ASSETS_DIR}/panda_tray.urdf -P ${source_dir}/tools/attach_urdf.cmake
+  DEPENDS ${source_dir}/urdf/panda.urdf ${source_dir}/urdf/tray_on_panda.urdf.part
+          ${source_dir}/tools/attach_urdf.cmake
+  COMMENT "Generating panda_tray.urdf (panda.urdf + the tray)")
+add_custom_command(
+  OUTPUT ${JOLT_ASSETS_DIR}/panda_tray_robot.xml
+  COMMAND jolt_urdf_to_mjcf --urdf ${JOLT_ASSETS_DIR}/panda_tray.urdf --out
+          ${JOLT_ASSETS_DIR}/panda_tray_robot.xml --damping ${JOLT_PANDA_DAMPING} --frictionloss
+          ${JOLT_PANDA_FRICTIONLOSS} --motors --site panda_contact:ee_contact
+          --site tray_ft_sensor:tray_ft_sensor --site tray_frame:tray_frame
+          --ft-sensor tray_ft_sensor
+  DEPENDS jolt_urdf_to_mjcf ${JOLT_ASSETS_DIR}/panda_tray.urdf
+  COMMENT "Generating panda_tray_robot.xml from panda_tray.urdf")
+
 set(texture_files tag_px.png tag_nx.png tag_py.png tag_ny.png tag_pz.png tag_nz.png tags.yaml)
 list(TRANSFORM texture_files PREPEND ${JOLT_ASSETS_DIR}/textures/)
 add_custom_command(
@@ -114,6 +138,17 @@ add_custom_command(
           ${JOLT_ASSETS_DIR}/mobile_yumi_robot.xml ${texture_files}
   COMMENT "Generating mobile_yumi_scene.xml from configs/scenes/mobile_yumi_scene.yaml")
 
+set(tray_declaration ${CMAKE_SOURCE_DIR}/configs/scenes/panda_tray_scene.yaml)
+set(tray_profile ${CMAKE_SOURCE_DIR}/configs/robots/panda_tray.yaml)
+add_custom_command(
+  OUTPUT ${JOLT_ASSETS_DIR}/panda_tray_scene.xml
+  COMMAND ${CMAKE_COMMAND} -E env JOLT_ASSETS_DIR=${JOLT_ASSETS_DIR} $<TARGET_FILE:jolt-scene>
+          ${tray_declaration} --robot panda_tray --out ${JOLT_ASSETS_DIR}/panda_tray_scene.xml
+  DEPENDS jolt-scene ${tray_declaration} ${tray_profile}
+          ${CMAKE_SOURCE_DIR}/configs/robots/panda.yaml ${JOLT_ASSETS_DIR}/panda_tray_robot.xml
+          ${texture_files}
+  COMMENT "Generating panda_tray_scene.xml from configs/scenes/panda_tray_scene.yaml")
+
 set(dual_declaration ${CMAKE_SOURCE_DIR}/configs/scenes/dual_panda_scene.yaml)
 add_custom_command(
   OUTPUT ${JOLT_ASSETS_DIR}/dual_panda_scene.xml
@@ -129,4 +164,7 @@ add_custom_target(jolt_assets ALL DEPENDS ${copied_files} ${JOLT_ASSETS_DIR}/pan
                                           ${JOLT_ASSETS_DIR}/mobile_yumi_scene.xml
                                           ${JOLT_ASSETS_DIR}/dual_panda.urdf
                                           ${JOLT_ASSETS_DIR}/dual_panda_robot.xml
-                                          ${JOLT_ASSETS_DIR}/dual_panda_scene.xml)
+                                          ${JOLT_ASSETS_DIR}/dual_panda_scene.xml
+                                          ${JOLT_ASSETS_DIR}/panda_tray.urdf
+                                          ${JOLT_ASSETS_DIR}/panda_tray_robot.xml
+                                          ${JOLT_ASSETS_DIR}/panda_tray_scene.xml)

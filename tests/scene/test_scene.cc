@@ -166,6 +166,36 @@ scene:
   EXPECT_TRUE(crate_shape.half_extents.isApprox(Eigen::Vector3d(0.1, 0.05, 0.1)));
 }
 
+// The tray scene's keys (issue 19): a box's declared `inertia` replaces the solid shape's, and
+// physics.friction_model sets MuJoCo's cone, impratio and noslip iterations (absent: MuJoCo's
+// defaults, as the Panda scene checks bit for bit above).
+TEST(SceneMjcf, DeclaredInertiaAndFrictionModelReachTheModel) {
+  const fs::path dir = scratch("friction_model");
+  const std::string config = writeFile(dir / "tray.yaml", R"(
+robot: panda
+scene:
+  include: )" + kSceneFile + R"(
+  physics: {friction_model: {cone: elliptic, impratio: 10, noslip_iterations: 7}}
+  objects:
+    cuboid: {type: box, position: [0.5, 0.3, 0.035], size: [0.06, 0.06, 0.07], mass: 0.236,
+             inertia: [4.5375e-5, 4.5375e-5, 4.5375e-5]}
+)");
+  const std::optional<std::string> mjcf = jolt::sim::mjcfFromConfig(jolt::config::loadFile(config));
+  ASSERT_TRUE(mjcf);
+  const ModelPtr m = loadXml(writeFile(dir / "scene.xml", *mjcf));
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->opt.cone, mjCONE_ELLIPTIC);
+  EXPECT_DOUBLE_EQ(m->opt.impratio, 10.0);
+  EXPECT_EQ(m->opt.noslip_iterations, 7);
+  const int cuboid = mj_name2id(m.get(), mjOBJ_BODY, "cuboid");
+  ASSERT_GE(cuboid, 0);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(m->body_inertia[3 * cuboid + a], 4.5375e-5, 1e-15);
+  const ModelPtr plain = loadXml(kAssets + "/panda_scene.xml");
+  ASSERT_TRUE(plain);
+  EXPECT_EQ(plain->opt.cone, mjCONE_PYRAMIDAL);
+  EXPECT_EQ(plain->opt.noslip_iterations, 0);
+}
+
 TEST(SceneMjcf, LookAtCameraLooksAtItsTarget) {
   Scene scene = pandaScene();
   jolt::scene::Camera camera;
@@ -213,6 +243,12 @@ TEST(SceneConfig, BadDeclarationsNameTheKey) {
                 .find("missing required key 'radius'"),
             std::string::npos);
   EXPECT_NE(error("scene: {cameras: {c: {position: [1, 0, 0]}}}").find("give exactly one of"),
+            std::string::npos);
+  EXPECT_NE(error("scene: {physics: {friction_model: {cone: round}}}").find("cone"),
+            std::string::npos);
+  EXPECT_NE(error("scene: {objects: {s: {type: sphere, position: [0, 0, 0], radius: 1, "
+                  "inertia: [1, 1, 1]}}}")
+                .find("unknown key 'inertia'"),
             std::string::npos);
   EXPECT_EQ(error("scene: {objects: {b: {type: box, position: [0, 0, 0], size: [1, 1, 1]}}}"), "");
 }

@@ -75,6 +75,7 @@ void Object::Serialize(config::Archive* a) {
       a->Visit("size", &size, config::Range(0.0, kMaxExtent).required());
       a->Visit("free", &free);
       a->Visit("mass", &mass, config::Range(0.0, kMaxMass));
+      a->Visit("inertia", &inertia, config::Range(0.0, kMaxMass * kMaxExtent * kMaxExtent));
       a->Visit("impact", &impact);
       a->Visit("tags", &tags);
       break;

@@ -6,7 +6,9 @@
 // Usage:
 //   urdf_to_mjcf --urdf panda.urdf --out panda_robot.xml [--damping 0.2] [--frictionloss 0.1]
 //                [--motors] [--site LINK:SITE]... [--geom-class GEOM:CLASS]...
-//                [--base-pos "x y z"]
+//                [--ft-sensor SITE]... [--base-pos "x y z"]
+// --ft-sensor makes a --site a wrist force/torque sensor: a MuJoCo <force> and <torque> sensor
+// pair at it (the simulator reports it in ROBOT_STATE ft_sensors; jolt/sim/simulator.h).
 // --geom-class gives a collision geom a default class of the including scene (contact
 // parameters are scene business, not URDF data).
 //
@@ -47,6 +49,7 @@ struct Options {
   bool motors = false;
   std::map<std::string, std::string> sites;         // link name -> site name
   std::map<std::string, std::string> geom_classes;  // collision geom name -> scene default class
+  std::vector<std::string> ft_sensors;              // site names (of `sites`)
   Eigen::Vector3d base_pos = Eigen::Vector3d::Zero();
 };
 
@@ -156,6 +159,14 @@ class Writer {
              << Num(effort) << "\"/>\n";
       }
       out_ << "  </actuator>\n";
+    }
+    if (!options_.ft_sensors.empty()) {
+      out_ << "  <sensor>\n";
+      for (const std::string& site : options_.ft_sensors) {
+        out_ << "    <force name=\"" << site << "_force\" site=\"" << site << "\"/>\n"
+             << "    <torque name=\"" << site << "_torque\" site=\"" << site << "\"/>\n";
+      }
+      out_ << "  </sensor>\n";
     }
     out_ << "</mujoco>\n";
     return out_.str();
@@ -290,6 +301,8 @@ int ParseArguments(int argc, char** argv, Options* options) {
   parser.repeated("--site", &sites, "LINK:SITE", "a site at the origin of LINK");
   parser.repeated("--geom-class", &geom_classes, "GEOM:CLASS",
                   "the scene default class of a collision geom");
+  parser.repeated("--ft-sensor", &options->ft_sensors, "SITE",
+                  "a force/torque sensor pair at a --site");
   parser.option("--base-pos", &base_pos, "\"X Y Z\"", "position of the base [m]");
   if (const int exit_code = parser.parseOrExitCode(argc, argv); exit_code >= 0) return exit_code;
   try {
@@ -320,6 +333,11 @@ int main(int argc, char** argv) {
     if (!model) throw std::runtime_error("cannot parse URDF " + options.urdf_path);
     for (const auto& [link, site] : options.sites) {
       if (!model->getLink(link)) throw std::runtime_error("--site: no link named " + link);
+    }
+    for (const std::string& sensor : options.ft_sensors) {
+      bool found = false;
+      for (const auto& [link, site] : options.sites) found = found || site == sensor;
+      if (!found) throw std::runtime_error("--ft-sensor: no --site named " + sensor);
     }
     Writer writer(*model, options);
     const std::string xml = writer.Write();

@@ -81,8 +81,9 @@ std::string pose(const Eigen::Vector3d& position, const Eigen::Quaterniond& orie
   return text;
 }
 
-// Principal inertia of the solid shape about its centre [kg m^2].
+// Principal inertia about the centre [kg m^2]: the declared one, else the solid shape's.
 Eigen::Vector3d inertia(const Object& object) {
+  if (object.inertia) return *object.inertia;
   if (object.type == Object::Type::kSphere) {
     return Eigen::Vector3d::Constant(0.4 * object.mass * object.radius * object.radius);
   }
@@ -151,6 +152,17 @@ std::string contactDefaults(const scene::ContactParameters& contact) {
   return text;
 }
 
+// The <option> attributes of the friction model that the scene sets (none: MuJoCo's defaults).
+std::string frictionModel(const scene::FrictionModel& model) {
+  std::string text;
+  if (model.cone) text += " cone=\"" + *model.cone + "\"";
+  if (model.impratio) text += " impratio=\"" + number(*model.impratio) + "\"";
+  if (model.noslip_iterations) {
+    text += " noslip_iterations=\"" + std::to_string(*model.noslip_iterations) + "\"";
+  }
+  return text;
+}
+
 }  // namespace
 
 std::string sceneToMjcf(const scene::Scene& scene, const MjcfAssets& assets) {
@@ -171,7 +183,8 @@ std::string sceneToMjcf(const scene::Scene& scene, const MjcfAssets& assets) {
       << "<mujoco model=\"" << scene.name << "\">\n"
       << "  <compiler angle=\"radian\" inertiafromgeom=\"false\" texturedir=\""
       << assets.texture_dir << "/\"/>\n"
-      << "  <option timestep=\"" << number(kTimestep) << "\" gravity=\"0 0 -9.81\"/>\n"
+      << "  <option timestep=\"" << number(kTimestep) << "\" gravity=\"0 0 -9.81\""
+      << frictionModel(scene.physics.friction_model) << "/>\n"
       << "  <size njmax=\"" << scene.physics.njmax << "\" nconmax=\"" << scene.physics.nconmax
       << "\"/>\n"
       << "  <visual>\n"

@@ -15,13 +15,14 @@
 //   scene:
 //     name: panda_scene               # the MJCF model name
 //     physics: {njmax, nconmax, contact: {solref, solimp, friction},
-//               impact_contact: {solref, solimp}}
+//               impact_contact: {solref, solimp},
+//               friction_model: {cone, impratio, noslip_iterations}}
 //     render: {offscreen: [w, h], shadow_size, headlight: {ambient, diffuse}}
 //     floor: {height, size: [x, y]}
 //     lights:  {<name>: {position, direction, diffuse, directional, cast_shadow}}
 //     cameras: {<name>: {position, xyaxes: [6] | look_at: [3], fovy}}
 //     objects: {<name>: {type: table|wall|box|sphere, position, orientation, size, radius, mass,
-//                        free, friction, impact, collides, obstacle, rgba, tags, ...}}
+//                        inertia, free, friction, impact, collides, obstacle, rgba, tags, ...}}
 // Objects and cameras are maps keyed by name, in file order, so a scenario overrides one field
 // of an included scene by name: `scene: {include: scenes/panda_scene.yaml,
 // objects: {wall: {obstacle: false}}}`.
@@ -58,16 +59,33 @@ struct ContactParameters {
   }
 };
 
+// MuJoCo 2.2 <option> settings of the friction model (absent: MuJoCo's defaults, pyramidal cone,
+// impratio 1, no noslip iterations; what every scene before the tray's used). The tray scene
+// (issue 19, docs/tray.md "Simulator: tray, sensor, contact tuning") needs them: with the
+// defaults the seed's cuboid creeps and starts sliding at 9.8 deg instead of atan(0.2) = 11.31.
+struct FrictionModel {
+  std::optional<std::string> cone;       // "pyramidal" | "elliptic"
+  std::optional<double> impratio;        // frictional-to-normal impedance ratio (elliptic cones)
+  std::optional<int> noslip_iterations;  // post-solver iterations removing the soft slip
+  void Serialize(config::Archive* a) {
+    a->Visit("cone", &cone, config::OneOf({"pyramidal", "elliptic"}));
+    a->Visit("impratio", &impratio, config::Range(1e-3, 1e3));
+    a->Visit("noslip_iterations", &noslip_iterations, config::Range(0, 1000));
+  }
+};
+
 struct Physics {
   int njmax = 2000;  // MuJoCo 2.2 <size>: constraint rows and contacts allocated
   int nconmax = 400;
   ContactParameters contact;         // every geom (the default class)
   ContactParameters impact_contact;  // geoms of objects with `impact: true` (class "impact")
+  FrictionModel friction_model;
   void Serialize(config::Archive* a) {
     a->Visit("njmax", &njmax, config::Range(1, 1e6));
     a->Visit("nconmax", &nconmax, config::Range(1, 1e6));
     a->Visit("contact", &contact);
     a->Visit("impact_contact", &impact_contact);
+    a->Visit("friction_model", &friction_model);
   }
 };
 
@@ -162,7 +180,10 @@ struct Object {
   double radius = 0.0;  // sphere [m]
   // Free (a free joint: it moves, SIM_TRUTH reports it). Default: true for a box, false else.
   std::optional<bool> free;
-  double mass = 1.0;                        // [kg] free objects (inertia of the solid shape)
+  double mass = 1.0;  // [kg] free objects (inertia of the solid shape)
+  // box only: principal moments about the centre along the box axes [kg m^2], instead of the
+  // solid shape's (the tray's cuboid: the seed's diag(4.5375e-5), libs/tray ObjectConfig).
+  std::optional<Eigen::Vector3d> inertia;
   std::optional<Eigen::Vector3d> friction;  // default: physics.contact.friction
   bool impact = false;   // contact class "impact" (physics.impact_contact): a struck surface
   bool collides = true;  // false: drawn only (MuJoCo contype/conaffinity 0)
