@@ -10,3 +10,14 @@ jolt_add_test(NAME test_sim
 if(TARGET jolt_assets)
   add_dependencies(test_sim jolt_assets)
 endif()
+
+# The tray of issue 19 (docs/tray.md "Simulator: tray, sensor, contact tuning"): the object-tray
+# contact tuning on a standalone plate, the wrist F/T sensor on panda_tray_scene.xml.
+jolt_add_test(NAME test_tray_sim
+  SOURCES test_tray_contact.cc test_tray_sensor.cc
+  LIBS jolt_sim_node jolt::tray mujoco::mujoco
+  LABELS unit
+  TIMEOUT 300)
+if(TARGET jolt_assets)
+  add_dependencies(test_tray_sim jolt_assets)
+endif()
