@@ -13,7 +13,9 @@
 #include <vector>
 
 #include "jolt/lcmio/decode.h"
+#include "jolt/model/model.h"
 #include "jolt/sim/simulator.h"
+#include "jolt/tray/combined_dynamics.h"
 #include "jolt/tray/object.h"
 #include "sim_node.h"
 #include "sim_test_util.h"
@@ -29,8 +31,11 @@ constexpr double kHoldStiffness = 400.0;  // [Nm/rad] the joint PD holding home_
 constexpr double kHoldDamping = 40.0;     // [Nm s/rad]
 constexpr double kSettleTime = 3.0;       // [s] until the arm and the cuboid are at rest
 // Bounds: the static reading against the weights (measured: docs/tray.md).
-constexpr double kForceBound = 1e-6;   // [N]
-constexpr double kTorqueBound = 1e-6;  // [Nm]
+constexpr double kForceBound = 1e-6;    // [N]
+constexpr double kTorqueBound = 1e-6;   // [Nm]
+constexpr double kPoseBound = 1e-4;     // [m] model vs simulated object position
+constexpr double kTiltBound = 1e-3;     // [rad]
+constexpr double kGravityBound = 1e-5;  // [Nm] model vs MuJoCo gravity torque (float inertias)
 
 SimOptions trayOptions() {
   SimOptions options;
@@ -161,6 +166,39 @@ TEST(TraySensor, ReachesRobotStateAndRoundTripsThroughTheDecoder) {
     EXPECT_EQ(decoded.ft_sensors[0].force[a], sim.state().ft_wrenches[0][a]);
     EXPECT_EQ(decoded.ft_sensors[0].torque[a], sim.state().ft_wrenches[0][3 + a]);
   }
+}
+
+// The controller's model of the same robot (build/assets/panda_tray.urdf) has the tray frame:
+// CombinedDynamics puts the seed's object where the simulator's cuboid rests at home_q, and its
+// robot part carries the tray's mass (the sensor's tray-alone weight).
+TEST(TraySensor, TheControllersModelHasTheTrayWhereTheSimulatorHasIt) {
+  const model::Model model =
+      model::Model::fromUrdfFile(std::string(JOLT_BINARY_DIR) + "/assets/panda_tray.urdf");
+  tray::CombinedDynamics dynamics(model, "tray_frame", tray::ObjectConfig{});
+  Simulator sim(trayOptions());
+  hold(sim, kSettleTime);
+  const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(sim.state().q.data(), 7);
+  dynamics.update(q, Eigen::VectorXd::Zero(7));
+  ASSERT_EQ(sim.truth().objects.size(), 1u);
+  const ObjectState& cuboid = sim.truth().objects[0];
+  const Eigen::Vector3d simulated(cuboid.position.data());
+  const Eigen::Quaterniond simulated_orientation(cuboid.orientation[0], cuboid.orientation[1],
+                                                 cuboid.orientation[2], cuboid.orientation[3]);
+  const Eigen::Isometry3d& predicted = dynamics.objectPose();
+  const double position_error = (predicted.translation() - simulated).norm();
+  // The box is symmetric under a half turn about z: compare the z axes and the yaw modulo pi.
+  const double tilt_error = std::acos(std::min(
+      1.0, predicted.linear().col(2).dot(simulated_orientation.toRotationMatrix().col(2))));
+  std::printf("object pose, model vs simulator: %.3g m, tilt %.3g rad\n", position_error,
+              tilt_error);
+  EXPECT_LT(position_error, kPoseBound);  // the soft contact's penetration and creep
+  EXPECT_LT(tilt_error, kTiltBound);
+  // The robot part carries the tray as MuJoCo does: g(q) of the model (arm + tray, no object)
+  // equals MuJoCo's qfrc_bias at rest (the cuboid is a separate free body there).
+  test::GravityCompensation mujoco_gravity(sim);
+  const std::vector<double> expected = mujoco_gravity.torque();
+  const Eigen::VectorXd& model_gravity = dynamics.robotData().gravity_torque;
+  for (int i = 0; i < 7; ++i) EXPECT_NEAR(model_gravity[i], expected[i], kGravityBound) << i;
 }
 
 TEST(TraySensor, ARobotWithoutSensorsReportsNone) {
