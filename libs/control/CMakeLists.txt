@@ -18,6 +18,7 @@ add_library(jolt_control
   src/trajectory.cc
   src/sequencer.cc
   src/impact_model.cc
+  src/simultaneous_impact.cc
   src/hitting.cc
   src/momentum_observer.cc
   src/drive_friction_observer.cc

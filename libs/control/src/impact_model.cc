@@ -110,6 +110,29 @@ std::vector<Eigen::Vector3d> normalConeVertices(const Eigen::Vector3d& normal, d
   return normals;
 }
 
+Eigen::Vector3d contactPointKinematics(const model::Model& model, const model::Data& data,
+                                       int frame, const Eigen::Vector3d& offset,
+                                       model::Matrix6Xd& frame_jacobian,
+                                       Eigen::Ref<Eigen::MatrixXd> jacobian,
+                                       Eigen::Vector3d* jdot_qd) {
+  model::frameJacobian(model, data, frame, frame_jacobian);
+  const Eigen::Isometry3d pose = model::framePose(model, data, frame);
+  const model::Vector6d frame_jdot_qd = model::frameJdotQd(model, data, frame);
+  // Contact point p = o + r, r = R offset: v_p = (J_o - [r]x J_w) qd and, at qdd = 0,
+  // a_p = Jdot_o qd + (Jdot_w qd) x r + w x (w x r).
+  const Eigen::Vector3d r = pose.linear() * offset;
+  jacobian = frame_jacobian.topRows<3>();
+  *jdot_qd = frame_jdot_qd.head<3>();
+  if (!offset.isZero()) {
+    Eigen::Matrix3d r_cross;
+    r_cross << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
+    jacobian.noalias() -= r_cross * frame_jacobian.bottomRows<3>();
+    const Eigen::Vector3d w = frame_jacobian.bottomRows<3>() * data.qd;
+    *jdot_qd += frame_jdot_qd.tail<3>().cross(r) + w.cross(w.cross(r));
+  }
+  return pose.translation() + r;
+}
+
 // --- ImpactModel -----------------------------------------------------------------------------
 void ImpactModel::setSurface(const Eigen::Vector3d& surface_point, const Eigen::Vector3d& normal) {
   if (!surface_point.allFinite() || !normal.allFinite() || !(normal.norm() > 1e-9)) {
@@ -155,23 +178,9 @@ void ImpactModel::update(const model::Data& data, double dt,
     throw std::invalid_argument("ImpactModel::update: dt must be >= 0, got " + std::to_string(dt));
   }
   const Eigen::Vector3d& n = contact_.normal;
-  model::frameJacobian(model_, data, contact_.frame, frame_jacobian_);
-  const Eigen::Isometry3d pose = model::framePose(model_, data, contact_.frame);
-  const model::Vector6d frame_jdot_qd = model::frameJdotQd(model_, data, contact_.frame);
-  // Contact point p = o + r, r = R offset: v_p = (J_o - [r]x J_w) qd and, at qdd = 0,
-  // a_p = Jdot_o qd + (Jdot_w qd) x r + w x (w x r).
-  const Eigen::Vector3d r = pose.linear() * contact_.offset;
-  const Eigen::Vector3d position = pose.translation() + r;
-  jacobian_ = frame_jacobian_.topRows<3>();
-  Eigen::Vector3d& jdot_qd = jdot_qd_;
-  jdot_qd = frame_jdot_qd.head<3>();
-  if (!contact_.offset.isZero()) {
-    Eigen::Matrix3d r_cross;
-    r_cross << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
-    jacobian_.noalias() -= r_cross * frame_jacobian_.bottomRows<3>();
-    const Eigen::Vector3d w = frame_jacobian_.bottomRows<3>() * data.qd;
-    jdot_qd += frame_jdot_qd.tail<3>().cross(r) + w.cross(w.cross(r));
-  }
+  const Eigen::Vector3d position = contactPointKinematics(
+      model_, data, contact_.frame, contact_.offset, frame_jacobian_, jacobian_, &jdot_qd_);
+  const Eigen::Vector3d& jdot_qd = jdot_qd_;
 
   // Impact zone: signed distance of the contact point to the surface plane, and the nearest the
   // uncertain plane may be: shifted by the tolerance along n, tilted by up to the cone angle

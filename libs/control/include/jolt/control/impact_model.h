@@ -129,6 +129,16 @@ ImpactVertex highVertex(const ImpactUncertainty& uncertainty, const Eigen::Vecto
 // whose worst case over the square (which contains the cone's disc) is at a corner.
 std::vector<Eigen::Vector3d> normalConeVertices(const Eigen::Vector3d& normal, double angle);
 
+// The kinematics of the contact point p = o + R offset of `frame` (o, R its pose) at `data`
+// (FK and velocities updated): returns p (world [m]); J = J_o - [R offset]x J_w (3 x nv,
+// world-aligned) and, at qdd = 0, Jdot qd = Jdot_o qd + (Jdot_w qd) x r + w x (w x r), r = R
+// offset. `frame_jacobian` is 6 x nv scratch. No allocation (sizes fixed by the caller).
+Eigen::Vector3d contactPointKinematics(const model::Model& model, const model::Data& data,
+                                       int frame, const Eigen::Vector3d& offset,
+                                       model::Matrix6Xd& frame_jacobian,
+                                       Eigen::Ref<Eigen::MatrixXd> jacobian,
+                                       Eigen::Vector3d* jdot_qd);
+
 // y = linear * qdd + offset.
 struct AffineMap {
   Eigen::MatrixXd linear;
