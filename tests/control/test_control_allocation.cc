@@ -4,7 +4,8 @@
 // "no allocation without supports"; qp_controller.h: no allocation per cycle), and the
 // momentum observer (momentum_observer.h), the hitting law's inertia shaping and null-space
 // projector (hitting.h), the impact identifier's per-sample update (impact_identifier.h), and
-// the relative_pose and manipulability kinds' update().
+// the relative_pose and manipulability kinds' update(), and the simultaneous impact model's
+// update() (simultaneous_impact.h), both impulse models.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -18,6 +19,7 @@
 #include "jolt/control/kinds/manipulability_task.h"
 #include "jolt/control/kinds/relative_pose_task.h"
 #include "jolt/control/momentum_observer.h"
+#include "jolt/control/simultaneous_impact.h"
 #include "jolt/test_assets/counting_allocator.h"
 
 namespace jolt::control {
@@ -183,6 +185,50 @@ TEST(TaskKindsAllocation, UpdatesDoNotAllocate) {
   EXPECT_EQ(copy.rows(), 6);
   EXPECT_GT(position.value(), ManipulabilityTask::kMinManipulability);  // not the singular path
   EXPECT_GT(pose.value(), ManipulabilityTask::kMinManipulability);
+}
+
+// Two contacts, the pad corner on a free box and link 5 on a fixed surface, both impulse models:
+// update(), setObjectState() and pullingAt() after construction do not allocate.
+TEST(ControlAllocation, TheSimultaneousImpactUpdateDoesNotAllocate) {
+  std::vector<SimultaneousContact> contacts(2);
+  contacts[0].name = "pad";
+  contacts[0].frame = contactFrame();
+  contacts[0].offset = Eigen::Vector3d(0.04, -0.04, 0.0);
+  contacts[0].normal = -Eigen::Vector3d::UnitX();
+  contacts[0].on_object = true;
+  contacts[1].name = "link5";
+  contacts[1].frame = panda().frameId("panda_link5");
+  contacts[1].normal = Eigen::Vector3d::UnitZ();
+  FreeObject box;
+  box.mass = 2.0;
+  box.inertia = cuboidInertia(box.mass, Eigen::Vector3d::Constant(0.3));
+  box.pose.translation() = Eigen::Vector3d(0.7, 0.0, 0.4);
+  const Eigen::VectorXd q0 = readyPosture();
+  const Eigen::VectorXd qd = jointVelocityFor(q0, Eigen::Vector3d(kApproachSpeed, 0.0, 0.0));
+  for (ImpulseModel impulse_model : {ImpulseModel::kFrictionless, ImpulseModel::kSticking}) {
+    SimultaneousImpactModel impact(panda(), contacts, impulse_model, box);
+    model::Data data(panda());
+    Eigen::VectorXd q = q0;
+    const Eigen::VectorXd qdd = Eigen::VectorXd::Constant(panda().nv(), 0.5);
+    std::vector<bool> pulling(contacts.size());
+    model::update(panda(), data, q, qd);
+    impact.update(data, kPeriod);  // warm-up outside the window
+    g_allocations = 0;
+    g_count_allocations = true;
+    for (int cycle = 0; cycle < kCountedCycles; ++cycle) {
+      q += kPeriod * qd;
+      model::update(panda(), data, q, qd);
+      box.pose.translation().x() += 1e-5;
+      impact.setObjectState(box.pose, box.twist);
+      impact.update(data, kPeriod);
+      impact.pullingAt(qdd, 1e-9, &pulling);
+    }
+    g_count_allocations = false;
+    EXPECT_EQ(g_allocations.load(), 0) << (impulse_model == ImpulseModel::kSticking);
+    EXPECT_TRUE(impact.maps().joint_velocity_after.offset.allFinite());
+    EXPECT_GT(impact.maps().normal_impulse.offset[0], 0.0);  // the pad closes on the box
+    EXPECT_FALSE(pulling[0]);  // the pad pushes on the box
+  }
 }
 
 }  // namespace
