@@ -1,0 +1,426 @@
+// SimultaneousImpactModel against MuJoCo (issue 18): the dual Panda of
+// build/assets/dual_panda_scene.xml closes both pads on the free 0.3 m, 2 kg box, lifted off the
+// table with gravity off (the box floats at rest: its twist before the hit is zero and no table
+// friction acts in the phase), at 0.2-0.6 m/s, simultaneously and with the right arm a few ms
+// late. Each pad leads with a corner (pitched 15 deg about its diagonal, as the wall experiment
+// of docs/impact.md: a face-on pad also stops the hand's rotation, which a point contact does
+// not model). Prediction: SimultaneousImpactModel::update(state before the first pad-box
+// SIM_TRUTH record, dt = 0) vs the state at the end of the last record. docs/impact.md
+// "Simultaneous impacts" has the table and the measured errors.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include "jolt/control/simultaneous_impact.h"
+#include "jolt/sim/simulator.h"
+#include "jolt/test_assets/panda.h"
+
+namespace jolt::control {
+namespace {
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+
+constexpr int kArmJoints = 7;
+constexpr int kJoints = 2 * kArmJoints;
+constexpr double kBoxMass = 2.0;         // [kg], configs/scenes/dual_panda_scene.yaml
+constexpr double kBoxHalf = 0.15;        // [m]
+constexpr double kBoxHeight = 0.35;      // [m] centre above the table (bottom 0.2 m up)
+constexpr double kBoxX = 0.35;           // [m] in front of the bases' line
+constexpr double kPadLeadAngle = -0.26;  // [rad] about the pad diagonal: corner (+4, -4) cm leads
+constexpr double kTimestep = 0.001;      // [s]
+constexpr double kHold = 0.2;            // [s] before the approach
+constexpr double kKp = 400.0, kKd = 40.0;
+constexpr double kPastContact = 0.03;             // [m] the reference ends this far inside the face
+const Eigen::Vector3d kCorner(0.04, -0.04, 0.0);  // the leading pad corner, contact frame
+
+const model::Model& dualPanda() {
+  static const model::Model model = [] {
+    model::Model m =
+        model::Model::fromUrdfFile(std::string(JOLT_BINARY_DIR) + "/assets/dual_panda.urdf");
+    m.setGravity(Eigen::Vector3d::Zero());  // the test scene has gravity off
+    return m;
+  }();
+  return model;
+}
+
+Eigen::VectorXd toEigen(const std::vector<double>& v) {
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<int>(v.size()));
+}
+
+std::string sceneWithoutGravity() {
+  const std::string path = std::string(JOLT_BINARY_DIR) + "/assets/dual_panda_scene.xml";
+  std::ifstream file(path);
+  std::stringstream text;
+  text << file.rdbuf();
+  std::string xml = text.str();
+  const std::string gravity = "gravity=\"0 0 -9.81\"";
+  const size_t at = xml.find(gravity);
+  if (at == std::string::npos) throw std::runtime_error(path + ": no gravity attribute");
+  xml.replace(at, gravity.size(), "gravity=\"0 0 0\"");
+  return xml;
+}
+
+// One pad: its frame, its approach direction d (world, towards the box), where its corner meets
+// the face, the contact frame orientation.
+struct Pad {
+  std::string side;
+  int frame = -1;
+  Eigen::Vector3d direction;
+  Eigen::Vector3d touch;  // corner on the face [m]
+  Eigen::Matrix3d rotation;
+};
+
+Pad makePad(const std::string& side, double sign, const Eigen::Vector3d& touch) {
+  Pad pad;
+  pad.side = side;
+  pad.frame = dualPanda().frameId(side + "_panda_contact");
+  pad.direction = Eigen::Vector3d(0, -sign, 0);
+  pad.touch = touch;
+  // Face-on: pad z along d, pad x down; then pitched about its diagonal so the corner leads.
+  Eigen::Matrix3d face_on;
+  face_on.col(2) = pad.direction;
+  face_on.col(0) = -Eigen::Vector3d::UnitZ();
+  face_on.col(1) = face_on.col(2).cross(face_on.col(0));
+  pad.rotation =
+      face_on * Eigen::AngleAxisd(kPadLeadAngle, Eigen::Vector3d(1, 1, 0).normalized()).matrix();
+  return pad;
+}
+
+// The contact frame origin putting the corner at `corner`.
+Eigen::Vector3d frameOrigin(const Pad& pad, const Eigen::Vector3d& corner) {
+  return corner - pad.rotation * kCorner;
+}
+
+// Damped least-squares IK of both contact frames (12 rows, 14 joints).
+Eigen::VectorXd inverseKinematics(const Pad pads[2], const Eigen::Vector3d origins[2],
+                                  Eigen::VectorXd q, double* residual) {
+  model::Data data(dualPanda());
+  model::Matrix6Xd frame_j(6, kJoints);
+  Eigen::MatrixXd J(12, kJoints);
+  Eigen::VectorXd error(12);
+  for (int it = 0; it < 100; ++it) {
+    model::forwardKinematics(dualPanda(), data, q);
+    for (int a = 0; a < 2; ++a) {
+      const Eigen::Isometry3d pose = model::framePose(dualPanda(), data, pads[a].frame);
+      error.segment<3>(6 * a) = origins[a] - pose.translation();
+      const Eigen::AngleAxisd rotation_error(pads[a].rotation * pose.rotation().transpose());
+      error.segment<3>(6 * a + 3) = rotation_error.angle() * rotation_error.axis();
+      model::frameJacobian(dualPanda(), data, pads[a].frame, frame_j);
+      J.middleRows(6 * a, 6) = frame_j;
+    }
+    if (error.norm() < 1e-10) break;
+    const Eigen::MatrixXd JJt = J * J.transpose() + 1e-6 * Eigen::MatrixXd::Identity(12, 12);
+    q += J.transpose() * JJt.ldlt().solve(error);
+    for (int i = 0; i < kJoints; ++i) {
+      const model::JointLimits& limits = dualPanda().joints()[i].limits;
+      q[i] = std::clamp(q[i], limits.lower, limits.upper);
+    }
+  }
+  if (residual) *residual = error.norm();
+  return q;
+}
+
+struct Sample {
+  Eigen::VectorXd q, qd;
+  Eigen::Vector3d box_position = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond box_orientation = Eigen::Quaterniond::Identity();
+  Vector6d box_twist = Vector6d::Zero();
+};
+
+struct GrabRun {
+  std::map<int64_t, Sample> samples;  // by utime, after each step
+  std::vector<sim::ImpactRecord> pad_impacts;
+  double ik_residual = 0.0;
+};
+
+bool isPad(const std::string& body) {
+  return body == "left_panda_hand" || body == "right_panda_hand";
+}
+
+// Both pads approach the box at `speed`; the right arm starts `right_delay` later.
+GrabRun drive(double speed, double right_delay, const Pad pads[2]) {
+  const Eigen::VectorXd q_seed = [] {
+    // Near the solutions: each arm turned towards the box (at the left arm's left, the right
+    // arm's right), the elbow up, the hand horizontal.
+    Eigen::VectorXd q(kJoints);
+    q << 0.4, -0.6, 1.0, -2.8, -1.4, 1.8, 0.0, -0.4, -0.6, -1.0, -2.8, 1.4, 1.8, 1.5;
+    return q;
+  }();
+  // Start far enough for the computed-torque transient of the ramp to settle.
+  const double gap = 0.02 + 0.15 * speed;
+  const double travel = gap + kPastContact;
+  Eigen::Vector3d origins[2];
+  for (int a = 0; a < 2; ++a) {
+    origins[a] = frameOrigin(pads[a], pads[a].touch - gap * pads[a].direction);
+  }
+  GrabRun run;
+  const Eigen::VectorXd q_start = inverseKinematics(pads, origins, q_seed, &run.ik_residual);
+
+  sim::SimOptions options;
+  options.scene_path = "dual_panda_scene.xml (gravity off)";
+  options.scene_xml = sceneWithoutGravity();
+  options.timestep = kTimestep;
+  options.initial_q.assign(q_start.data(), q_start.data() + kJoints);
+  for (const model::Joint& joint : dualPanda().joints()) options.joints.push_back(joint.name);
+  options.object_placements.push_back({"box", {kBoxX, 0.0, kBoxHeight}, {1, 0, 0, 0}});
+  options.drive_damping.assign(kJoints, 0.0);  // the model knows no drive losses
+  options.drive_frictionloss.assign(kJoints, 0.0);
+  sim::Simulator simulator(options);
+
+  model::Data data(dualPanda());
+  Eigen::VectorXd q_reference = q_start, q_reference_previous = q_start;
+  const double delays[2] = {0.0, right_delay};
+  const int steps = static_cast<int>((kHold + right_delay + travel / speed + 0.05) / kTimestep);
+  for (int k = 0; k < steps; ++k) {
+    const double t = k * kTimestep;
+    Eigen::Vector3d targets[2];
+    for (int a = 0; a < 2; ++a) {
+      const double s = std::clamp((t - kHold - delays[a]) * speed, 0.0, travel);
+      targets[a] = frameOrigin(pads[a], pads[a].touch + (s - gap) * pads[a].direction);
+    }
+    q_reference = inverseKinematics(pads, targets, q_reference, nullptr);
+    const Eigen::VectorXd qd_reference = (q_reference - q_reference_previous) / kTimestep;
+    q_reference_previous = q_reference;
+    const Eigen::VectorXd q = toEigen(simulator.state().q);
+    const Eigen::VectorXd qd = toEigen(simulator.state().qd);
+    model::update(dualPanda(), data, q, qd);
+    Eigen::VectorXd tau =
+        data.mass_matrix * (kKp * (q_reference - q) + kKd * (qd_reference - qd)) + data.bias;
+    const Eigen::VectorXd limit = dualPanda().effortLimits();
+    tau = tau.cwiseMax(-limit).cwiseMin(limit);
+    sim::DriveDecision decision;
+    decision.state = sim::DriveState::kOk;
+    decision.tau_requested.assign(tau.data(), tau.data() + kJoints);
+    decision.tau_applied = decision.tau_requested;
+    simulator.step(decision);
+    Sample sample;
+    sample.q = toEigen(simulator.state().q);
+    sample.qd = toEigen(simulator.state().qd);
+    for (const sim::ObjectState& object : simulator.truth().objects) {
+      if (object.name != "box") continue;
+      sample.box_position =
+          Eigen::Vector3d(object.position[0], object.position[1], object.position[2]);
+      sample.box_orientation = Eigen::Quaterniond(object.orientation[0], object.orientation[1],
+                                                  object.orientation[2], object.orientation[3]);
+      sample.box_twist << object.linear_velocity[0], object.linear_velocity[1],
+          object.linear_velocity[2], object.angular_velocity[0], object.angular_velocity[1],
+          object.angular_velocity[2];
+    }
+    run.samples[simulator.utime()] = sample;
+    for (const sim::ImpactRecord& record : simulator.truth().impacts) {
+      const bool box = record.body1 == "box" || record.body2 == "box";
+      if (box && (isPad(record.body1) || isPad(record.body2))) run.pad_impacts.push_back(record);
+    }
+  }
+  return run;
+}
+
+struct Comparison {
+  double speed = 0, delay = 0;
+  double v_left = 0, v_right = 0;  // normal approach speeds before [m/s]
+  double e_left = 0, e_right = 0;  // SIM_TRUTH restitution per record
+  double phase_ms = 0;             // first start to last end
+  double start_gap_ms = 0;         // right record start - left record start
+  double qd_after_error = 0;       // ||qd+ pred - meas|| / ||qd+ meas||
+  double qd_after_error_pre = 0;   // ||qd+ pred - meas|| / ||qd- meas|| (of the speed before)
+  double jump_error = 0;           // ||dqd pred - meas|| / ||dqd meas||
+  double box_linear_error = 0;     // ||v_c+ pred - meas|| / ||v_c+ meas||
+  double box_angular_error = 0;    // ||w+ pred - meas|| / max(||w+ meas||, ...)
+  Eigen::Vector3d box_v_pred, box_v_meas, box_w_pred, box_w_meas;
+  double tangential_ratio = 0;  // largest predicted |I_t| / I_n of the two contacts
+  bool pulling = false;
+  int records = 0;
+};
+
+Comparison compare(double speed, double delay, double restitution, ImpulseModel impulse_model,
+                   const Pad pads[2], const GrabRun& run) {
+  Comparison c;
+  c.speed = speed;
+  c.delay = delay;
+  c.records = static_cast<int>(run.pad_impacts.size());
+  if (c.records == 0) return c;
+  // The first pad-box record of each pad is its impulsive phase (later records are the squeeze
+  // that follows, or a second touch).
+  const sim::ImpactRecord* by_side[2] = {nullptr, nullptr};
+  for (const sim::ImpactRecord& record : run.pad_impacts) {
+    const bool left = record.body1 == "left_panda_hand" || record.body2 == "left_panda_hand";
+    const sim::ImpactRecord*& slot = by_side[left ? 0 : 1];
+    if (!slot || record.utime_start < slot->utime_start) slot = &record;
+  }
+  int64_t start = INT64_MAX, end = 0;
+  for (const sim::ImpactRecord* record : by_side) {
+    if (!record) continue;
+    start = std::min(start, record->utime_start);
+    end = std::max(end, record->utime_end);
+  }
+  if (by_side[0])
+    c.e_left = -by_side[0]->normal_velocity_after / by_side[0]->normal_velocity_before;
+  if (by_side[1])
+    c.e_right = -by_side[1]->normal_velocity_after / by_side[1]->normal_velocity_before;
+  if (by_side[0] && by_side[1]) {
+    c.start_gap_ms = 1e-3 * static_cast<double>(by_side[1]->utime_start - by_side[0]->utime_start);
+  }
+  c.phase_ms = 1e-3 * static_cast<double>(end - start);
+  const Sample& before = run.samples.at(start - 1000);
+  const Sample& after = run.samples.at(end);
+
+  std::vector<SimultaneousContact> contacts;
+  for (int a = 0; a < 2; ++a) {
+    SimultaneousContact contact;
+    contact.name = pads[a].side;
+    contact.frame = pads[a].frame;
+    contact.offset = kCorner;
+    contact.normal = -pads[a].direction;  // object -> robot
+    contact.restitution = restitution;
+    contact.on_object = true;
+    contacts.push_back(contact);
+  }
+  FreeObject box;
+  box.mass = kBoxMass;
+  box.inertia = cuboidInertia(kBoxMass, Eigen::Vector3d::Constant(2 * kBoxHalf));
+  box.pose = Eigen::Isometry3d::Identity();
+  box.pose.linear() = before.box_orientation.normalized().toRotationMatrix();
+  box.pose.translation() = before.box_position;
+  box.twist = before.box_twist;
+  model::Data data(dualPanda());
+  model::update(dualPanda(), data, before.q, before.qd);
+  SimultaneousImpactModel impact(dualPanda(), contacts, impulse_model, box);
+  impact.update(data, 0.0);
+  const SimultaneousImpactMaps& maps = impact.maps();
+  c.v_left = -maps.normal_velocity_before.offset[0];
+  c.v_right = -maps.normal_velocity_before.offset[1];
+  c.pulling = impact.status()[0].pulling || impact.status()[1].pulling;
+  for (int k = 0; k < 2; ++k) {
+    const Eigen::Vector3d impulse = maps.impulse.offset.segment<3>(3 * k);
+    const double normal = contacts[k].normal.dot(impulse);
+    c.tangential_ratio = std::max(
+        c.tangential_ratio, (impulse - normal * contacts[k].normal).norm() / std::abs(normal));
+  }
+  const Eigen::VectorXd qd_pred = maps.joint_velocity_after.offset;
+  c.qd_after_error = (qd_pred - after.qd).norm() / after.qd.norm();
+  c.qd_after_error_pre = (qd_pred - after.qd).norm() / before.qd.norm();
+  c.jump_error = (maps.joint_velocity_jump.offset - (after.qd - before.qd)).norm() /
+                 (after.qd - before.qd).norm();
+  c.box_v_pred = maps.object_twist_after.offset.head<3>();
+  c.box_w_pred = maps.object_twist_after.offset.tail<3>();
+  c.box_v_meas = after.box_twist.head<3>();
+  c.box_w_meas = after.box_twist.tail<3>();
+  c.box_linear_error = (c.box_v_pred - c.box_v_meas).norm() / c.box_v_meas.norm();
+  c.box_angular_error = (c.box_w_pred - c.box_w_meas).norm() / c.box_w_meas.norm();
+  return c;
+}
+
+std::string vec(const Eigen::Vector3d& v) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "%+.3f %+.3f %+.3f", v.x(), v.y(), v.z());
+  return text;
+}
+
+const Pad* grabPads() {
+  // The corners meet the faces off the box's centre (x and z offsets): the box also turns.
+  static const Pad pads[2] = {
+      makePad("left", 1.0, Eigen::Vector3d(kBoxX + 0.03, kBoxHalf, kBoxHeight + 0.02)),
+      makePad("right", -1.0, Eigen::Vector3d(kBoxX - 0.02, -kBoxHalf, kBoxHeight - 0.01))};
+  return pads;
+}
+
+// Calibration: the restitution minimising the joint velocity jump error of the simultaneous
+// 0.4 m/s hit (sticking), as docs/impact.md calibrates its e on one reference hit; every other
+// run is predicted with it. Grid of kRestitutionStep.
+constexpr double kCalibrationSpeed = 0.4;  // [m/s]
+constexpr double kRestitutionStep = 0.025;
+constexpr double kMaxRestitution = 0.5;
+
+double calibrateRestitution(const GrabRun& run) {
+  double best = 0.0, best_error = INFINITY;
+  std::printf("calibration (%.1f m/s, simultaneous, sticking): e -> joint velocity jump error\n",
+              kCalibrationSpeed);
+  for (double e = 0.0; e <= kMaxRestitution + 1e-9; e += kRestitutionStep) {
+    const Comparison c =
+        compare(kCalibrationSpeed, 0.0, e, ImpulseModel::kSticking, grabPads(), run);
+    std::printf("  e %.3f: dqd err %5.1f %%, qd+ err %5.1f %%\n", e, 100 * c.jump_error,
+                100 * c.qd_after_error);
+    if (c.jump_error < best_error) {
+      best_error = c.jump_error;
+      best = e;
+    }
+  }
+  return best;
+}
+
+// Bounds on the sticking model's errors, about 2x the largest measured (docs/impact.md
+// "Simultaneous impacts"), per delay of the right arm.
+struct ErrorBounds {
+  double qd_after = 0, jump = 0, box_linear = 0, box_angular = 0;
+};
+ErrorBounds boundsFor(double delay) {
+  // Simultaneous: measured at most 15.1, 12.2, 12.7, 12.2 %.
+  if (delay < 1e-3) return {0.30, 0.25, 0.25, 0.25};
+  // 5 / 10 ms late (the phases overlap: record starts 3-6 ms apart): at most 19.5, 15.8, 17.2,
+  // 13.1 %.
+  return {0.40, 0.32, 0.35, 0.27};
+}
+
+TEST(SimultaneousImpactSim, TwoPadsOnAFreeBoxAgainstMuJoCo) {
+  const Pad* pads = grabPads();
+  const GrabRun reference = drive(kCalibrationSpeed, 0.0, pads);
+  ASSERT_LT(reference.ik_residual, 1e-6) << "the start pose is not reachable";
+  const double e = calibrateRestitution(reference);
+  std::printf("calibrated e = %.3f\n", e);
+  EXPECT_GT(e, 0.0);
+  EXPECT_LT(e, kMaxRestitution);
+  std::printf(
+      "Simultaneous impact, two pads on the free 2 kg box (MuJoCo 2.2, dt 1 ms, e %.3f), sticking "
+      "model;\nerrors relative: qd+ (of ||qd+||, of ||qd-||), dqd, box v_c+, w+; frictionless qd+ "
+      "and box v_c+ beside\n"
+      " v_ref delay | gap ph_ms | v_n L  v_n R | e_L   e_R   | qd+/qd+ qd+/qd-  dqd  | box v  "
+      "box w | |It|/In | frict qd+ box v\n",
+      e);
+  double sum_pre = 0.0;
+  int runs = 0;
+  for (double speed : {0.2, 0.4, 0.6}) {
+    for (double delay : {0.0, 0.005, 0.010}) {
+      SCOPED_TRACE(testing::Message() << speed << " m/s, right arm " << 1e3 * delay << " ms late");
+      const GrabRun run = drive(speed, delay, pads);
+      ASSERT_LT(run.ik_residual, 1e-6);
+      const Comparison c = compare(speed, delay, e, ImpulseModel::kSticking, pads, run);
+      const Comparison f = compare(speed, delay, e, ImpulseModel::kFrictionless, pads, run);
+      ASSERT_GE(c.records, 2) << "both pads must hit the box";
+      std::printf(
+          "  %.1f  %4.0f  | %3.0f %5.0f | %.3f  %.3f | %.3f %.3f | %5.1f%%  %5.1f%% %5.1f%% | "
+          "%5.1f%% %5.1f%% |  %.2f  | %5.1f%% %5.1f%%\n",
+          speed, 1e3 * delay, c.start_gap_ms, c.phase_ms, c.v_left, c.v_right, c.e_left, c.e_right,
+          100 * c.qd_after_error, 100 * c.qd_after_error_pre, 100 * c.jump_error,
+          100 * c.box_linear_error, 100 * c.box_angular_error, c.tangential_ratio,
+          100 * f.qd_after_error, 100 * f.box_linear_error);
+      std::printf("      box v_c+ pred %s meas %s | w+ pred %s meas %s\n",
+                  vec(c.box_v_pred).c_str(), vec(c.box_v_meas).c_str(), vec(c.box_w_pred).c_str(),
+                  vec(c.box_w_meas).c_str());
+      const ErrorBounds bounds = boundsFor(delay);
+      EXPECT_FALSE(c.pulling) << "both pads push: the active set holds";
+      EXPECT_LT(c.qd_after_error, bounds.qd_after);
+      EXPECT_LT(c.jump_error, bounds.jump);
+      EXPECT_LT(c.box_linear_error, bounds.box_linear);
+      EXPECT_LT(c.box_angular_error, bounds.box_angular);
+      // The tilted corners carry tangential impulse: a frictionless model misses it.
+      EXPECT_GT(f.qd_after_error, 2.0 * c.qd_after_error);
+      if (delay < 1e-3) {
+        sum_pre += c.qd_after_error_pre;
+        ++runs;
+      }
+    }
+  }
+  std::printf(
+      "mean post-impact joint velocity error (simultaneous runs), of ||qd-||: %.1f %% (TU/e "
+      "sim vs real, arXiv 2411.06319: 3.1 %%)\n",
+      100 * sum_pre / runs);
+}
+
+}  // namespace
+}  // namespace jolt::control
