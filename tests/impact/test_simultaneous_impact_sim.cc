@@ -1,12 +1,14 @@
 // SimultaneousImpactModel against MuJoCo (issue 18): the dual Panda of
 // build/assets/dual_panda_scene.xml closes both pads on the free 0.3 m, 2 kg box, lifted off the
 // table with gravity off (the box floats at rest: its twist before the hit is zero and no table
-// friction acts in the phase), at 0.2-0.6 m/s, simultaneously and with the right arm a few ms
+// friction acts in the phase), at 0.2-0.6 m/s, simultaneously and with the right arm 5 and 10 ms
 // late. Each pad leads with a corner (pitched 15 deg about its diagonal, as the wall experiment
 // of docs/impact.md: a face-on pad also stops the hand's rotation, which a point contact does
 // not model). Prediction: SimultaneousImpactModel::update(state before the first pad-box
-// SIM_TRUTH record, dt = 0) vs the state at the end of the last record. docs/impact.md
-// "Simultaneous impacts" has the table and the measured errors.
+// SIM_TRUTH record, dt = 0) vs the state at the end of the last of the two pads' first records.
+// Two drive modes: torques held through the phase (the impact model alone) and computed-torque
+// tracking through it (what a controller sees). docs/impact.md "Simultaneous impacts" has the
+// tables and the measured errors.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -144,7 +146,10 @@ bool isPad(const std::string& body) {
 }
 
 // Both pads approach the box at `speed`; the right arm starts `right_delay` later.
-GrabRun drive(double speed, double right_delay, const Pad pads[2]) {
+// hold_in_contact: the torque stays at its last value before the first pad-box contact for
+// kHeldPhase (longer than the phase), so the tracking law adds no impulse of its own.
+constexpr double kHeldPhase = 0.015;  // [s]
+GrabRun drive(double speed, double right_delay, const Pad pads[2], bool hold_in_contact = false) {
   const Eigen::VectorXd q_seed = [] {
     // Near the solutions: each arm turned towards the box (at the left arm's left, the right
     // arm's right), the elbow up, the hand horizontal.
@@ -176,6 +181,8 @@ GrabRun drive(double speed, double right_delay, const Pad pads[2]) {
   model::Data data(dualPanda());
   Eigen::VectorXd q_reference = q_start, q_reference_previous = q_start;
   const double delays[2] = {0.0, right_delay};
+  double first_contact = -1.0;
+  Eigen::VectorXd held_tau = Eigen::VectorXd::Zero(kJoints);
   const int steps = static_cast<int>((kHold + right_delay + travel / speed + 0.05) / kTimestep);
   for (int k = 0; k < steps; ++k) {
     const double t = k * kTimestep;
@@ -194,11 +201,21 @@ GrabRun drive(double speed, double right_delay, const Pad pads[2]) {
         data.mass_matrix * (kKp * (q_reference - q) + kKd * (qd_reference - qd)) + data.bias;
     const Eigen::VectorXd limit = dualPanda().effortLimits();
     tau = tau.cwiseMax(-limit).cwiseMin(limit);
+    if (hold_in_contact && first_contact >= 0 && t < first_contact + kHeldPhase) {
+      tau = held_tau;
+    }
+    held_tau = tau;
     sim::DriveDecision decision;
     decision.state = sim::DriveState::kOk;
     decision.tau_requested.assign(tau.data(), tau.data() + kJoints);
     decision.tau_applied = decision.tau_requested;
     simulator.step(decision);
+    for (const sim::ContactInfo& contact : simulator.truth().contacts) {
+      const bool box = contact.body1 == "box" || contact.body2 == "box";
+      if (box && first_contact < 0 && (isPad(contact.body1) || isPad(contact.body2))) {
+        first_contact = t;
+      }
+    }
     Sample sample;
     sample.q = toEigen(simulator.state().q);
     sample.qd = toEigen(simulator.state().qd);
@@ -230,9 +247,15 @@ struct Comparison {
   double qd_after_error = 0;       // ||qd+ pred - meas|| / ||qd+ meas||
   double qd_after_error_pre = 0;   // ||qd+ pred - meas|| / ||qd- meas|| (of the speed before)
   double jump_error = 0;           // ||dqd pred - meas|| / ||dqd meas||
-  double box_linear_error = 0;     // ||v_c+ pred - meas|| / ||v_c+ meas||
-  double box_angular_error = 0;    // ||w+ pred - meas|| / max(||w+ meas||, ...)
+  // The two contact points' velocity after: ||J (qd+ pred - qd+ meas)|| / ||J qd-|| (the
+  // task-space error, J the stacked 6 x 14 point Jacobian before the impact).
+  double point_velocity_error = 0;
+  double box_linear_error = 0;   // ||v_c+ pred - meas|| / ||v_c+ meas||
+  double box_angular_error = 0;  // ||w+ pred - meas|| / max(||w+ meas||, ...)
   Eigen::Vector3d box_v_pred, box_v_meas, box_w_pred, box_w_meas;
+  // Each contact predicted alone (its own K = 1 model against the free box, the two jumps
+  // summed): what the per-contact ImpactModel rows of today see, no coupling.
+  double independent_qd_after_error = 0, independent_box_linear_error = 0;
   double tangential_ratio = 0;  // largest predicted |I_t| / I_n of the two contacts
   bool pulling = false;
   int records = 0;
@@ -305,6 +328,8 @@ Comparison compare(double speed, double delay, double restitution, ImpulseModel 
   const Eigen::VectorXd qd_pred = maps.joint_velocity_after.offset;
   c.qd_after_error = (qd_pred - after.qd).norm() / after.qd.norm();
   c.qd_after_error_pre = (qd_pred - after.qd).norm() / before.qd.norm();
+  const Eigen::MatrixXd& J = impact.contactJacobian();
+  c.point_velocity_error = (J * (qd_pred - after.qd)).norm() / (J * before.qd).norm();
   c.jump_error = (maps.joint_velocity_jump.offset - (after.qd - before.qd)).norm() /
                  (after.qd - before.qd).norm();
   c.box_v_pred = maps.object_twist_after.offset.head<3>();
@@ -313,6 +338,17 @@ Comparison compare(double speed, double delay, double restitution, ImpulseModel 
   c.box_w_meas = after.box_twist.tail<3>();
   c.box_linear_error = (c.box_v_pred - c.box_v_meas).norm() / c.box_v_meas.norm();
   c.box_angular_error = (c.box_w_pred - c.box_w_meas).norm() / c.box_w_meas.norm();
+  Eigen::VectorXd qd_independent = before.qd;
+  Vector6d twist_independent = before.box_twist;
+  for (const SimultaneousContact& contact : contacts) {
+    SimultaneousImpactModel alone(dualPanda(), {contact}, impulse_model, box);
+    alone.update(data, 0.0);
+    qd_independent += alone.maps().joint_velocity_jump.offset;
+    twist_independent += alone.maps().object_twist_jump.offset;
+  }
+  c.independent_qd_after_error = (qd_independent - after.qd).norm() / after.qd.norm();
+  c.independent_box_linear_error =
+      (twist_independent.head<3>() - c.box_v_meas).norm() / c.box_v_meas.norm();
   return c;
 }
 
@@ -355,71 +391,100 @@ double calibrateRestitution(const GrabRun& run) {
 }
 
 // Bounds on the sticking model's errors, about 2x the largest measured (docs/impact.md
-// "Simultaneous impacts"), per delay of the right arm.
+// "Simultaneous impacts"), for the simultaneous runs and the late ones (record starts 3-6 ms
+// apart: the phases overlap).
 struct ErrorBounds {
-  double qd_after = 0, jump = 0, box_linear = 0, box_angular = 0;
+  double qd_after = 0, jump = 0, box_linear = 0, box_angular = 0, point = 0;
 };
-ErrorBounds boundsFor(double delay) {
-  // Simultaneous: measured at most 15.1, 12.2, 12.7, 12.2 %.
-  if (delay < 1e-3) return {0.30, 0.25, 0.25, 0.25};
-  // 5 / 10 ms late (the phases overlap: record starts 3-6 ms apart): at most 19.5, 15.8, 17.2,
-  // 13.1 %.
-  return {0.40, 0.32, 0.35, 0.27};
+struct ModeBounds {
+  ErrorBounds simultaneous, late;
+};
+
+// The restitution of the impact model alone: calibrated once on the held-torque hit.
+double heldCalibration() {
+  static const double e = [] {
+    const GrabRun reference = drive(kCalibrationSpeed, 0.0, grabPads(), true);
+    EXPECT_LT(reference.ik_residual, 1e-6) << "the start pose is not reachable";
+    return calibrateRestitution(reference);
+  }();
+  return e;
 }
 
-TEST(SimultaneousImpactSim, TwoPadsOnAFreeBoxAgainstMuJoCo) {
+// Every speed and delay: prints the table, asserts the bounds and that the frictionless and the
+// per-contact (uncoupled) predictions are clearly worse.
+void compareAll(bool hold, const ModeBounds& bounds) {
   const Pad* pads = grabPads();
-  const GrabRun reference = drive(kCalibrationSpeed, 0.0, pads);
-  ASSERT_LT(reference.ik_residual, 1e-6) << "the start pose is not reachable";
-  const double e = calibrateRestitution(reference);
-  std::printf("calibrated e = %.3f\n", e);
+  const double e = heldCalibration();
   EXPECT_GT(e, 0.0);
   EXPECT_LT(e, kMaxRestitution);
   std::printf(
-      "Simultaneous impact, two pads on the free 2 kg box (MuJoCo 2.2, dt 1 ms, e %.3f), sticking "
-      "model;\nerrors relative: qd+ (of ||qd+||, of ||qd-||), dqd, box v_c+, w+; frictionless qd+ "
-      "and box v_c+ beside\n"
+      "Simultaneous impact, two pads on the free 2 kg box (MuJoCo 2.2, dt 1 ms), %s; sticking "
+      "model, e %.3f;\nerrors relative: qd+ (of ||qd+||, of ||qd-||), dqd, box v_c+, w+, contact "
+      "points v_p+ (of ||v_p-||); frictionless and uncoupled (each pad alone) beside\n"
       " v_ref delay | gap ph_ms | v_n L  v_n R | e_L   e_R   | qd+/qd+ qd+/qd-  dqd  | box v  "
-      "box w | |It|/In | frict qd+ box v\n",
+      "box w | |It|/In | frict qd+ box v | alone qd+ box v | v_p+\n",
+      hold ? "drive torques held through the phase" : "computed-torque tracking through the phase",
       e);
-  double sum_pre = 0.0;
+  double sum_pre = 0.0, sum_point = 0.0;
   int runs = 0;
   for (double speed : {0.2, 0.4, 0.6}) {
     for (double delay : {0.0, 0.005, 0.010}) {
       SCOPED_TRACE(testing::Message() << speed << " m/s, right arm " << 1e3 * delay << " ms late");
-      const GrabRun run = drive(speed, delay, pads);
+      const GrabRun run = drive(speed, delay, pads, hold);
       ASSERT_LT(run.ik_residual, 1e-6);
       const Comparison c = compare(speed, delay, e, ImpulseModel::kSticking, pads, run);
       const Comparison f = compare(speed, delay, e, ImpulseModel::kFrictionless, pads, run);
       ASSERT_GE(c.records, 2) << "both pads must hit the box";
       std::printf(
           "  %.1f  %4.0f  | %3.0f %5.0f | %.3f  %.3f | %.3f %.3f | %5.1f%%  %5.1f%% %5.1f%% | "
-          "%5.1f%% %5.1f%% |  %.2f  | %5.1f%% %5.1f%%\n",
+          "%5.1f%% %5.1f%% |  %.2f  | %5.1f%% %5.1f%% | %5.1f%% %5.1f%% | %4.1f%%\n",
           speed, 1e3 * delay, c.start_gap_ms, c.phase_ms, c.v_left, c.v_right, c.e_left, c.e_right,
           100 * c.qd_after_error, 100 * c.qd_after_error_pre, 100 * c.jump_error,
           100 * c.box_linear_error, 100 * c.box_angular_error, c.tangential_ratio,
-          100 * f.qd_after_error, 100 * f.box_linear_error);
+          100 * f.qd_after_error, 100 * f.box_linear_error, 100 * c.independent_qd_after_error,
+          100 * c.independent_box_linear_error, 100 * c.point_velocity_error);
       std::printf("      box v_c+ pred %s meas %s | w+ pred %s meas %s\n",
                   vec(c.box_v_pred).c_str(), vec(c.box_v_meas).c_str(), vec(c.box_w_pred).c_str(),
                   vec(c.box_w_meas).c_str());
-      const ErrorBounds bounds = boundsFor(delay);
+      const ErrorBounds& b = delay < 1e-3 ? bounds.simultaneous : bounds.late;
       EXPECT_FALSE(c.pulling) << "both pads push: the active set holds";
-      EXPECT_LT(c.qd_after_error, bounds.qd_after);
-      EXPECT_LT(c.jump_error, bounds.jump);
-      EXPECT_LT(c.box_linear_error, bounds.box_linear);
-      EXPECT_LT(c.box_angular_error, bounds.box_angular);
+      EXPECT_LT(c.qd_after_error, b.qd_after);
+      EXPECT_LT(c.jump_error, b.jump);
+      EXPECT_LT(c.box_linear_error, b.box_linear);
+      EXPECT_LT(c.box_angular_error, b.box_angular);
+      EXPECT_LT(c.point_velocity_error, b.point);
       // The tilted corners carry tangential impulse: a frictionless model misses it.
       EXPECT_GT(f.qd_after_error, 2.0 * c.qd_after_error);
+      // The coupling matters: each pad alone against the box misses the other's push.
+      EXPECT_GT(c.independent_qd_after_error, 2.0 * c.qd_after_error);
+      EXPECT_GT(c.independent_box_linear_error, 2.0 * c.box_linear_error);
       if (delay < 1e-3) {
         sum_pre += c.qd_after_error_pre;
+        sum_point += c.point_velocity_error;
         ++runs;
       }
     }
   }
   std::printf(
-      "mean post-impact joint velocity error (simultaneous runs), of ||qd-||: %.1f %% (TU/e "
-      "sim vs real, arXiv 2411.06319: 3.1 %%)\n",
-      100 * sum_pre / runs);
+      "mean post-impact velocity error (simultaneous runs), of the pre-impact velocity: joints "
+      "%.1f %%, contact points %.1f %% (TU/e sim vs real, arXiv 2411.06319: 3.1 %%)\n",
+      100 * sum_pre / runs, 100 * sum_point / runs);
+}
+
+// The impact model alone: the drives hold their pre-contact torque through the phase (kHeldPhase
+// from the first pad-box contact), so only the contact acts on the jump.
+TEST(SimultaneousImpactSim, TwoPadsOnAFreeBoxWithHeldTorquesMatchMuJoCo) {
+  // Measured at most: simultaneous qd+ 8.5, dqd 6.7, box v 5.5, w 7.4, v_p 11.0 %; late 10.1,
+  // 8.0, 18.6, 8.4, 11.7 %.
+  compareAll(true, {{0.17, 0.14, 0.11, 0.15, 0.22}, {0.20, 0.16, 0.37, 0.17, 0.24}});
+}
+
+// As a controller sees it: the computed-torque tracking law keeps pushing the pads along their
+// references through the 6-7 ms phase, an impulse the one-step prediction does not contain.
+TEST(SimultaneousImpactSim, TwoPadsOnAFreeBoxUnderTrackingAgainstMuJoCo) {
+  // Measured at most: simultaneous qd+ 14.9, dqd 12.1, box v 10.8, w 10.3, v_p 12.5 %; late
+  // 19.9, 16.2, 15.7, 11.1, 12.6 %.
+  compareAll(false, {{0.30, 0.25, 0.22, 0.21, 0.25}, {0.40, 0.32, 0.32, 0.23, 0.26}});
 }
 
 }  // namespace
