@@ -227,7 +227,7 @@ TEST(ControlAllocation, TheSimultaneousImpactUpdateDoesNotAllocate) {
     EXPECT_EQ(g_allocations.load(), 0) << (impulse_model == ImpulseModel::kSticking);
     EXPECT_TRUE(impact.maps().joint_velocity_after.offset.allFinite());
     EXPECT_GT(impact.maps().normal_impulse.offset[0], 0.0);  // the pad closes on the box
-    EXPECT_FALSE(pulling[0]);  // the pad pushes on the box
+    EXPECT_FALSE(pulling[0]);                                // the pad pushes on the box
   }
 }
 

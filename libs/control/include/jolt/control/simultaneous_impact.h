@@ -57,8 +57,10 @@
 // the object's twist is [linear velocity of its centre of mass; angular velocity], world.
 //
 // Allocation: every matrix is sized at construction (K, nv and the impulse model are fixed);
-// update(), setObjectState(), setContactNormal() and pullingAt() do not allocate (tested with
-// tests/common's counting allocator).
+// update(), setObjectState(), setContactNormal() and pullingAt() do not allocate except on their
+// error paths (update, setObjectState and pullingAt counted with tests/common's counting
+// allocator: test_control_allocation TheSimultaneousImpactUpdateDoesNotAllocate).
+// Measured against MuJoCo (two pads on a free 2 kg box, 0.2-0.6 m/s): docs/impact.md.
 #pragma once
 
 #include <Eigen/Cholesky>
