@@ -95,7 +95,9 @@ SimultaneousImpactModel::SimultaneousImpactModel(const model::Model& model,
   selected_object_jacobian_.setZero(m, 6);
   object_response_.setZero(6, m);
   impulse_gain_.setZero(m, 3 * k);
-  delassus_factor_ = Eigen::LDLT<Eigen::MatrixXd>(m);
+  // Sized by factoring I (never by copying LDLT(m): Eigen leaves a size-constructed LDLT's
+  // info uninitialised, and the copy read it: UBSan, invalid ComputationInfo).
+  delassus_factor_.compute(Eigen::MatrixXd::Identity(m, m));
   lambda_.resize(m, nv);
   relative_velocity_.resize(3 * k, nv);
   pulling_scratch_.setZero(k);
