@@ -204,6 +204,19 @@ TEST(SimultaneousImpact, MapsAreAffineInQddAndEqualADirectRecomputation) {
   }
 }
 
+// The single-contact ImpactModel's description of one simultaneous contact.
+ExpectedContact singleContact(const SimultaneousContact& contact, ImpulseModel impulse_model) {
+  ExpectedContact single;
+  single.name = contact.name;
+  single.frame = contact.frame;
+  single.offset = contact.offset;
+  single.normal = contact.normal;
+  single.restitution = contact.restitution;
+  single.impact_duration = contact.impact_duration;
+  single.impulse_model = impulse_model;
+  return single;
+}
+
 // One contact on a fixed surface: ImpactModel's maps (both impulse models).
 TEST(SimultaneousImpact, OneFixedContactIsTheImpactModel) {
   std::mt19937 rng(1);
@@ -214,15 +227,7 @@ TEST(SimultaneousImpact, OneFixedContactIsTheImpactModel) {
     const SimultaneousContact contact = pad("left", Eigen::Vector3d(0.2, 1, 0.1), false, 0.3);
     SimultaneousImpactModel simultaneous(dualPanda(), {contact}, impulse_model);
     simultaneous.update(data, kHorizon);
-    ExpectedContact single;
-    single.name = "left";
-    single.frame = contact.frame;
-    single.offset = contact.offset;
-    single.normal = contact.normal;
-    single.restitution = contact.restitution;
-    single.impact_duration = contact.impact_duration;
-    single.impulse_model = impulse_model;
-    ImpactModel reference(dualPanda(), single);
+    ImpactModel reference(dualPanda(), singleContact(contact, impulse_model));
     reference.update(data, kHorizon);
     const SimultaneousImpactMaps& a = simultaneous.maps();
     const ImpactMaps& b = reference.maps();
@@ -250,14 +255,7 @@ TEST(SimultaneousImpact, OneObjectContactThroughTheCentreIsTheObjectMassImpact) 
   const FreeObject object = box(point - 0.15 * contact.normal);
   SimultaneousImpactModel simultaneous(dualPanda(), {contact}, ImpulseModel::kFrictionless, object);
   simultaneous.update(data, kHorizon);
-  ExpectedContact single;
-  single.name = "left";
-  single.frame = contact.frame;
-  single.offset = contact.offset;
-  single.normal = contact.normal;
-  single.restitution = contact.restitution;
-  single.impact_duration = contact.impact_duration;
-  single.impulse_model = ImpulseModel::kFrictionless;
+  ExpectedContact single = singleContact(contact, ImpulseModel::kFrictionless);
   single.object_mass = kBoxMass;
   ImpactModel reference(dualPanda(), single);
   reference.update(data, kHorizon);
