@@ -19,6 +19,7 @@ add_library(jolt_control
   src/sequencer.cc
   src/impact_model.cc
   src/simultaneous_impact.cc
+  src/reference_spreading.cc
   src/hitting.cc
   src/momentum_observer.cc
   src/drive_friction_observer.cc

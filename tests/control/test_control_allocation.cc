@@ -19,6 +19,7 @@
 #include "jolt/control/kinds/manipulability_task.h"
 #include "jolt/control/kinds/relative_pose_task.h"
 #include "jolt/control/momentum_observer.h"
+#include "jolt/control/reference_spreading.h"
 #include "jolt/control/simultaneous_impact.h"
 #include "jolt/test_assets/counting_allocator.h"
 
@@ -150,6 +151,32 @@ TEST(ControlAllocation, TheImpactIdentifierUpdateDoesNotAllocate) {
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_EQ(outcomes, 0);  // no phase followed: a quiet stream
   EXPECT_FALSE(identifier.following());
+}
+
+// reference_spreading.h: the mode machine and the spread references do not touch the heap.
+TEST(ControlAllocation, ReferenceSpreadingDoesNotAllocate) {
+  ReferenceSpreadingConfig config;
+  config.nominal_impact_time_s = 1.0;
+  ReferenceSpreading spreading(config);
+  SpreadTrajectoryConfig trajectory_config;
+  trajectory_config.impact_position.x() = 0.1;
+  trajectory_config.ante_velocity.x() = 0.4;
+  trajectory_config.end_time_s = 2.0;
+  const SpreadTrajectory trajectory(trajectory_config, config.nominal_impact_time_s);
+  double sum = 0.0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int cycle = 0; cycle < 2000; ++cycle) {
+    const double t = cycle * kPeriod;
+    std::bitset<ReferenceSpreadingConfig::kMaxContacts> detected;
+    detected[0] = t > 1.0;
+    detected[1] = t > 1.02;
+    sum += trajectory.sample(t, spreading.update(t, detected)).position.x();
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(spreading.command().mode, SpreadingMode::kPost);
+  EXPECT_TRUE(std::isfinite(sum));
 }
 
 // relative_pose_task.h and manipulability_task.h: update() does not touch the heap once built.
