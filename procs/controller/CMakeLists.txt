@@ -7,7 +7,7 @@ target_link_libraries(jolt-controller PRIVATE jolt_controller_node)
 
 # One full controller cycle with all constraints: median / p99 (docs/controller.md).
 add_executable(bench_controller bench/bench_controller.cc)
-target_link_libraries(bench_controller PRIVATE jolt::control_yaml)
+target_link_libraries(bench_controller PRIVATE jolt::control_yaml jolt::cli)
 target_compile_definitions(bench_controller PRIVATE JOLT_SOURCE_DIR="${JOLT_SOURCE_DIR}")
 if(TARGET jolt_assets)
   add_dependencies(bench_controller jolt_assets)

@@ -10,13 +10,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "jolt/cli/arg_parser.h"
 #include "jolt/config/config.h"
 #include "jolt/control/kinds/collision_avoidance.h"
 #include "jolt/control/kinds/ee_pose_task.h"
@@ -28,18 +28,12 @@ int main(int argc, char** argv) {
   std::string config_path = std::string(JOLT_SOURCE_DIR) + "/configs/panda_reach.yaml";
   int cycles = 20000;
   bool impact = false;
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--cycles") == 0 && i + 1 < argc) {
-      cycles = std::stoi(argv[++i]);
-    } else if (std::strcmp(argv[i], "--config") == 0 && i + 1 < argc) {
-      config_path = argv[++i];
-    } else if (std::strcmp(argv[i], "--impact") == 0) {
-      impact = true;
-    } else {
-      std::cerr << "usage: bench_controller [--cycles N] [--config file.yaml] [--impact]\n";
-      return 2;
-    }
-  }
+  jolt::cli::ArgParser parser("bench_controller",
+                              "one full QP controller cycle of a scenario's controller");
+  parser.option("--cycles", &cycles, "N", "timed cycles", jolt::cli::AtLeast(1));
+  parser.option("--config", &config_path, "FILE", "scenario config");
+  parser.flag("--impact", &impact, "add the impact-aware rows of a wall contact");
+  if (const int exit = parser.parseOrExitCode(argc, argv); exit >= 0) return exit;
   using namespace jolt;
   const config::Node root = config::loadFile(config_path);
   const config::Node section = root["controller"];
