@@ -20,6 +20,7 @@ add_library(jolt_control
   src/impact_model.cc
   src/simultaneous_impact.cc
   src/reference_spreading.cc
+  src/group_impact_detector.cc
   src/hitting.cc
   src/momentum_observer.cc
   src/drive_friction_observer.cc

@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "control_fixtures.h"
+#include "jolt/control/group_impact_detector.h"
 #include "jolt/control/hitting.h"
 #include "jolt/control/impact_identifier.h"
 #include "jolt/control/kinds/impact_constraint.h"
@@ -177,6 +178,21 @@ TEST(ControlAllocation, ReferenceSpreadingDoesNotAllocate) {
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_EQ(spreading.command().mode, SpreadingMode::kPost);
   EXPECT_TRUE(std::isfinite(sum));
+}
+
+// group_impact_detector.h: update() does not touch the heap.
+TEST(ControlAllocation, TheGroupImpactDetectorUpdateDoesNotAllocate) {
+  GroupImpactDetector detector({{"a", {0, 1, 2}, 1.0}, {"b", {3, 4, 5, 6}, 1.0}}, 7);
+  Eigen::VectorXd residual = Eigen::VectorXd::Zero(7);
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int cycle = 0; cycle < 100; ++cycle) {
+    residual[cycle % 7] = 0.02 * cycle;
+    detector.update(cycle * kPeriod, residual);
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_TRUE(detector.detected()[0] && detector.detected()[1]);
 }
 
 // relative_pose_task.h and manipulability_task.h: update() does not touch the heap once built.

@@ -19,6 +19,8 @@
 #include <sstream>
 #include <string>
 
+#include "jolt/control/group_impact_detector.h"
+#include "jolt/control/momentum_observer.h"
 #include "jolt/control/simultaneous_impact.h"
 #include "jolt/sim/simulator.h"
 #include "jolt/test_assets/panda.h"
@@ -130,6 +132,7 @@ Eigen::VectorXd inverseKinematics(const Pad pads[2], const Eigen::Vector3d origi
 
 struct Sample {
   Eigen::VectorXd q, qd;
+  Eigen::VectorXd tau;  // the joint torque that acted over the step ending at this sample
   Eigen::Vector3d box_position = Eigen::Vector3d::Zero();
   Eigen::Quaterniond box_orientation = Eigen::Quaterniond::Identity();
   Vector6d box_twist = Vector6d::Zero();
@@ -217,6 +220,7 @@ GrabRun drive(double speed, double right_delay, const Pad pads[2], bool hold_in_
       }
     }
     Sample sample;
+    sample.tau = tau;
     sample.q = toEigen(simulator.state().q);
     sample.qd = toEigen(simulator.state().qd);
     for (const sim::ObjectState& object : simulator.truth().objects) {
@@ -485,6 +489,68 @@ TEST(SimultaneousImpactSim, TwoPadsOnAFreeBoxUnderTrackingAgainstMuJoCo) {
   // Measured at most: simultaneous qd+ 14.9, dqd 12.1, box v 10.8, w 10.3, v_p 12.5 %; late
   // 19.9, 16.2, 15.7, 11.1, 12.6 %.
   compareAll(false, {{0.30, 0.25, 0.22, 0.21, 0.25}, {0.40, 0.32, 0.32, 0.23, 0.26}});
+}
+
+// GroupImpactDetector (group_impact_detector.h) on the momentum observer's residual of these
+// grabs, measured signals only (q, qd and the applied torque; gravity and drive losses are off in
+// this scene, so the model is the simulator's): each arm is detected at its own pad's impact,
+// within kDetectionLatency of SIM_TRUTH's record start, and the late arm's detection follows the
+// first by its lateness. Before the first contact neither group fires.
+constexpr double kObserverGain = 200.0;      // [1/s]
+constexpr double kDetectionThreshold = 1.0;  // [Nm] on ||r_arm||
+constexpr double kDetectionLatency = 0.003;  // [s]
+
+TEST(GroupImpactDetectorSim, EachArmIsDetectedAtItsOwnPadImpact) {
+  const Pad* pads = grabPads();
+  std::vector<ImpactGroup> groups(2);
+  for (int a = 0; a < 2; ++a) {
+    groups[a].name = pads[a].side;
+    groups[a].threshold = kDetectionThreshold;
+    for (int j = 0; j < kArmJoints; ++j) groups[a].joints.push_back(a * kArmJoints + j);
+  }
+  std::printf(
+      "speed delay | SIM_TRUTH start left right [ms] | detected left right [ms] | "
+      "max ||r|| before contact [Nm]\n");
+  for (double speed : {0.2, 0.4, 0.6}) {
+    for (double delay : {0.0, 0.010, 0.030}) {
+      const GrabRun run = drive(speed, delay, pads);
+      double truth_start[2] = {NAN, NAN};
+      for (const sim::ImpactRecord& record : run.pad_impacts) {
+        const bool left = record.body1 == "left_panda_hand" || record.body2 == "left_panda_hand";
+        double& start = truth_start[left ? 0 : 1];
+        const double t = 1e-6 * static_cast<double>(record.utime_start);
+        if (std::isnan(start) || t < start) start = t;
+      }
+      ASSERT_FALSE(std::isnan(truth_start[0]) || std::isnan(truth_start[1]))
+          << speed << " " << delay;
+      MomentumObserver observer(dualPanda(), Eigen::VectorXd::Constant(kJoints, kObserverGain),
+                                kDetectionThreshold);
+      GroupImpactDetector detector(groups, kJoints);
+      double before_contact = 0.0, previous = NAN;
+      for (const auto& [utime, sample] : run.samples) {
+        const double t = 1e-6 * static_cast<double>(utime);
+        const Eigen::VectorXd& residual = observer.update(
+            sample.q, sample.qd, sample.tau, std::isnan(previous) ? 0.0 : t - previous);
+        previous = t;
+        detector.update(t, residual);
+        if (t < std::min(truth_start[0], truth_start[1])) {
+          before_contact = std::max(before_contact, residual.norm());
+        }
+      }
+      std::printf("%.1f %2.0f | %7.1f %7.1f | %7.1f %7.1f | %.3f\n", speed, 1e3 * delay,
+                  1e3 * truth_start[0], 1e3 * truth_start[1], 1e3 * detector.detectionTime(0),
+                  1e3 * detector.detectionTime(1), before_contact);
+      EXPECT_LT(before_contact, 0.5 * kDetectionThreshold) << speed << " " << delay;
+      for (int a = 0; a < 2; ++a) {
+        ASSERT_TRUE(detector.detected()[a]) << pads[a].side << " " << speed << " " << delay;
+        EXPECT_GE(detector.detectionTime(a), truth_start[a] - 1e-9) << pads[a].side;
+        EXPECT_LE(detector.detectionTime(a), truth_start[a] + kDetectionLatency) << pads[a].side;
+      }
+      EXPECT_NEAR(detector.detectionTime(1) - detector.detectionTime(0),
+                  truth_start[1] - truth_start[0], kDetectionLatency)
+          << speed << " " << delay;
+    }
+  }
 }
 
 }  // namespace
