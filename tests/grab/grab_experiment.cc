@@ -1,0 +1,571 @@
+#include "grab_experiment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <stdexcept>
+
+#include "jolt/config/yaml_archive.h"
+#include "jolt/control/group_impact_detector.h"
+#include "jolt/control/kinds/ee_pose_task.h"
+#include "jolt/control/momentum_observer.h"
+#include "jolt/control/simultaneous_impact.h"
+#include "jolt/control/trajectory.h"
+#include "jolt/control/yaml/controller_config.h"
+#include "jolt/model/algorithms.h"
+#include "jolt/model/inverse_kinematics.h"
+#include "jolt/scene/scene_config.h"
+#include "jolt/sim/scene_mjcf.h"
+#include "jolt/sim/simulator.h"
+
+namespace jolt::grab_experiment {
+namespace {
+
+using control::PoseReference;
+using control::SpreadingCommand;
+using control::SpreadingPolicy;
+using control::Vector6d;
+
+constexpr const char* kBox = "box";
+constexpr const char* kSides[2] = {"left", "right"};
+constexpr const char* kPoseTasks[2] = {"left_pose", "right_pose"};
+constexpr const char* kHands[2] = {"left_panda_hand", "right_panda_hand"};
+constexpr const char* kGroups[2] = {"left_arm", "right_arm"};
+constexpr double kMicro = 1e-6;
+constexpr int kLinear = 3;            // the position rows of a pose task
+constexpr double kGravity = 9.81;     // [m/s^2]
+constexpr double kSupportRamp = 0.1;  // [s] the box's weight is taken over this long
+
+std::vector<double> toStd(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
+Eigen::VectorXd toEigen(const std::vector<double>& v) {
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<int>(v.size()));
+}
+
+const sim::ObjectState& boxState(const sim::Simulator& sim) {
+  for (const sim::ObjectState& object : sim.truth().objects) {
+    if (object.name == kBox) return object;
+  }
+  throw std::runtime_error("grab experiment: the scene has no body 'box' on SIM_TRUTH");
+}
+Eigen::Vector3d boxPosition(const sim::ObjectState& box) {
+  return {box.position[0], box.position[1], box.position[2]};
+}
+Eigen::Isometry3d boxPose(const sim::ObjectState& box) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = boxPosition(box);
+  pose.linear() = Eigen::Quaterniond(box.orientation[0], box.orientation[1], box.orientation[2],
+                                     box.orientation[3])
+                      .normalized()
+                      .toRotationMatrix();
+  return pose;
+}
+Vector6d boxTwist(const sim::ObjectState& box) {
+  Vector6d twist;
+  twist << box.linear_velocity[0], box.linear_velocity[1], box.linear_velocity[2],
+      box.angular_velocity[0], box.angular_velocity[1], box.angular_velocity[2];
+  return twist;
+}
+
+bool isPadBoxPair(const std::string& a, const std::string& b, int side) {
+  return (a == kBox && b == kHands[side]) || (b == kBox && a == kHands[side]);
+}
+
+// Pad a's frame rotation: z (the pad normal) along the approach direction d, x down.
+Eigen::Matrix3d padRotation(const Eigen::Vector3d& direction) {
+  Eigen::Matrix3d r;
+  r.col(2) = direction;
+  r.col(0) = -Eigen::Vector3d::UnitZ();
+  r.col(1) = r.col(2).cross(r.col(0));
+  return r;
+}
+
+// One cycle's record for the post-run analysis.
+struct Sample {
+  Eigen::VectorXd q, qd;
+  Eigen::Isometry3d box_pose;
+  Vector6d box_twist;
+};
+
+bool any(const std::vector<bool>& flags) {
+  return std::any_of(flags.begin(), flags.end(), [](bool f) { return f; });
+}
+
+// SIM_TRUTH's bound flags of this step, by kind (the verdicts' requested / motion / carried).
+void countBounds(const sim::SimTruth& truth, GrabResult* out) {
+  out->requested_bound_samples += any(truth.torque_bound_exceeded);
+  out->motion_bound_samples +=
+      any(truth.velocity_bound_exceeded) || any(truth.position_bound_exceeded);
+  out->carried_bound_samples +=
+      any(truth.carried_torque_exceeded) || any(truth.carried_peak_exceeded);
+}
+
+}  // namespace
+
+Experiment::Experiment(config::Node root) : root_(std::move(root)) {
+  config::load(root_["grab"], &config_);
+  std::optional<std::string> mjcf = sim::mjcfFromConfig(root_);
+  if (!mjcf) root_.fail("the grab experiment needs a `scene:` declaration");
+  scene_xml_ = std::move(*mjcf);
+}
+
+GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness) const {
+  GrabResult out;
+  out.policy = policy;
+  out.speed = speed;
+  out.lateness = lateness;
+  const control::ScenarioRobot robot = control::scenarioRobotFromConfig(root_);
+  const model::Model& m = *robot.model;
+  const int nv = m.nv();
+
+  // Where the pads meet the faces, their approach directions, the start posture.
+  const GrabConfig& c = config_;
+  const double approach_duration = 2.0 * c.approach_gap / speed;  // mean speed v / 2
+  const double nominal = c.hold_s + approach_duration;
+  out.nominal_impact_time = nominal;
+  const double start_times[2] = {c.hold_s, c.hold_s + lateness};
+  const double impact_times[2] = {nominal, nominal + lateness};
+  std::vector<control::SpreadTrajectory> trajectories;
+  Eigen::Vector3d directions[2];
+  Eigen::VectorXd q0 = robot.profile.home_q ? *robot.profile.home_q : Eigen::VectorXd::Zero(nv);
+  if (!c.ik_seed.empty()) {
+    if (static_cast<int>(c.ik_seed.size()) != nv) {
+      root_["grab"].fail("ik_seed: " + std::to_string(c.ik_seed.size()) + " values, expected " +
+                         std::to_string(nv));
+    }
+    q0 = toEigen(c.ik_seed);
+  }
+  const Eigen::VectorXd q_preferred = q0;
+  model::Data data(m);
+  bool converged = true;
+  for (int a = 0; a < 2; ++a) {
+    const double sign = a == 0 ? 1.0 : -1.0;  // left pad on the +y face
+    directions[a] = Eigen::Vector3d(0, -sign, 0);
+    control::SpreadTrajectoryConfig t;
+    t.impact_position =
+        Eigen::Vector3d(c.box_position.x(), sign * c.box_half_width, c.contact_height);
+    t.start_position = t.impact_position - c.approach_gap * directions[a];
+    t.start_time_s = start_times[a];
+    t.ante_velocity = speed * directions[a];
+    t.post_velocity.setZero();
+    t.end_time_s = impact_times[a] + c.squeeze_s;
+    t.end_position = t.impact_position + c.squeeze_depth * directions[a];
+    t.orientation = Eigen::Quaterniond(padRotation(directions[a]));
+    trajectories.emplace_back(t, impact_times[a]);
+    Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+    target.translation() = t.start_position;
+    target.linear() = padRotation(directions[a]);
+    const model::InverseKinematicsResult ik = model::inverseKinematics(
+        m, m.frameId(std::string(kSides[a]) + "_panda_contact"), target, q0, q_preferred);
+    converged = converged && ik.converged;
+    if (!ik.converged) {
+      std::fprintf(stderr, "grab: %s start pose: IK error %.4f m / %.4f rad\n", kSides[a],
+                   ik.position_error, ik.orientation_error);
+    }
+    // Only this arm's joints: the other arm's are in this frame's null space, where the IK's
+    // posture pull would move them.
+    for (int joint : robot.profile.jointGroup(m, kGroups[a])) q0[joint] = ik.q[joint];
+  }
+  out.start_ok = converged;
+  if (!out.start_ok) return out;
+
+  sim::SimOptions options;
+  options.scene_xml = scene_xml_;
+  options.scene_path = "scene of " + root_.source();
+  options.timestep = root_["sim"].get<double>("timestep");
+  options.initial_q = toStd(q0);
+  options.qd_max = toStd(*robot.profile.velocity_limits);
+  options.tau_max = toStd(*robot.profile.effort_limits);
+  sim::ObjectPlacement placement;
+  placement.object = kBox;
+  placement.position = {c.box_position.x(), c.box_position.y(), c.box_position.z()};
+  options.object_placements.push_back(placement);
+  sim::Simulator sim(options);
+  const double dt = options.timestep;
+
+  const config::Node& controller_section = root_["controller"];
+  control::JointHoldGains gains{toEigen(controller_section["joint_hold"].getVector("stiffness")),
+                                toEigen(controller_section["joint_hold"].getVector("damping"))};
+  const std::optional<scene::Scene> scene = scene::sceneFromConfig(root_);
+  auto controller = control::buildQpController(m, controller_section["qp"], gains, robot.profile,
+                                               scene ? &*scene : nullptr);
+  model::forwardKinematics(m, data, q0);
+  for (const auto& task : controller->tasks()) task->hold(m, data, q0);
+  control::EndEffectorPoseTask* pose_tasks[2];
+  Vector6d stiffness[2], damping[2];
+  const config::Node& tasks_section = controller_section["qp"]["tasks"];
+  for (int a = 0; a < 2; ++a) {
+    pose_tasks[a] = controller->taskAs<control::EndEffectorPoseTask>(kPoseTasks[a]);
+    if (!pose_tasks[a])
+      root_.fail(std::string("controller.qp.tasks.") + kPoseTasks[a] +
+                 ": the grab needs this ee_pose task");
+    const auto task_config = config::load<control::EndEffectorPoseTaskConfig>(
+        tasks_section[kPoseTasks[a]], {}, {"type", "weight"});
+    stiffness[a] = task_config.stiffness;
+    damping[a] = task_config.dampingOrCritical();
+  }
+
+  // Per-arm impact detection on measured signals.
+  std::vector<control::ImpactGroup> groups(2);
+  for (int a = 0; a < 2; ++a) {
+    groups[a].name = kGroups[a];
+    groups[a].joints = robot.profile.jointGroup(m, kGroups[a]);
+    groups[a].threshold = c.detection_threshold;
+  }
+  control::MomentumObserver observer(m, Eigen::VectorXd::Constant(nv, c.observer_gain),
+                                     c.detection_threshold);
+  control::GroupImpactDetector detector(groups, nv);
+  control::ReferenceSpreadingConfig spreading_config = c.spreading;
+  spreading_config.policy = control::kSpreadingPolicyNames[static_cast<int>(policy)];
+  spreading_config.nominal_impact_time_s = nominal;
+  spreading_config.num_contacts = 2;
+  control::ReferenceSpreading spreading(spreading_config);
+
+  const double lift_start = nominal + lateness + c.squeeze_s + c.settle_s;
+  const double hold_start = lift_start + c.lift_s;
+  const double end_time = hold_start + c.hold_lifted_s;
+  const int frames[2] = {m.frameId("left_panda_contact"), m.frameId("right_panda_contact")};
+  const double box_mass = scene->object(kBox)->mass;
+  const double box_weight = box_mass * kGravity;
+
+  Eigen::VectorXd tau_previous = Eigen::VectorXd::Zero(nv);
+  std::map<int64_t, Sample> samples;
+  std::vector<sim::ImpactRecord> pad_records;
+  model::Data plant(m);
+  model::Matrix6Xd frame_jacobian(6, nv);
+  Eigen::MatrixXd jacobian(kLinear, nv);
+  double velocity_square_sum[2] = {0, 0};
+  int window_samples = 0;
+  Eigen::Vector3d box_at_hold = Eigen::Vector3d::Zero(), offset_at_hold = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d box_start = c.box_position;
+  double time = 0.0, previous_state_time = NAN;
+  for (int cycle = 0; time < end_time; ++cycle) {
+    const sim::RobotState& state = sim.state();
+    const Eigen::VectorXd q = toEigen(state.q), qd = toEigen(state.qd);
+    const Eigen::VectorXd& residual =
+        observer.update(q, qd, toEigen(state.tau_measured),
+                        std::isnan(previous_state_time) ? 0.0 : time - previous_state_time);
+    previous_state_time = time;
+    const control::GroupImpactDetector::Detected& detected = detector.update(time, residual);
+    const SpreadingCommand command = spreading.update(time, detected);
+
+    // References: the spread ones, then the lift on top of the post reference, with the
+    // squeeze (and from the lift on the box's weight) as a feed-forward force.
+    const control::MinJerkProfile lift =
+        control::minJerk(std::clamp(time - lift_start, 0.0, c.lift_s), c.lift_s);
+    model::update(m, plant, q, qd);
+    const Eigen::LLT<Eigen::MatrixXd> mass(plant.mass_matrix);
+    const double support = std::clamp((time - lift_start) / kSupportRamp, 0.0, 1.0);
+    for (int a = 0; a < 2; ++a) {
+      PoseReference reference = trajectories[a].sample(time, command);
+      if (command.use_post_reference) {
+        if (time >= lift_start) {
+          reference.position.z() += c.lift_height * lift.position;
+          reference.velocity.z() += c.lift_height * lift.velocity;
+          reference.acceleration.z() += c.lift_height * lift.acceleration;
+        }
+        // The squeeze builds up from the switch (a step would be an input peak of its own).
+        const double squeeze =
+            control::minJerk(std::clamp(time - spreading.postStartTime(), 0.0, c.squeeze_s),
+                             c.squeeze_s)
+                .position;
+        const Eigen::Vector3d force = squeeze * c.squeeze_force * directions[a] +
+                                      support * 0.5 * box_weight * Eigen::Vector3d::UnitZ();
+        model::frameJacobian(m, plant, frames[a], frame_jacobian);
+        jacobian = frame_jacobian.topRows(kLinear);
+        reference.acceleration.head<kLinear>() +=
+            jacobian * mass.solve(jacobian.transpose() * force);
+      }
+      pose_tasks[a]->setReference(reference);
+      pose_tasks[a]->setGains(stiffness[a],
+                              command.velocity_feedback ? damping[a] : Vector6d::Zero());
+    }
+
+    const control::ControlResult& result = controller->compute(time, q, qd, tau_previous);
+    if (result.fallback_active) ++out.qp_fallbacks;
+
+    // Input peaks and tracking, in the window around the impacts.
+    const double last_detected = std::max(detector.detectionTime(0), detector.detectionTime(1));
+    const bool all_detected = detected[0] && detected[1];
+    const double window_end = all_detected ? last_detected + c.report_window_s : INFINITY;
+    if (time >= nominal - kPeakLead && time <= window_end) {
+      out.peak_torque_step =
+          std::max(out.peak_torque_step, (result.tau - tau_previous).cwiseAbs().maxCoeff());
+      const Eigen::VectorXd qdd_free = mass.solve(result.tau - plant.bias);
+      for (int a = 0; a < 2; ++a) {
+        model::frameJacobian(m, plant, frames[a], frame_jacobian);
+        jacobian = frame_jacobian.topRows(kLinear);
+        const Eigen::Matrix3d inverse_inertia = jacobian * mass.solve(jacobian.transpose());
+        const Eigen::Vector3d force = inverse_inertia.ldlt().solve(jacobian * qdd_free);
+        out.peak_normal_force = std::max(out.peak_normal_force, std::abs(directions[a].dot(force)));
+      }
+    }
+    if (all_detected && time > last_detected && time <= window_end) {
+      for (int a = 0; a < 2; ++a) {
+        model::frameJacobian(m, plant, frames[a], frame_jacobian);
+        const Eigen::Vector3d velocity = frame_jacobian.topRows(kLinear) * qd;
+        // Against the post-impact reference (what the pads should do after the impacts),
+        // whichever reference the policy still tracks.
+        const double error =
+            (velocity - trajectories[a].post(time).velocity.head<kLinear>()).norm();
+        velocity_square_sum[a] += error * error;
+        out.velocity_peak = std::max(out.velocity_peak, error);
+      }
+      ++window_samples;
+    }
+
+    tau_previous = result.tau;
+    sim::DriveDecision decision;
+    decision.state = sim::DriveState::kOk;
+    decision.tau_requested = toStd(result.tau);
+    decision.tau_applied = decision.tau_requested;
+    sim.step(decision);
+    time += dt;
+
+    const sim::ObjectState& box = boxState(sim);
+    Sample sample;
+    sample.q = toEigen(sim.state().q);
+    sample.qd = toEigen(sim.state().qd);
+    sample.box_pose = boxPose(box);
+    sample.box_twist = boxTwist(box);
+    samples.emplace(sim.utime(), std::move(sample));
+    countBounds(sim.truth(), &out);
+    // SIM_TRUTH's impact records are those that ended in this step.
+    for (const sim::ImpactRecord& record : sim.truth().impacts) {
+      if (isPadBoxPair(record.body1, record.body2, 0) ||
+          isPadBoxPair(record.body1, record.body2, 1)) {
+        pad_records.push_back(record);
+      }
+    }
+    for (const sim::ContactInfo& contact : sim.truth().contacts) {
+      for (int a = 0; a < 2; ++a) {
+        if (std::isnan(out.truth_contact[a]) && isPadBoxPair(contact.body1, contact.body2, a)) {
+          out.truth_contact[a] = time;
+        }
+      }
+    }
+    if (std::abs(time - hold_start) < 0.5 * dt) {
+      model::Data pads(m);
+      model::forwardKinematics(m, pads, toEigen(sim.state().q));
+      const Eigen::Vector3d middle = 0.5 * (model::framePose(m, pads, frames[0]).translation() +
+                                            model::framePose(m, pads, frames[1]).translation());
+      box_at_hold = boxPosition(box);
+      offset_at_hold = box_at_hold - middle;
+    }
+  }
+  for (int a = 0; a < 2; ++a) out.detected[a] = detector.detectionTime(a);
+  out.interim_start = spreading.interimStartTime();
+  out.post_start = spreading.postStartTime();
+  out.missed_impact = spreading.missedImpact();
+  if (window_samples > 0) {
+    out.velocity_rms =
+        std::sqrt(std::max(velocity_square_sum[0], velocity_square_sum[1]) / window_samples);
+  }
+  const sim::ObjectState& box = boxState(sim);
+  out.box_lift = boxPosition(box).z() - box_start.z();
+  {
+    model::Data pads(m);
+    model::forwardKinematics(m, pads, toEigen(sim.state().q));
+    const Eigen::Vector3d middle = 0.5 * (model::framePose(m, pads, frames[0]).translation() +
+                                          model::framePose(m, pads, frames[1]).translation());
+    out.slip = ((boxPosition(box) - middle) - offset_at_hold).norm();
+  }
+  out.grasped = out.box_lift >= kLiftedFraction * c.lift_height && out.slip < kMaxSlip;
+  out.bound_violations = sim.truth().total_bound_violations;
+
+  // The impact map's prediction: the state before the first pad-box record vs after the last
+  // pad's first record (the impulsive phases, as test_impact_sim compares them).
+  const sim::ImpactRecord* first[2] = {nullptr, nullptr};
+  for (const sim::ImpactRecord& record : pad_records) {
+    for (int a = 0; a < 2; ++a) {
+      if (isPadBoxPair(record.body1, record.body2, a) &&
+          (!first[a] || record.utime_start < first[a]->utime_start)) {
+        first[a] = &record;
+      }
+    }
+  }
+  // One prediction for both pads is what the model is for: judged on the simultaneous runs
+  // (a late arm's impact comes tens of ms after the first, with the controller acting between).
+  if (first[0] && first[1] && lateness == 0.0) {
+    const int64_t start = std::min(first[0]->utime_start, first[1]->utime_start);
+    const int64_t end = std::max(first[0]->utime_end, first[1]->utime_end);
+    const auto before = samples.find(start - static_cast<int64_t>(std::lround(dt / kMicro)));
+    const auto after = samples.find(end);
+    out.impact_phase = kMicro * static_cast<double>(end - start);
+    if (before != samples.end() && after != samples.end()) {
+      std::vector<control::SimultaneousContact> contacts;
+      for (int a = 0; a < 2; ++a) {
+        control::SimultaneousContact contact;
+        contact.name = kSides[a];
+        contact.frame = frames[a];
+        contact.normal = -directions[a];  // object -> robot
+        contact.restitution = c.restitution;
+        contact.on_object = true;
+        contacts.push_back(contact);
+      }
+      control::FreeObject object;
+      object.mass = box_mass;
+      object.inertia =
+          control::cuboidInertia(object.mass, Eigen::Vector3d::Constant(2.0 * c.box_half_width));
+      object.pose = before->second.box_pose;
+      object.twist = before->second.box_twist;
+      model::Data impact_data(m);
+      model::update(m, impact_data, before->second.q, before->second.qd);
+      control::SimultaneousImpactModel model(m, contacts, control::ImpulseModel::kSticking, object);
+      model.update(impact_data, 0.0);
+      const control::SimultaneousImpactMaps& maps = model.maps();
+      out.qd_after_error =
+          (maps.joint_velocity_after.offset - after->second.qd).norm() / before->second.qd.norm();
+      const Eigen::MatrixXd& contact_jacobian = model.contactJacobian();
+      out.point_velocity_error =
+          (contact_jacobian * (maps.joint_velocity_after.offset - after->second.qd)).norm() /
+          (contact_jacobian * before->second.qd).norm();
+      out.impulse_predicted = 0.0;
+      for (int a = 0; a < 2; ++a) {
+        out.impulse_predicted += contacts[a].normal.dot(maps.impulse.offset.segment<3>(3 * a));
+      }
+      out.impulse_measured = 0.0;
+      for (int a = 0; a < 2; ++a) {
+        out.impulse_measured += std::abs(first[a]->impulse_normal);
+      }
+    }
+  }
+  return out;
+}
+
+void printReport(const std::vector<GrabResult>& results, std::ostream& out) {
+  char line[512];
+  out << "policy           v[m/s] late[ms] | det L/R [ms after T] | peak dtau[Nm] peak f_n[N] "
+         "| v err RMS/peak [m/s] | lift[mm] slip[mm] grasp | bounds fb | qd+ / v+ err\n";
+  for (const GrabResult& r : results) {
+    if (!r.start_ok) {
+      std::snprintf(line, sizeof(line), "%-16s %5.2f %6.0f | start posture not reachable\n",
+                    control::kSpreadingPolicyNames[static_cast<int>(r.policy)], r.speed,
+                    1e3 * r.lateness);
+      out << line;
+      continue;
+    }
+    std::snprintf(line, sizeof(line),
+                  "%-16s %5.2f %6.0f | %6.1f %6.1f | %9.2f %11.1f | %7.3f %7.3f | %6.1f %6.1f "
+                  "%5s | %4lld %3d | %5.1f %5.1f %%\n",
+                  control::kSpreadingPolicyNames[static_cast<int>(r.policy)], r.speed,
+                  1e3 * r.lateness, 1e3 * (r.detected[0] - r.nominal_impact_time),
+                  1e3 * (r.detected[1] - r.nominal_impact_time), r.peak_torque_step,
+                  r.peak_normal_force, r.velocity_rms, r.velocity_peak, 1e3 * r.box_lift,
+                  1e3 * r.slip, r.grasped ? "yes" : "NO",
+                  static_cast<long long>(r.bound_violations), r.qp_fallbacks,
+                  100.0 * r.qd_after_error, 100.0 * r.point_velocity_error);
+    out << line;
+  }
+}
+
+void writeCsv(const std::vector<GrabResult>& results, const std::string& path) {
+  std::ofstream csv(path);
+  csv << "policy,speed_mps,lateness_s,nominal_impact_s,detected_left_s,detected_right_s,"
+         "contact_left_s,contact_right_s,interim_start_s,post_start_s,missed_impact,"
+         "peak_torque_step_nm,peak_normal_force_n,velocity_rms_mps,velocity_peak_mps,"
+         "box_lift_m,slip_m,grasped,bound_violations,qp_fallbacks,qd_after_error,"
+         "point_velocity_error,"
+         "impulse_predicted_ns,impulse_measured_ns\n";
+  for (const GrabResult& r : results) {
+    csv << control::kSpreadingPolicyNames[static_cast<int>(r.policy)] << ',' << r.speed << ','
+        << r.lateness << ',' << r.nominal_impact_time << ',' << r.detected[0] << ','
+        << r.detected[1] << ',' << r.truth_contact[0] << ',' << r.truth_contact[1] << ','
+        << r.interim_start << ',' << r.post_start << ',' << r.missed_impact << ','
+        << r.peak_torque_step << ',' << r.peak_normal_force << ',' << r.velocity_rms << ','
+        << r.velocity_peak << ',' << r.box_lift << ',' << r.slip << ',' << r.grasped << ','
+        << r.bound_violations << ',' << r.qp_fallbacks << ',' << r.qd_after_error << ','
+        << r.point_velocity_error << ',' << r.impulse_predicted << ',' << r.impulse_measured
+        << '\n';
+  }
+}
+
+namespace {
+
+std::string format(const char* pattern, double a, double b = 0.0, double c = 0.0) {
+  char text[160];
+  std::snprintf(text, sizeof(text), pattern, a, b, c);
+  return text;
+}
+
+const GrabResult* find(const std::vector<GrabResult>& results, SpreadingPolicy policy, double speed,
+                       double lateness) {
+  for (const GrabResult& r : results) {
+    if (r.policy == policy && r.speed == speed && r.lateness == lateness) return &r;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+std::vector<Check> judge(const std::vector<GrabResult>& results) {
+  std::vector<Check> checks;
+  std::vector<std::pair<double, double>> conditions;
+  for (const GrabResult& r : results) {
+    const std::pair<double, double> condition{r.speed, r.lateness};
+    if (std::find(conditions.begin(), conditions.end(), condition) == conditions.end()) {
+      conditions.push_back(condition);
+    }
+  }
+  for (const auto& [speed, lateness] : conditions) {
+    const GrabResult* none = find(results, SpreadingPolicy::kNone, speed, lateness);
+    const GrabResult* no_interim = find(results, SpreadingPolicy::kNoInterim, speed, lateness);
+    const GrabResult* window = find(results, SpreadingPolicy::kFeedbackWindow, speed, lateness);
+    const GrabResult* interim = find(results, SpreadingPolicy::kInterim, speed, lateness);
+    if (!none || !no_interim || !window || !interim) continue;
+    const std::string at = format(" %.1f m/s %2.0f ms", speed, 1e3 * lateness);
+    const double full_feedback = std::min(none->peak_torque_step, no_interim->peak_torque_step);
+    checks.push_back(
+        {"interim peak torque step" + at,
+         interim->peak_torque_step <= kSpreadingPeakRatio * full_feedback,
+         format("%.1f Nm", interim->peak_torque_step),
+         format("<= %.1f x %.1f Nm (none, no_interim)", kSpreadingPeakRatio, full_feedback)});
+    checks.push_back({"interim peak vs window" + at,
+                      interim->peak_torque_step <= kWindowPeakTolerance * window->peak_torque_step,
+                      format("%.1f Nm", interim->peak_torque_step),
+                      format("<= %.1f x %.1f Nm (feedback_window)", kWindowPeakTolerance,
+                             window->peak_torque_step)});
+    checks.push_back({"interim tracking" + at, interim->velocity_rms < window->velocity_rms,
+                      format("%.3f m/s RMS", interim->velocity_rms),
+                      format("< %.3f m/s (feedback_window)", window->velocity_rms)});
+  }
+  int grasped = 0, fallbacks = 0;
+  for (const GrabResult& r : results) {
+    grasped += r.grasped;
+    fallbacks += r.qp_fallbacks;
+  }
+  const double runs = static_cast<double>(results.size());
+  checks.push_back({"grasps", grasped == static_cast<int>(results.size()),
+                    format("%.0f of %.0f", grasped, runs), format("%.0f", runs)});
+  checks.push_back({"qp fallbacks", fallbacks == 0, format("%.0f", fallbacks), "0"});
+  return checks;
+}
+
+bool printVerdicts(const std::vector<Check>& checks, std::ostream& out) {
+  int failed = 0;
+  for (const Check& check : checks) {
+    char line[256];
+    std::snprintf(line, sizeof(line), "  %-4s  %-30s %s  [expected %s]\n",
+                  check.pass ? "PASS" : "FAIL", check.name.c_str(), check.measured.c_str(),
+                  check.expected.c_str());
+    out << line;
+    failed += !check.pass;
+  }
+  out << "seed 000 Fig. 8 (TU/e, two Franka arms, GRAB): without reference spreading and with it\n"
+         "but no interim mode the desired force f_y peaks; removing the velocity feedback around\n"
+         "the impact time lowers the peak but the velocity v_y vibrates; reference spreading with\n"
+         "the interim mode is the only one with low peaks and no loss of tracking.\n"
+         "TU/e (arXiv 2411.06319): 3.1 % mean post-impact velocity error, simulation vs robot;\n"
+         "jolt's impact-map prediction vs MuJoCo is the qd+ / v+ column (simultaneous runs).\n";
+  if (failed == 0) {
+    out << "verdict: PASS (" << checks.size() << " checks)\n";
+  } else {
+    out << "verdict: FAIL (" << failed << " of " << checks.size() << " checks failed)\n";
+  }
+  return failed == 0;
+}
+
+}  // namespace jolt::grab_experiment
