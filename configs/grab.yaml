@@ -93,6 +93,9 @@ grab:
   ik_seed: [0.4, -0.6, 1.0, -2.8, -1.4, 1.8, 0.0, -0.4, -0.6, -1.0, -2.8, 1.4, 1.8, 1.5]
   speeds: [0.2, 0.4, 0.6]         # [m/s] normal contact speeds (the report's grid)
   lateness_ms: [0, 10, 30]        # the right arm this much behind the left
+  # The box this far off its nominal place along y, unknown to the controller [m] (+: nearer
+  # the left pad: left early, right late by shift / v); tools/experiment grab runs them all.
+  box_shifts: [0, -0.01, 0.01]
   spreading:                      # ReferenceSpreadingConfig; the policy is set per run
     nominal_impact_time_s: 0.0    # set per run: hold_s + the approach duration
     extension_s: 0.1

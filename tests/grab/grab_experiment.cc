@@ -112,8 +112,10 @@ Experiment::Experiment(config::Node root) : root_(std::move(root)) {
   scene_xml_ = std::move(*mjcf);
 }
 
-GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness) const {
+GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness,
+                           double box_shift) const {
   GrabResult out;
+  out.box_shift = box_shift;
   out.policy = policy;
   out.speed = speed;
   out.lateness = lateness;
@@ -181,7 +183,7 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
   options.tau_max = toStd(*robot.profile.effort_limits);
   sim::ObjectPlacement placement;
   placement.object = kBox;
-  placement.position = {c.box_position.x(), c.box_position.y(), c.box_position.z()};
+  placement.position = {c.box_position.x(), c.box_position.y() + box_shift, c.box_position.z()};
   options.object_placements.push_back(placement);
   sim::Simulator sim(options);
   const double dt = options.timestep;
@@ -240,7 +242,7 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
   double velocity_square_sum[2] = {0, 0};
   int window_samples = 0;
   Eigen::Vector3d box_at_hold = Eigen::Vector3d::Zero(), offset_at_hold = Eigen::Vector3d::Zero();
-  const Eigen::Vector3d box_start = c.box_position;
+  const Eigen::Vector3d box_start = c.box_position + Eigen::Vector3d(0, box_shift, 0);
   double time = 0.0, previous_state_time = NAN;
   for (int cycle = 0; time < end_time; ++cycle) {
     const sim::RobotState& state = sim.state();
@@ -438,33 +440,35 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
 
 void printReport(const std::vector<GrabResult>& results, std::ostream& out) {
   char line[512];
-  out << "policy           v[m/s] late[ms] | det L/R [ms after T] | peak dtau[Nm] peak f_n[N] "
+  out << "policy           v[m/s] late[ms] shift[mm] | det L/R [ms after T] | peak dtau[Nm] peak "
+         "f_n[N] "
          "| v err RMS/peak [m/s] | lift[mm] slip[mm] grasp | bounds fb | qd+ / v+ err\n";
   for (const GrabResult& r : results) {
     if (!r.start_ok) {
-      std::snprintf(line, sizeof(line), "%-16s %5.2f %6.0f | start posture not reachable\n",
+      std::snprintf(line, sizeof(line), "%-16s %5.2f %6.0f %+5.0f | start posture not reachable\n",
                     control::kSpreadingPolicyNames[static_cast<int>(r.policy)], r.speed,
-                    1e3 * r.lateness);
+                    1e3 * r.lateness, 1e3 * r.box_shift);
       out << line;
       continue;
     }
-    std::snprintf(line, sizeof(line),
-                  "%-16s %5.2f %6.0f | %6.1f %6.1f | %9.2f %11.1f | %7.3f %7.3f | %6.1f %6.1f "
-                  "%5s | %4lld %3d | %5.1f %5.1f %%\n",
-                  control::kSpreadingPolicyNames[static_cast<int>(r.policy)], r.speed,
-                  1e3 * r.lateness, 1e3 * (r.detected[0] - r.nominal_impact_time),
-                  1e3 * (r.detected[1] - r.nominal_impact_time), r.peak_torque_step,
-                  r.peak_normal_force, r.velocity_rms, r.velocity_peak, 1e3 * r.box_lift,
-                  1e3 * r.slip, r.grasped ? "yes" : "NO",
-                  static_cast<long long>(r.bound_violations), r.qp_fallbacks,
-                  100.0 * r.qd_after_error, 100.0 * r.point_velocity_error);
+    std::snprintf(
+        line, sizeof(line),
+        "%-16s %5.2f %6.0f %+5.0f | %6.1f %6.1f | %9.2f %11.1f | %7.3f %7.3f | %6.1f %6.1f "
+        "%5s | %4lld %3d | %5.1f %5.1f %%\n",
+        control::kSpreadingPolicyNames[static_cast<int>(r.policy)], r.speed, 1e3 * r.lateness,
+        1e3 * r.box_shift, 1e3 * (r.detected[0] - r.nominal_impact_time),
+        1e3 * (r.detected[1] - r.nominal_impact_time), r.peak_torque_step, r.peak_normal_force,
+        r.velocity_rms, r.velocity_peak, 1e3 * r.box_lift, 1e3 * r.slip, r.grasped ? "yes" : "NO",
+        static_cast<long long>(r.bound_violations), r.qp_fallbacks, 100.0 * r.qd_after_error,
+        100.0 * r.point_velocity_error);
     out << line;
   }
 }
 
 void writeCsv(const std::vector<GrabResult>& results, const std::string& path) {
   std::ofstream csv(path);
-  csv << "policy,speed_mps,lateness_s,nominal_impact_s,detected_left_s,detected_right_s,"
+  csv << "policy,speed_mps,lateness_s,box_shift_m,nominal_impact_s,detected_left_s,detected_right_"
+         "s,"
          "contact_left_s,contact_right_s,interim_start_s,post_start_s,missed_impact,"
          "peak_torque_step_nm,peak_normal_force_n,velocity_rms_mps,velocity_peak_mps,"
          "box_lift_m,slip_m,grasped,bound_violations,qp_fallbacks,qd_after_error,"
@@ -472,8 +476,8 @@ void writeCsv(const std::vector<GrabResult>& results, const std::string& path) {
          "impulse_predicted_ns,impulse_measured_ns\n";
   for (const GrabResult& r : results) {
     csv << control::kSpreadingPolicyNames[static_cast<int>(r.policy)] << ',' << r.speed << ','
-        << r.lateness << ',' << r.nominal_impact_time << ',' << r.detected[0] << ','
-        << r.detected[1] << ',' << r.truth_contact[0] << ',' << r.truth_contact[1] << ','
+        << r.lateness << ',' << r.box_shift << ',' << r.nominal_impact_time << ',' << r.detected[0]
+        << ',' << r.detected[1] << ',' << r.truth_contact[0] << ',' << r.truth_contact[1] << ','
         << r.interim_start << ',' << r.post_start << ',' << r.missed_impact << ','
         << r.peak_torque_step << ',' << r.peak_normal_force << ',' << r.velocity_rms << ','
         << r.velocity_peak << ',' << r.box_lift << ',' << r.slip << ',' << r.grasped << ','
@@ -491,10 +495,17 @@ std::string format(const char* pattern, double a, double b = 0.0, double c = 0.0
   return text;
 }
 
-const GrabResult* find(const std::vector<GrabResult>& results, SpreadingPolicy policy, double speed,
-                       double lateness) {
+struct Condition {
+  double speed, lateness, shift;
+  bool operator==(const Condition& o) const {
+    return speed == o.speed && lateness == o.lateness && shift == o.shift;
+  }
+};
+
+const GrabResult* find(const std::vector<GrabResult>& results, SpreadingPolicy policy,
+                       const Condition& condition) {
   for (const GrabResult& r : results) {
-    if (r.policy == policy && r.speed == speed && r.lateness == lateness) return &r;
+    if (r.policy == policy && Condition{r.speed, r.lateness, r.box_shift} == condition) return &r;
   }
   return nullptr;
 }
@@ -503,20 +514,21 @@ const GrabResult* find(const std::vector<GrabResult>& results, SpreadingPolicy p
 
 std::vector<Check> judge(const std::vector<GrabResult>& results) {
   std::vector<Check> checks;
-  std::vector<std::pair<double, double>> conditions;
+  std::vector<Condition> conditions;
   for (const GrabResult& r : results) {
-    const std::pair<double, double> condition{r.speed, r.lateness};
+    const Condition condition{r.speed, r.lateness, r.box_shift};
     if (std::find(conditions.begin(), conditions.end(), condition) == conditions.end()) {
       conditions.push_back(condition);
     }
   }
-  for (const auto& [speed, lateness] : conditions) {
-    const GrabResult* none = find(results, SpreadingPolicy::kNone, speed, lateness);
-    const GrabResult* no_interim = find(results, SpreadingPolicy::kNoInterim, speed, lateness);
-    const GrabResult* window = find(results, SpreadingPolicy::kFeedbackWindow, speed, lateness);
-    const GrabResult* interim = find(results, SpreadingPolicy::kInterim, speed, lateness);
+  for (const Condition& condition : conditions) {
+    const GrabResult* none = find(results, SpreadingPolicy::kNone, condition);
+    const GrabResult* no_interim = find(results, SpreadingPolicy::kNoInterim, condition);
+    const GrabResult* window = find(results, SpreadingPolicy::kFeedbackWindow, condition);
+    const GrabResult* interim = find(results, SpreadingPolicy::kInterim, condition);
     if (!none || !no_interim || !window || !interim) continue;
-    const std::string at = format(" %.1f m/s %2.0f ms", speed, 1e3 * lateness);
+    std::string at = format(" %.1f m/s %2.0f ms", condition.speed, 1e3 * condition.lateness);
+    if (condition.shift != 0.0) at += format(" %+.0f mm", 1e3 * condition.shift);
     const double full_feedback = std::min(none->peak_torque_step, no_interim->peak_torque_step);
     checks.push_back(
         {"interim peak torque step" + at,

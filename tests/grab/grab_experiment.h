@@ -2,7 +2,7 @@
 // process: MuJoCo (jolt::sim, the scene configs/grab.yaml declares) and the QP controller of
 // configs/grab.yaml step together at 1 kHz, no LCM.
 //
-// One run (policy, contact speed v, lateness delta):
+// One run (policy, contact speed v, lateness delta, box shift s):
 //   1. Both arms start at inverse-kinematics postures with their pads face-on to the box's +-y
 //      faces, `approach_gap` away, and hold for `hold_s`.
 //   2. Each pad follows its SpreadTrajectory (jolt/control/reference_spreading.h): a quintic
@@ -58,6 +58,9 @@ struct GrabConfig {
   std::vector<double> ik_seed;
   std::vector<double> speeds{0.2, 0.4, 0.6};
   std::vector<double> lateness_ms{0, 10, 30};
+  // Where the real box stands off its nominal place along y [m], not told to the controller:
+  // s > 0 brings the +y face s nearer the left pad (left early by s / v, right late by s / v).
+  std::vector<double> box_shifts{0.0, -0.01, 0.01};
   control::ReferenceSpreadingConfig spreading;
 
   void Serialize(config::Archive* a) {
@@ -80,6 +83,7 @@ struct GrabConfig {
     a->Visit("ik_seed", &ik_seed);
     a->Visit("speeds", &speeds, config::Range(0.01, 2.0).nonEmpty());
     a->Visit("lateness_ms", &lateness_ms, config::Range(0.0, 200.0).nonEmpty());
+    a->Visit("box_shifts", &box_shifts, config::Range(-0.05, 0.05).nonEmpty());
     a->Visit("spreading", &spreading);
   }
 };
@@ -87,6 +91,7 @@ struct GrabConfig {
 struct GrabResult {
   control::SpreadingPolicy policy = control::SpreadingPolicy::kNone;
   double speed = 0.0, lateness = 0.0;    // [m/s], [s]
+  double box_shift = 0.0;                // [m]
   bool start_ok = false;                 // both inverse kinematics converged
   double nominal_impact_time = 0.0;      // T [s]
   double detected[2] = {NAN, NAN};       // per arm (left, right) [s]
@@ -124,7 +129,8 @@ class Experiment {
 
   explicit Experiment(config::Node root);
   const GrabConfig& config() const { return config_; }
-  GrabResult run(control::SpreadingPolicy policy, double speed, double lateness) const;
+  GrabResult run(control::SpreadingPolicy policy, double speed, double lateness,
+                 double box_shift = 0.0) const;
 
  private:
   config::Node root_;
@@ -138,7 +144,8 @@ struct Check {
   bool pass = false;
   std::string measured, expected;
 };
-// What seed 000 Fig. 8 reports, judged per speed and lateness over the four policies' runs:
+// What seed 000 Fig. 8 reports, judged per condition (speed, lateness, box shift) over the four
+// policies' runs:
 //   "interim peak torque step"  interim <= kSpreadingPeakRatio x min(none, no_interim)
 //   "interim peak vs window"    interim <= kWindowPeakTolerance x feedback_window
 //   "interim tracking"          velocity RMS: interim < feedback_window (which cuts the peak

@@ -1,6 +1,7 @@
 // The grab experiment (grab_experiment.h) on the CI grid: 0.4 m/s, the right arm 0, 10 and
-// 30 ms late, the four controllers of seed 000 Fig. 8. JOLT_GRAB_FULL=1 (tools/experiment grab)
-// runs every speed and lateness of configs/grab.yaml.
+// 30 ms late, the box where it should be, the four controllers of seed 000 Fig. 8.
+// JOLT_GRAB_FULL=1 (tools/experiment grab) runs every speed, lateness and box shift of
+// configs/grab.yaml.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -17,6 +18,8 @@ constexpr SpreadingPolicy kPolicies[] = {SpreadingPolicy::kNone, SpreadingPolicy
                                          SpreadingPolicy::kFeedbackWindow,
                                          SpreadingPolicy::kInterim};
 
+constexpr double kCiSpeed = 0.4;  // [m/s]
+
 const Experiment& experiment() {
   static const Experiment e(config::loadFile(std::string(JOLT_SOURCE_DIR) + "/configs/grab.yaml"));
   return e;
@@ -25,12 +28,16 @@ const Experiment& experiment() {
 TEST(GrabExperiment, FourControllers) {
   std::vector<GrabResult> results;
   const bool full = std::getenv("JOLT_GRAB_FULL") != nullptr;
-  const std::vector<double> speeds = full ? experiment().config().speeds : std::vector<double>{0.4};
-  for (double speed : speeds) {
-    for (double lateness_ms : experiment().config().lateness_ms) {
-      for (SpreadingPolicy policy : kPolicies) {
-        results.push_back(experiment().run(policy, speed, 1e-3 * lateness_ms));
-        printReport({results.back()}, std::cout);
+  const GrabConfig& config = experiment().config();
+  const std::vector<double> speeds = full ? config.speeds : std::vector<double>{kCiSpeed};
+  const std::vector<double> shifts = full ? config.box_shifts : std::vector<double>{0.0};
+  for (double shift : shifts) {
+    for (double speed : speeds) {
+      for (double lateness_ms : config.lateness_ms) {
+        for (SpreadingPolicy policy : kPolicies) {
+          results.push_back(experiment().run(policy, speed, 1e-3 * lateness_ms, shift));
+          printReport({results.back()}, std::cout);
+        }
       }
     }
   }
@@ -41,7 +48,7 @@ TEST(GrabExperiment, FourControllers) {
   const std::vector<Check> checks = judge(results);
   EXPECT_TRUE(printVerdicts(checks, std::cout));
   // Each condition's three checks, the grasps and the fallbacks.
-  EXPECT_EQ(checks.size(), 3 * speeds.size() * experiment().config().lateness_ms.size() + 2);
+  EXPECT_EQ(checks.size(), 3 * speeds.size() * config.lateness_ms.size() * shifts.size() + 2);
 }
 
 }  // namespace
