@@ -230,7 +230,7 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
   const double hold_start = lift_start + c.lift_s;
   const double end_time = hold_start + c.hold_lifted_s;
   const int frames[2] = {m.frameId("left_panda_contact"), m.frameId("right_panda_contact")};
-  const double box_mass = scene->object(kBox)->mass;
+  const double box_mass = c.box_mass ? *c.box_mass : scene->object(kBox)->mass;
   const double box_weight = box_mass * kGravity;
 
   Eigen::VectorXd tau_previous = Eigen::VectorXd::Zero(nv);

@@ -32,6 +32,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -53,6 +54,9 @@ struct GrabConfig {
   double observer_gain = 200.0;      // [1/s]
   double detection_threshold = 3.0;  // [Nm]
   double restitution = 0.15;         // of the impact-map prediction (docs/impact.md)
+  // The box mass the controller assumes (weight feed-forward, impact map) [kg]; absent: the
+  // scene's (what the simulator has).
+  std::optional<double> box_mass;
   // Start of the start posture's inverse kinematics (each arm turned towards the box, elbow up,
   // hand horizontal); also the posture task's preference. Empty: the profile's home_q.
   std::vector<double> ik_seed;
@@ -80,6 +84,7 @@ struct GrabConfig {
     a->Visit("observer_gain", &observer_gain, config::Range(1.0, 1e4));
     a->Visit("detection_threshold", &detection_threshold, config::Range(1e-3, 1e3));
     a->Visit("restitution", &restitution, config::Range(0.0, 1.0));
+    a->Visit("box_mass", &box_mass, config::Range(0.01, 100.0));
     a->Visit("ik_seed", &ik_seed);
     a->Visit("speeds", &speeds, config::Range(0.01, 2.0).nonEmpty());
     a->Visit("lateness_ms", &lateness_ms, config::Range(0.0, 200.0).nonEmpty());

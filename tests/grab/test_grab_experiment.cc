@@ -4,8 +4,11 @@
 // configs/grab.yaml.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
+
+#include <yaml-cpp/yaml.h>
 
 #include "grab_experiment.h"
 #include "jolt/test_assets/experiment.h"
@@ -18,7 +21,8 @@ constexpr SpreadingPolicy kPolicies[] = {SpreadingPolicy::kNone, SpreadingPolicy
                                          SpreadingPolicy::kFeedbackWindow,
                                          SpreadingPolicy::kInterim};
 
-constexpr double kCiSpeed = 0.4;  // [m/s]
+constexpr double kCiSpeed = 0.4;    // [m/s]
+constexpr double kLateness = 0.01;  // [s]
 
 const Experiment& experiment() {
   static const Experiment e(config::loadFile(std::string(JOLT_SOURCE_DIR) + "/configs/grab.yaml"));
@@ -49,6 +53,46 @@ TEST(GrabExperiment, FourControllers) {
   EXPECT_TRUE(printVerdicts(checks, std::cout));
   // Each condition's three checks, the grasps and the fallbacks.
   EXPECT_EQ(checks.size(), 3 * speeds.size() * config.lateness_ms.size() * shifts.size() + 2);
+}
+
+// The controller's model off from the simulator's, the interim mode at 0.4 m/s with the right
+// arm 10 ms late: the box heavier than the controller assumes (its weight feed-forward and the
+// impact map keep 2 kg), and the pad-box friction lower than the squeeze was sized for (the
+// pads' and the box's geom friction: MuJoCo uses the larger of a pair's).
+// Both impacts are still detected and the QP never falls back; whether the box is held is
+// printed (docs/grab.md "Model errors").
+TEST(GrabExperiment, ModelErrors) {
+  struct Variant {
+    const char* name;
+    double mass, friction;  // the simulator's box mass [kg], pad-box friction
+  };
+  // The scene's: box 2 kg; pad-box friction 0.8, the larger of the pads' (the default contact,
+  // 0.8) and the box's (0.5).
+  constexpr double kNominalMass = 2.0, kNominalFriction = 0.8;
+  const Variant variants[] = {{"nominal", kNominalMass, kNominalFriction},
+                              {"box 2.5 kg", 2.5, kNominalFriction},
+                              {"box 3 kg", 3.0, kNominalFriction},
+                              {"friction 0.5", kNominalMass, 0.5},
+                              {"friction 0.3", kNominalMass, 0.3}};
+  for (const Variant& v : variants) {
+    config::Node root = config::loadFile(std::string(JOLT_SOURCE_DIR) + "/configs/grab.yaml");
+    YAML::Node yaml = root.yaml();            // a handle: edits the loaded tree
+    yaml["grab"]["box_mass"] = kNominalMass;  // the controller keeps its model
+    yaml["scene"]["objects"]["box"]["mass"] = v.mass;
+    if (v.friction != kNominalFriction) {
+      yaml["scene"]["physics"]["contact"]["friction"][0] = v.friction;  // the pads'
+      yaml["scene"]["objects"]["box"]["friction"][0] = v.friction;
+    }
+    const Experiment e(root);
+    const GrabResult r = e.run(SpreadingPolicy::kInterim, kCiSpeed, kLateness);
+    std::cout << v.name << ":\n";
+    printReport({r}, std::cout);
+    EXPECT_FALSE(std::isnan(r.detected[0]) || std::isnan(r.detected[1])) << v.name;
+    EXPECT_EQ(r.qp_fallbacks, 0) << v.name;
+    if (v.mass == kNominalMass && v.friction == kNominalFriction) {
+      EXPECT_TRUE(r.grasped);
+    }
+  }
 }
 
 }  // namespace
