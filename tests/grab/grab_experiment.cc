@@ -83,12 +83,15 @@ Eigen::Matrix3d padRotation(const Eigen::Vector3d& direction) {
   return r;
 }
 
-// One cycle's record for the post-run analysis.
-struct Sample {
-  Eigen::VectorXd q, qd;
-  Eigen::Isometry3d box_pose;
-  Vector6d box_twist;
-};
+// The midpoint of the two pads' contact frames at q.
+Eigen::Vector3d padMidpoint(const model::Model& m, const Eigen::VectorXd& q, const int frames[2]) {
+  model::Data pads(m);
+  model::forwardKinematics(m, pads, q);
+  return 0.5 * (model::framePose(m, pads, frames[0]).translation() +
+                model::framePose(m, pads, frames[1]).translation());
+}
+
+using Sample = Experiment::Sample;
 
 bool any(const std::vector<bool>& flags) {
   return std::any_of(flags.begin(), flags.end(), [](bool f) { return f; });
@@ -110,6 +113,71 @@ Experiment::Experiment(config::Node root) : root_(std::move(root)) {
   std::optional<std::string> mjcf = sim::mjcfFromConfig(root_);
   if (!mjcf) root_.fail("the grab experiment needs a `scene:` declaration");
   scene_xml_ = std::move(*mjcf);
+}
+
+// The impact map's prediction: the state before the first pad-box record vs after the last
+// pad's first record (the impulsive phases, as test_impact_sim compares them). One prediction
+// for both pads is what the model is for: the caller asks for it on the simultaneous runs (a
+// late arm's impact comes tens of ms after the first, with the controller acting between).
+void Experiment::predictImpact(const model::Model& m, const std::map<int64_t, Sample>& samples,
+                               const std::vector<sim::ImpactRecord>& pad_records,
+                               const int frames[2], const Eigen::Vector3d directions[2],
+                               double box_mass, double dt, GrabResult* result) const {
+  GrabResult& out = *result;
+  const sim::ImpactRecord* first[2] = {nullptr, nullptr};
+  for (const sim::ImpactRecord& record : pad_records) {
+    for (int a = 0; a < 2; ++a) {
+      if (isPadBoxPair(record.body1, record.body2, a) &&
+          (!first[a] || record.utime_start < first[a]->utime_start)) {
+        first[a] = &record;
+      }
+    }
+  }
+  if (!first[0] || !first[1]) return;
+  {
+    const int64_t start = std::min(first[0]->utime_start, first[1]->utime_start);
+    const int64_t end = std::max(first[0]->utime_end, first[1]->utime_end);
+    const auto before = samples.find(start - static_cast<int64_t>(std::lround(dt / kMicro)));
+    const auto after = samples.find(end);
+    out.impact_phase = kMicro * static_cast<double>(end - start);
+    if (before != samples.end() && after != samples.end()) {
+      std::vector<control::SimultaneousContact> contacts;
+      for (int a = 0; a < 2; ++a) {
+        control::SimultaneousContact contact;
+        contact.name = kSides[a];
+        contact.frame = frames[a];
+        contact.normal = -directions[a];  // object -> robot
+        contact.restitution = config_.restitution;
+        contact.on_object = true;
+        contacts.push_back(contact);
+      }
+      control::FreeObject object;
+      object.mass = box_mass;
+      object.inertia = control::cuboidInertia(
+          object.mass, Eigen::Vector3d::Constant(2.0 * config_.box_half_width));
+      object.pose = before->second.box_pose;
+      object.twist = before->second.box_twist;
+      model::Data impact_data(m);
+      model::update(m, impact_data, before->second.q, before->second.qd);
+      control::SimultaneousImpactModel model(m, contacts, control::ImpulseModel::kSticking, object);
+      model.update(impact_data, 0.0);
+      const control::SimultaneousImpactMaps& maps = model.maps();
+      out.qd_after_error =
+          (maps.joint_velocity_after.offset - after->second.qd).norm() / before->second.qd.norm();
+      const Eigen::MatrixXd& contact_jacobian = model.contactJacobian();
+      out.point_velocity_error =
+          (contact_jacobian * (maps.joint_velocity_after.offset - after->second.qd)).norm() /
+          (contact_jacobian * before->second.qd).norm();
+      out.impulse_predicted = 0.0;
+      for (int a = 0; a < 2; ++a) {
+        out.impulse_predicted += contacts[a].normal.dot(maps.impulse.offset.segment<3>(3 * a));
+      }
+      out.impulse_measured = 0.0;
+      for (int a = 0; a < 2; ++a) {
+        out.impulse_measured += std::abs(first[a]->impulse_normal);
+      }
+    }
+  }
 }
 
 GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness,
@@ -241,7 +309,7 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
   Eigen::MatrixXd jacobian(kLinear, nv);
   double velocity_square_sum[2] = {0, 0};
   int window_samples = 0;
-  Eigen::Vector3d box_at_hold = Eigen::Vector3d::Zero(), offset_at_hold = Eigen::Vector3d::Zero();
+  Eigen::Vector3d offset_at_hold = Eigen::Vector3d::Zero();
   const Eigen::Vector3d box_start = c.box_position + Eigen::Vector3d(0, box_shift, 0);
   double time = 0.0, previous_state_time = NAN;
   for (int cycle = 0; time < end_time; ++cycle) {
@@ -350,12 +418,7 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
       }
     }
     if (std::abs(time - hold_start) < 0.5 * dt) {
-      model::Data pads(m);
-      model::forwardKinematics(m, pads, toEigen(sim.state().q));
-      const Eigen::Vector3d middle = 0.5 * (model::framePose(m, pads, frames[0]).translation() +
-                                            model::framePose(m, pads, frames[1]).translation());
-      box_at_hold = boxPosition(box);
-      offset_at_hold = box_at_hold - middle;
+      offset_at_hold = boxPosition(box) - padMidpoint(m, toEigen(sim.state().q), frames);
     }
   }
   for (int a = 0; a < 2; ++a) out.detected[a] = detector.detectionTime(a);
@@ -368,72 +431,13 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
   }
   const sim::ObjectState& box = boxState(sim);
   out.box_lift = boxPosition(box).z() - box_start.z();
-  {
-    model::Data pads(m);
-    model::forwardKinematics(m, pads, toEigen(sim.state().q));
-    const Eigen::Vector3d middle = 0.5 * (model::framePose(m, pads, frames[0]).translation() +
-                                          model::framePose(m, pads, frames[1]).translation());
-    out.slip = ((boxPosition(box) - middle) - offset_at_hold).norm();
-  }
+  out.slip =
+      (boxPosition(box) - padMidpoint(m, toEigen(sim.state().q), frames) - offset_at_hold).norm();
   out.grasped = out.box_lift >= kLiftedFraction * c.lift_height && out.slip < kMaxSlip;
   out.bound_violations = sim.truth().total_bound_violations;
 
-  // The impact map's prediction: the state before the first pad-box record vs after the last
-  // pad's first record (the impulsive phases, as test_impact_sim compares them).
-  const sim::ImpactRecord* first[2] = {nullptr, nullptr};
-  for (const sim::ImpactRecord& record : pad_records) {
-    for (int a = 0; a < 2; ++a) {
-      if (isPadBoxPair(record.body1, record.body2, a) &&
-          (!first[a] || record.utime_start < first[a]->utime_start)) {
-        first[a] = &record;
-      }
-    }
-  }
-  // One prediction for both pads is what the model is for: judged on the simultaneous runs
-  // (a late arm's impact comes tens of ms after the first, with the controller acting between).
-  if (first[0] && first[1] && lateness == 0.0) {
-    const int64_t start = std::min(first[0]->utime_start, first[1]->utime_start);
-    const int64_t end = std::max(first[0]->utime_end, first[1]->utime_end);
-    const auto before = samples.find(start - static_cast<int64_t>(std::lround(dt / kMicro)));
-    const auto after = samples.find(end);
-    out.impact_phase = kMicro * static_cast<double>(end - start);
-    if (before != samples.end() && after != samples.end()) {
-      std::vector<control::SimultaneousContact> contacts;
-      for (int a = 0; a < 2; ++a) {
-        control::SimultaneousContact contact;
-        contact.name = kSides[a];
-        contact.frame = frames[a];
-        contact.normal = -directions[a];  // object -> robot
-        contact.restitution = c.restitution;
-        contact.on_object = true;
-        contacts.push_back(contact);
-      }
-      control::FreeObject object;
-      object.mass = box_mass;
-      object.inertia =
-          control::cuboidInertia(object.mass, Eigen::Vector3d::Constant(2.0 * c.box_half_width));
-      object.pose = before->second.box_pose;
-      object.twist = before->second.box_twist;
-      model::Data impact_data(m);
-      model::update(m, impact_data, before->second.q, before->second.qd);
-      control::SimultaneousImpactModel model(m, contacts, control::ImpulseModel::kSticking, object);
-      model.update(impact_data, 0.0);
-      const control::SimultaneousImpactMaps& maps = model.maps();
-      out.qd_after_error =
-          (maps.joint_velocity_after.offset - after->second.qd).norm() / before->second.qd.norm();
-      const Eigen::MatrixXd& contact_jacobian = model.contactJacobian();
-      out.point_velocity_error =
-          (contact_jacobian * (maps.joint_velocity_after.offset - after->second.qd)).norm() /
-          (contact_jacobian * before->second.qd).norm();
-      out.impulse_predicted = 0.0;
-      for (int a = 0; a < 2; ++a) {
-        out.impulse_predicted += contacts[a].normal.dot(maps.impulse.offset.segment<3>(3 * a));
-      }
-      out.impulse_measured = 0.0;
-      for (int a = 0; a < 2; ++a) {
-        out.impulse_measured += std::abs(first[a]->impulse_normal);
-      }
-    }
+  if (lateness == 0.0) {
+    predictImpact(m, samples, pad_records, frames, directions, box_mass, dt, &out);
   }
   return out;
 }

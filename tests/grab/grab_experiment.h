@@ -32,6 +32,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <map>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -39,6 +42,8 @@
 
 #include "jolt/config/config.h"
 #include "jolt/control/reference_spreading.h"
+#include "jolt/model/model.h"
+#include "jolt/sim/types.h"
 
 namespace jolt::grab_experiment {
 
@@ -137,7 +142,19 @@ class Experiment {
   GrabResult run(control::SpreadingPolicy policy, double speed, double lateness,
                  double box_shift = 0.0) const;
 
+  // One cycle's record for the post-run analysis.
+  struct Sample {
+    Eigen::VectorXd q, qd;
+    Eigen::Isometry3d box_pose;
+    Eigen::Matrix<double, 6, 1> box_twist;
+  };
+
  private:
+  void predictImpact(const model::Model& m, const std::map<int64_t, Sample>& samples,
+                     const std::vector<sim::ImpactRecord>& pad_records, const int frames[2],
+                     const Eigen::Vector3d directions[2], double box_mass, double dt,
+                     GrabResult* result) const;
+
   config::Node root_;
   GrabConfig config_;
   std::string scene_xml_;
