@@ -5,19 +5,24 @@
 // momentum observer (momentum_observer.h), the hitting law's inertia shaping and null-space
 // projector (hitting.h), the impact identifier's per-sample update (impact_identifier.h), and
 // the relative_pose and manipulability kinds' update(), and the simultaneous impact model's
-// update() (simultaneous_impact.h), both impulse models.
+// update() (simultaneous_impact.h), both impulse models, and a dual-Panda QP cycle with the
+// kind simultaneous_impact live (kinds/simultaneous_impact_constraint.h).
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <cmath>
 #include <memory>
+#include <sstream>
+#include <string>
 
 #include "control_fixtures.h"
 #include "jolt/control/hitting.h"
 #include "jolt/control/impact_identifier.h"
+#include "jolt/control/kinds/ee_velocity_task.h"
 #include "jolt/control/kinds/impact_constraint.h"
 #include "jolt/control/kinds/manipulability_task.h"
 #include "jolt/control/kinds/relative_pose_task.h"
+#include "jolt/control/kinds/simultaneous_impact_constraint.h"
 #include "jolt/control/momentum_observer.h"
 #include "jolt/control/simultaneous_impact.h"
 #include "jolt/test_assets/counting_allocator.h"
@@ -228,6 +233,92 @@ TEST(ControlAllocation, TheSimultaneousImpactUpdateDoesNotAllocate) {
     EXPECT_TRUE(impact.maps().joint_velocity_after.offset.allFinite());
     EXPECT_GT(impact.maps().normal_impulse.offset[0], 0.0);  // the pad closes on the box
     EXPECT_FALSE(pulling[0]);                                // the pad pushes on the box
+  }
+}
+
+// The dual Panda (build/assets/dual_panda.urdf) closing both pads on a free 2 kg box between
+// them (1 cm gap, 0.3 m/s each): every QP cycle with the simultaneous_impact rows live.
+TEST(ControlAllocation, TheSimultaneousImpactConstraintUpdateDoesNotAllocate) {
+  static const model::Model dual =
+      model::Model::fromUrdfFile(std::string(JOLT_BINARY_DIR) + "/assets/dual_panda.urdf");
+  const model::RobotProfile profile =
+      robotProfileFromConfig(config::loadString("robot: dual_panda\n"));
+  const int nv = dual.nv();
+  Eigen::VectorXd q(nv);
+  q << readyPosture(), readyPosture();
+  model::Data data(dual);
+  model::update(dual, data, q, Eigen::VectorXd::Zero(nv));
+  const int left = dual.frameId("left_panda_contact"), right = dual.frameId("right_panda_contact");
+  const Eigen::Vector3d p_left = model::framePose(dual, data, left).translation();
+  const Eigen::Vector3d p_right = model::framePose(dual, data, right).translation();
+  const double half_width = 0.5 * (p_left.y() - p_right.y()) - kGapToTheFace;
+  std::ostringstream yaml;
+  yaml.precision(17);
+  yaml << "tasks:\n"
+          "  left_velocity: {type: ee_velocity, frame: left_panda_contact, damping: 50}\n"
+          "  right_velocity: {type: ee_velocity, frame: right_panda_contact, damping: 50}\n"
+          "  posture: {type: posture, weight: 1}\n"
+          "constraints:\n"
+          "  torque: {scale: 0.95}\n"
+          "  grab:\n"
+          "    type: simultaneous_impact\n"
+          "    torque_resilience_fraction: 5\n"
+          "    object: {name: box, mass: 2, size: [0.2, "
+       << 2 * half_width
+       << ", 0.2]}\n"
+          "    contacts:\n"
+          "      - {name: left_pad, frame: left_panda_contact, on_object: true, normal: [0, 1, 0],"
+          " surface_point: [0, "
+       << half_width
+       << ", 0], restitution: 0.15, impact_duration: 0.007, max_impulsive_force: 2000}\n"
+          "      - {name: right_pad, frame: right_panda_contact, on_object: true, normal: [0, -1,"
+          " 0], surface_point: [0, "
+       << -half_width << ", 0], restitution: 0.15, impact_duration: 0.007}\n";
+  for (const char* impulse_model : {"sticking", "frictionless"}) {
+    std::string text = yaml.str();
+    text.replace(text.find("type: simultaneous_impact"), 25,
+                 std::string("type: simultaneous_impact\n    impulse_model: ") + impulse_model);
+    std::unique_ptr<QpController> controller = buildQpController(
+        dual, config::loadString(text),
+        JointHoldGains{Eigen::VectorXd::Zero(nv), Eigen::VectorXd::Constant(nv, 10.0)}, profile);
+    auto* grab =
+        controller->constraintAs<SimultaneousImpactConstraint>("simultaneous_impact[grab]");
+    ASSERT_NE(grab, nullptr);
+    controller->taskAs<EndEffectorVelocityTask>("left_velocity")
+        ->setReference(Eigen::Vector3d(0, -kApproachSpeed, 0));
+    controller->taskAs<EndEffectorVelocityTask>("right_velocity")
+        ->setReference(Eigen::Vector3d(0, kApproachSpeed, 0));
+    Eigen::Isometry3d box = Eigen::Isometry3d::Identity();
+    box.translation() = 0.5 * (p_left + p_right);
+    ASSERT_TRUE(grab->setObjectPose("box", box));
+    // Both pads closing at the approach speed (least norm over the two arms).
+    model::Matrix6Xd J(6, nv);
+    Eigen::MatrixXd stacked(6, nv);
+    model::frameJacobian(dual, data, left, J);
+    stacked.topRows<3>() = J.topRows<3>();
+    model::frameJacobian(dual, data, right, J);
+    stacked.bottomRows<3>() = J.topRows<3>();
+    Eigen::VectorXd v(6);
+    v << 0, -kApproachSpeed, 0, 0, kApproachSpeed, 0;
+    const Eigen::VectorXd qd = stacked.completeOrthogonalDecomposition().solve(v);
+    Eigen::VectorXd q_cycle = q;
+    Eigen::VectorXd tau_previous = controller->compute(0.0, q_cycle, qd, Eigen::VectorXd()).tau;
+    ASSERT_TRUE(grab->active()) << impulse_model;
+    int active_cycles = 0, fallbacks = 0;
+    g_allocations = 0;
+    g_count_allocations = true;
+    for (int cycle = 1; cycle <= kCountedCycles; ++cycle) {
+      const ControlResult& result = controller->compute(cycle * kPeriod, q_cycle, qd, tau_previous);
+      active_cycles += grab->active();
+      fallbacks += result.fallback_active;
+      tau_previous = result.tau;
+      q_cycle += kPeriod * qd;  // keeps closing: the rows stay live
+    }
+    g_count_allocations = false;
+    EXPECT_EQ(g_allocations.load(), 0) << impulse_model;
+    EXPECT_EQ(active_cycles, kCountedCycles) << impulse_model;
+    EXPECT_EQ(fallbacks, 0) << impulse_model;
+    EXPECT_TRUE(tau_previous.allFinite());
   }
 }
 

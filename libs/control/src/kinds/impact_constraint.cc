@@ -356,8 +356,7 @@ bool ImpactConstraint::impactParameterSet(const std::string& contact,
   return true;
 }
 
-std::vector<ImpactConstraintSettings> impactConstraintSettings(const ImpactConstraintConfig& config,
-                                                               const model::Model& model) {
+ImpactBounds impactBoundsFromConfig(const ImpactBoundsConfig& config, const model::Model& model) {
   ImpactBounds bounds;
   bounds.joint_velocity =
       config.joint_velocity_bounds ? *config.joint_velocity_bounds : model.velocityLimits();
@@ -365,6 +364,12 @@ std::vector<ImpactConstraintSettings> impactConstraintSettings(const ImpactConst
     throw FieldError("joint_velocity_bounds", "joint velocity bounds must be > 0");
   }
   bounds.torque = model.effortLimits() * config.torque_resilience_fraction;
+  return bounds;
+}
+
+std::vector<ImpactConstraintSettings> impactConstraintSettings(const ImpactConstraintConfig& config,
+                                                               const model::Model& model) {
+  const ImpactBounds bounds = impactBoundsFromConfig(config.bounds, model);
   std::vector<ImpactConstraintSettings> result;
   for (size_t i = 0; i < config.contacts.size(); ++i) {
     const ExpectedContactConfig& entry = config.contacts[i];

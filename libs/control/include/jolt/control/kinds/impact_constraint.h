@@ -225,9 +225,10 @@ struct ExpectedContactConfig {
   }
 };
 
-struct ImpactConstraintConfig {
+// The post-impact bounds' keys, shared by the kinds `impact` and `simultaneous_impact` (visited
+// flat into the kind's own section).
+struct ImpactBoundsConfig {
   static constexpr double kMinResilience = 1e-3, kMaxResilience = 10.0;
-  std::vector<ExpectedContactConfig> contacts;
   std::optional<Eigen::VectorXd> joint_velocity_bounds;  // [rad/s]; default: the URDF's
   // Impact-resilience torque bounds: a fraction of the effort limits (design "torque + torque
   // jump within torque (or impact-resilience) bounds"); above 1 when the hardware is known to
@@ -235,11 +236,24 @@ struct ImpactConstraintConfig {
   double torque_resilience_fraction = 1.0;
 
   void Serialize(config::Archive* a) {
-    a->Visit("contacts", &contacts, config::Required().nonEmpty());
     a->Visit("joint_velocity_bounds", &joint_velocity_bounds,
              config::PerJoint(config::NonNegative()));
     a->Visit("torque_resilience_fraction", &torque_resilience_fraction,
              config::Range(kMinResilience, kMaxResilience));
+  }
+};
+
+// The bounds of `config` against `model`: the given joint velocity bounds or the URDF velocity
+// limits, and fraction x effort limits. FieldError("joint_velocity_bounds") unless all > 0.
+ImpactBounds impactBoundsFromConfig(const ImpactBoundsConfig& config, const model::Model& model);
+
+struct ImpactConstraintConfig {
+  std::vector<ExpectedContactConfig> contacts;
+  ImpactBoundsConfig bounds;
+
+  void Serialize(config::Archive* a) {
+    a->Visit("contacts", &contacts, config::Required().nonEmpty());
+    bounds.Serialize(a);
   }
 };
 
