@@ -74,8 +74,9 @@ Geometry boxBetweenThePads() {
   return {0.5 * (left + right), 0.5 * (left.y() - right.y()) - kGap};
 }
 
-// Joint velocities closing both pad corners on the box at `speed` (least norm, both arms).
-Eigen::VectorXd closingVelocity(const Eigen::VectorXd& q, double speed) {
+// Joint velocities closing the left and right pad corners on the box at `left_speed` and
+// `right_speed` (least norm, both arms).
+Eigen::VectorXd closingVelocity(const Eigen::VectorXd& q, double left_speed, double right_speed) {
   model::Data data(dualPanda());
   model::update(dualPanda(), data, q, Eigen::VectorXd::Zero(kNv));
   Eigen::MatrixXd J(6, kNv);
@@ -92,8 +93,12 @@ Eigen::VectorXd closingVelocity(const Eigen::VectorXd& q, double speed) {
     J.middleRows(3 * side, 3) = frame_jacobian.topRows<3>() - skew * frame_jacobian.bottomRows<3>();
   }
   Eigen::VectorXd v(6);
-  v << 0, -speed, 0, 0, speed, 0;
+  v << 0, -left_speed, 0, 0, right_speed, 0;
   return J.completeOrthogonalDecomposition().solve(v);
+}
+
+Eigen::VectorXd closingVelocity(const Eigen::VectorXd& q, double speed) {
+  return closingVelocity(q, speed, speed);
 }
 
 // "x, y, z" (full precision).
@@ -178,12 +183,12 @@ TEST(SimultaneousImpactConfig, CreatesTheConstraintWithEveryField) {
   EXPECT_EQ(left.contact.frame, dualPanda().frameId("left_panda_contact"));
   EXPECT_TRUE(left.contact.offset.isApprox(kPadCorner));
   EXPECT_TRUE(left.contact.on_object);
-  EXPECT_TRUE(left.local_normal.isApprox(Eigen::Vector3d::UnitY()));
+  EXPECT_TRUE(left.contact.normal.isApprox(Eigen::Vector3d::UnitY()));
   EXPECT_NEAR(left.surface_point.y(), g.half_width, 1e-6);
   EXPECT_DOUBLE_EQ(left.contact.restitution, 0.15);
   EXPECT_DOUBLE_EQ(left.contact.impact_duration, 0.007);
   EXPECT_DOUBLE_EQ(left.max_impulsive_force, 900.0);
-  EXPECT_TRUE(s.contacts[1].local_normal.isApprox(-Eigen::Vector3d::UnitY()));  // normalised
+  EXPECT_TRUE(s.contacts[1].contact.normal.isApprox(-Eigen::Vector3d::UnitY()));  // normalised
   EXPECT_DOUBLE_EQ(s.contacts[1].contact.restitution, 0.25);
   EXPECT_TRUE(std::isinf(s.contacts[1].max_impulsive_force));  // default: no upper bound
   // The object: COM frame = pose * com, cuboid inertia, the twist.
@@ -518,6 +523,45 @@ TEST(SimultaneousImpactConfig, QpControllerKeepsThePostImpactVelocitiesWithinBou
   EXPECT_LE(constrained.worst_ratio, 1.0 + 1e-6);
   EXPECT_EQ(constrained.active_cycles, constrained.cycles);
   EXPECT_EQ(constrained.optimal_cycles, constrained.cycles);
+}
+
+// The left pad closes at 0.4 m/s, the right one barely (5 mm/s) while its task pulls it back
+// out at 1 m/s: the unconstrained QP's qdd makes the right pad's predicted normal impulse
+// negative (it would pull on the box). normal_impulse >= 0 keeps every contact pushing (the
+// model's active set); the test fails if those rows were removed.
+TEST(SimultaneousImpactConfig, NormalImpulseRowsKeepEveryContactPushing) {
+  auto pulling_at_the_qp = [](bool rows_enabled, double* right_impulse) {
+    auto controller =
+        build(grabEntry(std::string("    enabled: ") + (rows_enabled ? "true" : "false") + "\n", "",
+                        "5.0") +
+              "  torque: {scale: 0.95}\n");
+    auto* grab =
+        controller->constraintAs<SimultaneousImpactConstraint>("simultaneous_impact[grab]");
+    controller->taskAs<EndEffectorVelocityTask>("left_velocity")
+        ->setReference(Eigen::Vector3d(0, -kApproachSpeed, 0));
+    controller->taskAs<EndEffectorVelocityTask>("right_velocity")
+        ->setReference(Eigen::Vector3d(0, -1.0, 0));  // away from the box
+    const Eigen::VectorXd q = dualReady();
+    const Eigen::VectorXd qd = closingVelocity(q, kApproachSpeed, 0.005);
+    const ControlResult& out = controller->compute(0.0, q, qd, Eigen::VectorXd());
+    EXPECT_EQ(out.status, qp::Status::kOptimal);
+    EXPECT_FALSE(out.fallback_active);
+    model::Data data(dualPanda());
+    model::update(dualPanda(), data, q, qd);
+    SimultaneousImpactModel oracle(dualPanda(), grab->impactModel().contacts(),
+                                   ImpulseModel::kSticking, grab->impactModel().object());
+    oracle.update(data, 0.002);
+    EXPECT_FALSE(oracle.status()[1].separating);  // closing at qdd = 0: the rows are live
+    *right_impulse = oracle.maps().normal_impulse.evaluate(out.qdd)[1];
+    return oracle.pullingAt(out.qdd, 1e-9, nullptr);
+  };
+  double free_impulse = 0.0, constrained_impulse = 0.0;
+  EXPECT_TRUE(pulling_at_the_qp(false, &free_impulse));
+  EXPECT_FALSE(pulling_at_the_qp(true, &constrained_impulse));
+  std::printf("right pad normal impulse at the QP's qdd: %.4f N s without the rows, %.6f with\n",
+              free_impulse, constrained_impulse);
+  EXPECT_LT(free_impulse, 0.0);
+  EXPECT_GE(constrained_impulse, -1e-9);
 }
 
 }  // namespace

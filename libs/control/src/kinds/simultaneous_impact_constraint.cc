@@ -75,7 +75,7 @@ void SimultaneousImpactConstraint::placeObjectContacts() {
   for (size_t c = 0; c < settings_.contacts.size(); ++c) {
     const SimultaneousContactSpec& spec = settings_.contacts[c];
     if (!spec.contact.on_object) continue;
-    world_normals_[c] = pose.linear() * spec.local_normal;
+    world_normals_[c] = pose.linear() * spec.contact.normal;
     world_surface_points_[c] = pose * spec.surface_point;
     model_.setContactNormal(static_cast<int>(c), world_normals_[c]);
   }
@@ -208,7 +208,6 @@ SimultaneousImpactSettings simultaneousImpactSettings(
     SimultaneousContactSpec spec;
     spec.contact = entry.contact;
     spec.contact.frame = frameIdOrThrow(model, entry.frame, field + ".frame");
-    spec.local_normal = entry.contact.normal;
     spec.surface_point = entry.surface_point;
     spec.max_impulsive_force = entry.max_impulsive_force;
     settings.contacts.push_back(std::move(spec));

@@ -78,12 +78,12 @@
 namespace jolt::control {
 
 // One contact as the constraint keeps it: the model's contact plus the surface and bound the
-// rows need (normal and surface_point in the object frame for on_object contacts).
+// rows need. contact.normal and surface_point are world vectors, or object-frame vectors for an
+// on_object contact (the constraint hands the model the world normal of the current pose).
 struct SimultaneousContactSpec {
   SimultaneousContact contact;
   Eigen::Vector3d surface_point = Eigen::Vector3d::Zero();
-  Eigen::Vector3d local_normal = Eigen::Vector3d::UnitZ();  // world, or object frame (on_object)
-  double max_impulsive_force = kInfinity;                   // [N]
+  double max_impulsive_force = kInfinity;  // [N]
 };
 
 // The object as configured: its inertial data and the pose/twist until the runtime overrides.
