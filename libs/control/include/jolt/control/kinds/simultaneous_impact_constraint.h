@@ -22,7 +22,7 @@
 //       com: [0, 0, 0]           [m] centre of mass in the object frame
 //       pose: [x, y, z, qw, qx, qy, qz]   object frame -> world until a pose arrives
 //       twist: [vx, vy, vz, wx, wy, wz]   [m/s, rad/s] COM velocity and angular velocity, world
-//     contacts:                  (K >= 1, one row per contact below)
+//     contacts:                  (K >= 1; one normal_impulse row each)
 //       - name: left_pad
 //         frame: left_panda_contact
 //         offset: [0.04, -0.04, 0]    [m] contact point in frame coordinates (default 0)
