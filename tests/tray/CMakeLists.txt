@@ -5,3 +5,6 @@ jolt_add_test(NAME test_tray SOURCES test_tray.cc
               LIBS jolt::tray jolt::config ${JOLT_MUJOCO_LIBRARY} LABELS unit TIMEOUT 120)
 target_include_directories(test_tray PRIVATE ${JOLT_MUJOCO_INCLUDE_DIR})
 add_dependencies(test_tray jolt_assets)
+jolt_add_test(NAME test_jerk_mpc SOURCES test_jerk_mpc.cc
+              LIBS jolt::tray jolt::config LABELS unit TIMEOUT 300)
+add_dependencies(test_jerk_mpc jolt_assets)
