@@ -66,33 +66,6 @@ struct Line {
   VectorXd start_q;  // the posture putting the object at `start` with `orientation`
 };
 
-// Damped least squares on the object's pose from home_q.
-VectorXd SolvePosture(CombinedDynamics& d, VectorXd q, const Eigen::Vector3d& position,
-                      const Eigen::Matrix3d& rotation) {
-  constexpr int kIterations = 400;
-  constexpr double kDamping = 1e-4;
-  const VectorXd zero = VectorXd::Zero(q.size());
-  for (int it = 0; it < kIterations; ++it) {
-    d.update(q, zero);
-    const Eigen::Isometry3d& pose = d.objectPose();
-    Vector6d e;
-    e.head<3>() = position - pose.translation();
-    const Eigen::AngleAxisd aa(rotation * pose.linear().transpose());
-    e.tail<3>() = aa.angle() * aa.axis();
-    constexpr double kMaxStep = 0.02;  // [m, rad] per iteration: stays in the linear range
-    if (e.norm() > kMaxStep) e *= kMaxStep / e.norm();
-    Matrix6Xd j(6, q.size());
-    j.topRows<3>() = pose.linear() * d.objectJacobian().topRows<3>();
-    j.bottomRows<3>() = pose.linear() * d.objectJacobian().bottomRows<3>();
-    const Matrix6d jjt = j * j.transpose() + kDamping * Matrix6d::Identity();
-    VectorXd dq = j.transpose() * jjt.ldlt().solve(e);
-    constexpr double kMaxJointStep = 0.05;  // [rad]: near-singular directions stay bounded
-    if (dq.norm() > kMaxJointStep) dq *= kMaxJointStep / dq.norm();
-    q += dq;
-  }
-  return q;
-}
-
 const Line& SeedLine() {
   static const Line line = [] {
     CombinedDynamics d(PandaTray(), kTrayFrame, SeedObject());
@@ -104,7 +77,7 @@ const Line& SeedLine() {
     l.start = centre - Eigen::Vector3d(0.0, 0.5 * kLineLength, 0.0);
     l.end = centre + Eigen::Vector3d(0.0, 0.5 * kLineLength, 0.0);
     l.orientation = Eigen::Quaterniond(pose.linear());
-    l.start_q = SolvePosture(d, home, l.start, pose.linear());
+    l.start_q = objectPosture(d, home, l.start, pose.linear());
     d.update(l.start_q, VectorXd::Zero(home.size()));
     EXPECT_LT((d.objectPose().translation() - l.start).norm(), 1e-9);
     return l;

@@ -1,5 +1,6 @@
 #include "jolt/tray/jerk_mpc.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -74,6 +75,31 @@ void CheckConfig(const JerkMpcConfig& c, int nv) {
 }
 
 }  // namespace
+
+Eigen::VectorXd objectPosture(CombinedDynamics& d, Eigen::VectorXd q,
+                              const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation) {
+  constexpr double kDamping = 1e-4;
+  constexpr double kMaxPoseStep = 0.02;   // [m, rad] per iteration: stays in the linear range
+  constexpr double kMaxJointStep = 0.05;  // [rad]: near-singular directions stay bounded
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(q.size());
+  Matrix6Xd j(6, q.size());
+  for (int it = 0; it < kPostureIterations; ++it) {
+    d.update(q, zero);
+    const Eigen::Isometry3d& pose = d.objectPose();
+    Vector6d e;
+    e.head<3>() = position - pose.translation();
+    const Eigen::AngleAxisd aa(rotation * pose.linear().transpose());
+    e.tail<3>() = aa.angle() * aa.axis();
+    if (e.norm() > kMaxPoseStep) e *= kMaxPoseStep / e.norm();
+    j.topRows<3>() = pose.linear() * d.objectJacobian().topRows<3>();
+    j.bottomRows<3>() = pose.linear() * d.objectJacobian().bottomRows<3>();
+    const Matrix6d jjt = j * j.transpose() + kDamping * Matrix6d::Identity();
+    Eigen::VectorXd dq = j.transpose() * jjt.ldlt().solve(e);
+    if (dq.norm() > kMaxJointStep) dq *= kMaxJointStep / dq.norm();
+    q += dq;
+  }
+  return q;
+}
 
 JerkMpc::JerkMpc(const model::Model& model, std::string_view tray_frame, const ObjectConfig& object,
                  const JerkMpcConfig& config)

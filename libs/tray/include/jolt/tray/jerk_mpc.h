@@ -152,6 +152,14 @@ struct JerkMpcStats {
   bool applied = false;          // false: the QP failed; the plan holds the torque (u = 0)
 };
 
+// A posture putting the object {O} at `position` with orientation `rotation` (world), from `q`:
+// damped least squares on the object's pose (CombinedDynamics::objectPose, J_o), with bounded
+// steps (kPostureIterations of at most 0.02 m / rad in the pose, 0.05 rad in q). For start
+// postures of trajectories (tests, benchmarks); no joint limits. Allocates.
+inline constexpr int kPostureIterations = 400;
+Eigen::VectorXd objectPosture(CombinedDynamics& dynamics, Eigen::VectorXd q,
+                              const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation);
+
 class JerkMpc {
  public:
   // Forward-difference steps of the linearisation [rad], [rad/s].
