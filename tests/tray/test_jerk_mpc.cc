@@ -458,3 +458,45 @@ TEST(JerkMpcConfig, ConstructorRejectsValuesFilledInCode) {
 
 }  // namespace
 }  // namespace jolt::tray
+
+namespace jolt::tray {
+namespace {
+
+// How conservative the seed's Lambda rows are at rest on a level tray: the largest lateral
+// acceleration a (along y_O, an edge direction) that Lambda_0 + W^+ (F_o(a) - F_o(0)) >= 0 admits
+// (Lambda_0 the least-norm non-negative one, as lambdaFromWrench gives), against the largest for
+// which some Lambda >= 0 realises F_o(a) (the contact wrench cone of the pyramid, mu g for an
+// edge direction). The closed loops' lag on the seed line comes from the gap.
+TEST(JerkMpcNonSliding, RowsAdmitLessLateralAccelerationThanTheWrenchCone) {
+  JerkMpc mpc(PandaTray(), kTrayFrame, SeedObject(), JerkMpcConfig{});
+  TrayObject& object = mpc.dynamics().object();
+  const double m = SeedObject().mass, g = 9.81;
+  auto wrench = [&](double a) {
+    Vector6d f = Vector6d::Zero();
+    f[1] = m * a;
+    f[2] = m * g;
+    return f;
+  };
+  VectorXd lambda0(mpc.numLambda()), lambda(mpc.numLambda());
+  mpc.lambdaFromWrench(wrench(0.0), lambda0);
+  auto rows_hold = [&](double a) {
+    lambda = lambda0 + object.wrenchPseudoInverse() * (wrench(a) - wrench(0.0));
+    return lambda.minCoeff() >= 0.0;
+  };
+  auto in_cone = [&](double a) { return object.nonnegativeLambda(wrench(a), lambda); };
+  auto largest = [](const auto& admits) {
+    double lo = 0.0, hi = 10.0;  // [m/s^2]
+    for (int i = 0; i < 60; ++i) (admits(0.5 * (lo + hi)) ? lo : hi) = 0.5 * (lo + hi);
+    return lo;
+  };
+  const double rows = largest(rows_hold), cone = largest(in_cone);
+  std::printf(
+      "largest lateral acceleration at rest: Lambda rows %.3f m/s^2, wrench cone %.3f "
+      "m/s^2 (mu g = %.3f)\n",
+      rows, cone, SeedObject().friction * g);
+  EXPECT_NEAR(cone, SeedObject().friction * g, 1e-6);
+  EXPECT_LE(rows, cone + 1e-9);
+}
+
+}  // namespace
+}  // namespace jolt::tray

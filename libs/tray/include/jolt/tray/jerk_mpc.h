@@ -4,12 +4,16 @@
 // Problem (seed 003 section 3.1, discrete time). Extended state x = [tau; q; qd; Lambda]
 // (nv + nv + nv + k n_c), input u = tau_dot [Nm/s], horizon N stages of dt [s]:
 //
-//   min_u  sum_{k=1..N} |y(x_k) - y*(t + k dt)|^2_Q + w_qd |qd_k|^2  +  sum_{k=0..N-1} w_u |u_k|^2
+//   min_u  sum_{k=1..N} |y(x_k) - y*(t + k dt)|^2_Q + w_qd |qd_k|^2
+//          + sum_{k=0..N-1} w_u |M_d^-1 u_k|^2 + slack penalties
 //   s.t.   x_0 = the measured state (setState / reset)
 //          x_{k+1} = f_k(x_k, u_k)                                  (the discrete model below)
 //          Lambda_k >= lambda_margin          k = 1..N   (non-sliding, seed 003 section 3.2)
-//          q_min <= q_k <= q_max, |qd_k| <= qd_max, |tau_k| <= tau_max      k = 1..N
+//          q_min <= q_k <= q_max, |qd_k| <= qd_max         k = 1..N   (soft, see Slacks)
+//          |tau_k| <= tau_max                               k = 1..N
 //          |u_k| <= torque_rate_limit                         k = 0..N-1 (Panda: 1000 Nm/s)
+// M_d = diag M~(q_0) (Input scaling below). The seed's terminal weight Q_e is not separate: the
+// last node carries the same Q.
 //
 // y = [p_o; e_o; pdot_o; omega_o]: the object's position in world [m], its orientation error
 // e_o = log(R*^T R) (body, [rad]), its world linear and angular velocity (ObjectReference).
@@ -27,29 +31,57 @@
 // W^+ is constant, so the integral is W^+ times the change of the object wrench F_o(q, qd, tau)
 // (combined_dynamics.h, equation (1)). Hence Lambda_k = Lambda_0 + W^+ (F_o(x_k) - F_o(x_0)):
 // W Lambda_k = F_o(x_k) at every node when W Lambda_0 = F_o(x_0), and the null-space part of
-// Lambda_0 is carried unchanged (as by the continuous map). test_tray checks that the stage
-// increment matches dt times CombinedDynamics::lambdaRate for small dt.
+// Lambda_0 is carried unchanged (as by the continuous map). test_jerk_mpc checks that the stage
+// increment matches dt times CombinedDynamics::lambdaRate for small dt (first order in dt).
+// Lambda_0 is the measured one (lambdaFromWrench of the F/T wrench), so each cycle re-chooses
+// the null-space part: the feedback of seed 003 section 3.1. Conservative: Lambda_k >= 0 with
+// the increments through W^+ admits fewer wrenches than "some Lambda >= 0 realises F_o" (the
+// contact wrench cone), see docs/tray.md "Jerk MPC".
 //
 // Real-time iteration (single shooting, condensed). Each solve():
-//   1. the previous inputs, shifted by the time since the last solve (the last stage repeated),
-//      are rolled out through f from the measured x_0: the nominal trajectory (x^_k, u^_k);
+//   1. the previous inputs, shifted by the time since the last solve (zero, i.e. the torque
+//      held, beyond the old plan), are rolled out through f from the measured x_0: the nominal
+//      trajectory (x^_k, u^_k);
 //   2. f, y and F_o are linearised about it (forward differences in q and qd, step
 //      kPositionStep / kVelocityStep, at every node; exact in tau and u, where they are affine);
 //   3. the state sensitivities dx_k = S_k du are condensed (dx_0 = 0), and one dense QP in the
-//      N nv input corrections du is solved with jolt::qp (Goldfarb-Idnani, warm-started with
-//      the previous active set);
-//   4. u = u^ + du; the torque trajectory tau(t) is piecewise linear in t (continuous).
-// Choice: condensed, because jolt::qp is dense: N nv = 84 variables (N = 12) against
-// N (3 nv + k n_c + nv) = 444 for the sparse form, whose dense factorisation would cost
-// ~(444 / 84)^3 = 150x more; the condensing itself is O(N^2) small products. Measured in
-// docs/tray.md, "Jerk MPC".
+//      N nv input corrections du and 2 N slacks is solved with jolt::qp (Goldfarb-Idnani,
+//      warm-started with the previous active set);
+//   4. u = u^ + du; the torque trajectory tau(t) is piecewise linear in t (continuous). If the
+//      QP fails (stats().applied false) the plan holds the measured torque (u = 0): the shifted
+//      plan may be what made it fail (measured: holding it diverged in the tests).
+// The orientation residual's Jacobian is taken as I (exact at zero error; a Gauss-Newton
+// approximation otherwise).
+//
+// Input scaling. The Panda's wrist joints carry ~1/50 of the shoulder's inertia, so one torque
+// rate moves them 50x faster; the input weight and the trust region are on the joint jerk
+// u_i / M~_ii(q_0) [rad/s^3] instead of on u_i (measured: with a uniform weight and trust
+// region the T = 0.5 s line diverged).
+// Trust region: |u_k,i - u^_k,i| <= input_step_limit M~_ii(q_0) per iteration (the QP's model
+// is valid near u^ only; test_jerk_mpc measures the linearisation's error to grow as |du|^2).
+// Slacks (2 per node, >= 0): one shared by the node's non-sliding rows (Lambda_k + s >= margin),
+// one by its joint position and velocity rows (both sides), with cost slack_weight s +
+// slack_quadratic_weight s^2 / 2. The linear weight makes the penalty exact: s = 0 whenever the
+// hard rows can be met (stats().max_slack reports it). Without them the QP of a state from which
+// the limits can no longer all be kept (e.g. braking before a velocity limit within the torque
+// rates) is infeasible and the controller has no answer. Torque rows stay hard (always feasible:
+// u = 0 keeps tau_k = tau_0 when |tau_0| <= tau_max).
+// The Hessian gets kHessianRegularisation x its largest input diagonal entry added (far from
+// rest the tracking part reaches 1e11 and the input weight alone is lost in rounding).
+// Choice: condensed, because jolt::qp is dense: N (nv + 2) = 108 variables (N = 12) against
+// N (3 nv + k n_c + nv + 2) = 468 for the sparse form (states as variables, the dynamics as
+// equalities), whose dense factorisation would cost ~(468 / 108)^3 = 80x more; the condensing
+// itself is O(N^2) small products. Measured in docs/tray.md, "Jerk MPC" (not the sparse form).
 //
 // QP rows (rowName()): per node k = 1..N, in this order,
-//   non_sliding[k=K][c=I,e=J]   Lambda_{k, I k + J} >= lambda_margin  (contact I, cone edge J)
-//   joint_position[k=K][joint]  q_min <= q_k <= q_max   (URDF limits)
-//   joint_velocity[k=K][joint]  |qd_k| <= velocity limit (URDF, or JerkMpcConfig)
+//   non_sliding[k=K][c=I,e=J]   Lambda_{k, I k + J} + s >= lambda_margin  (contact I, edge J)
+//   joint_position_lower[k=K][joint], joint_position_upper[k=K][joint]
+//                               q_min - s <= q_k, q_k <= q_max + s    (URDF limits)
+//   joint_velocity_lower[k=K][joint], joint_velocity_upper[k=K][joint]
+//                               |qd_k| <= velocity limit + s (URDF, or JerkMpcConfig)
 //   torque[k=K][joint]          |tau_k| <= effort limit (URDF, or JerkMpcConfig)
-// and the variable bounds torque_rate[k=K][joint] (K = 0..N-1).
+// and the variable bounds torque_rate[k=K][joint] (K = 0..N-1, with the trust region),
+// slack_non_sliding[k=K], slack_joint_state[k=K] (K = 1..N).
 // With non_sliding_rows = false the non-sliding rows are kept but unbounded (the unconstrained
 // tracker the tests compare against, issue 19 baseline (1) on the same model).
 //
@@ -58,7 +90,7 @@
 // (the reference's clock).
 //
 // Allocation: the constructor sizes everything. setState(), solve(), torqueAt(), inputAt(),
-// lambdaFromWrench() and the accessors do not touch the heap (test_tray counts with
+// lambdaFromWrench() and the accessors do not touch the heap (test_jerk_mpc counts with
 // jolt/test_assets/counting_allocator.h) unless a QP fails (its message is a std::string) or the
 // reference allocates. rowName() returns a reference to a string built in the constructor.
 // Not thread-safe; one instance per control loop.
