@@ -500,3 +500,47 @@ TEST(JerkMpcNonSliding, RowsAdmitLessLateralAccelerationThanTheWrenchCone) {
 
 }  // namespace
 }  // namespace jolt::tray
+
+namespace jolt::tray {
+namespace {
+
+// The torque-rate bounds bind: with a limit below what the seed line uses (57 Nm/s at the
+// default), the applied torque's rate stays within it, without sliding.
+TEST(JerkMpcClosedLoop, TorqueRateLimitBindsAndHolds) {
+  JerkMpcConfig config;
+  constexpr double kLimit = 20.0;  // [Nm/s]
+  config.torque_rate_limit = kLimit;
+  const LoopResult r = RunLine(config, kSeedDuration);
+  Print("seed line, torque rate limit 20 Nm/s", r);
+  EXPECT_EQ(r.qp_failures, 0);
+  EXPECT_LE(r.max_torque_rate, kLimit * (1.0 + 1e-9));
+  EXPECT_GT(r.max_torque_rate, 0.99 * kLimit);  // it binds
+  EXPECT_LT(r.max_cone_distance, kConeTolerance);
+  // Measured 49.7 mm; still 29.7 mm off 1 s after the line's end (the slower torque makes the
+  // settling slow; not investigated).
+  EXPECT_LT(r.max_position_error, 0.06);
+}
+
+// Every QP row and bound has its own name (jerk_mpc.h, "QP rows").
+TEST(JerkMpc, NamesEveryRowAndBound) {
+  JerkMpc mpc(PandaTray(), kTrayFrame, SeedObject(), JerkMpcConfig{});
+  const qp::Problem& p = mpc.problem();
+  std::vector<std::string> names;
+  for (int i = 0; i < p.numInequalities(); ++i) {
+    names.push_back(mpc.rowName({qp::ConstraintType::kInequality, i, qp::Side::kLower}));
+  }
+  for (int i = 0; i < p.numVariables(); ++i) {
+    names.push_back(mpc.rowName({qp::ConstraintType::kBound, i, qp::Side::kLower}));
+  }
+  EXPECT_EQ(names.front(), "non_sliding[k=1][c=0,e=0]");
+  EXPECT_EQ(names[mpc.numLambda()], "joint_position_lower[k=1][panda_joint1]");
+  EXPECT_EQ(names[p.numInequalities()], "torque_rate[k=0][panda_joint1]");
+  EXPECT_EQ(names.back(), "slack_joint_state[k=12]");
+  std::vector<std::string> sorted = names;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end());
+  EXPECT_EQ(mpc.rowName({qp::ConstraintType::kEquality, 0, qp::Side::kEqual}), "unknown");
+}
+
+}  // namespace
+}  // namespace jolt::tray
