@@ -310,6 +310,8 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
   double velocity_square_sum[2] = {0, 0};
   int window_samples = 0;
   Eigen::Vector3d offset_at_hold = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d nominal_box_pose = Eigen::Isometry3d::Identity();
+  nominal_box_pose.translation() = c.box_position;
   const Eigen::Vector3d box_start = c.box_position + Eigen::Vector3d(0, box_shift, 0);
   double time = 0.0, previous_state_time = NAN;
   for (int cycle = 0; time < end_time; ++cycle) {
@@ -354,6 +356,10 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
                               command.velocity_feedback ? damping[a] : Vector6d::Zero());
     }
 
+    // The box as the controller knows it (its nominal place) for the rows that need it.
+    for (const auto& constraint : controller->constraints()) {
+      constraint->setObjectPose(kBox, nominal_box_pose);
+    }
     const control::ControlResult& result = controller->compute(time, q, qd, tau_previous);
     if (result.fallback_active) ++out.qp_fallbacks;
 
