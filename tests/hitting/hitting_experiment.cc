@@ -25,6 +25,7 @@
 #include "jolt/sim/scene_mjcf.h"
 #include "jolt/sim/simulator.h"
 #include "jolt/test_assets/panda.h"
+#include "jolt/test_assets/sim_truth.h"
 #include "jolt/vision/pipeline.h"
 #include "sim_node.h"
 #include "vision_node.h"
@@ -155,16 +156,12 @@ double limitMargin(const Eigen::VectorXd& q) {
   return ((q - lo).cwiseMin(hi - q).array() / (hi - lo).array()).minCoeff();
 }
 
-std::vector<double> toStd(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
-Eigen::VectorXd toEigen(const std::vector<double>& v) {
-  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<int>(v.size()));
-}
+using test_assets::boundFlags;
+using test_assets::toEigen;
+using test_assets::toStd;
 
 const sim::ObjectState& boxState(const sim::Simulator& sim) {
-  for (const sim::ObjectState& object : sim.truth().objects) {
-    if (object.name == "box") return object;
-  }
-  throw std::runtime_error("hitting experiment: the scene has no body 'box' on SIM_TRUTH");
+  return test_assets::objectState(sim, "box", "hitting experiment");
 }
 
 double uniform(std::mt19937_64& generator) {
@@ -183,32 +180,7 @@ double angleBetweenDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a.transpose() * b).angle() / kDegrees;
 }
 
-Eigen::Isometry3d boxPose(const sim::ObjectState& box) {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.translation() = Eigen::Vector3d(box.position[0], box.position[1], box.position[2]);
-  pose.linear() = Eigen::Quaterniond(box.orientation[0], box.orientation[1], box.orientation[2],
-                                     box.orientation[3])
-                      .normalized()
-                      .toRotationMatrix();
-  return pose;
-}
-
-bool any(const std::vector<bool>& flags) {
-  return std::any_of(flags.begin(), flags.end(), [](bool f) { return f; });
-}
-
-logtool::BoundFlags boundFlags(const sim::SimTruth& truth) {
-  logtool::BoundFlags flags;
-  flags.torque = any(truth.torque_bound_exceeded);
-  flags.velocity = any(truth.velocity_bound_exceeded);
-  flags.position = any(truth.position_bound_exceeded);
-  flags.carried_torque = any(truth.carried_torque_exceeded);
-  flags.carried_peak = any(truth.carried_peak_exceeded);
-  for (const sim::ImpactRecord& impact : truth.impacts) {
-    flags.robot_impacts += !impact.carried_torque_average.empty();  // robot pairs only
-  }
-  return flags;
-}
+using test_assets::objectPose;
 
 // One look at the box: what jolt-vision's pipeline estimates from one image of the camera, at
 // the simulator's current state and time.
@@ -704,7 +676,7 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal,
                                        box.linear_velocity[2]);
     // Vision: the aim's estimate (the box rests until the hit; no image after it reaches the
     // controller). Truth: SIM_TRUTH's pose every cycle.
-    const Eigen::Isometry3d box_pose = vision_ ? box_aim_pose : boxPose(box);
+    const Eigen::Isometry3d box_pose = vision_ ? box_aim_pose : objectPose(box);
     for (const auto& constraint : controller->constraints()) {
       constraint->setObjectPose(kBox, box_pose);
     }
@@ -769,11 +741,7 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal,
       if (cycle % kSamplePeriod == 0) out.lambda_h.push_back(lambda_before);
     }
     tau_previous = result.tau;
-    sim::DriveDecision decision;
-    decision.state = sim::DriveState::kOk;
-    decision.tau_requested = toStd(result.tau);
-    decision.tau_applied = decision.tau_requested;
-    sim.step(decision);
+    test_assets::stepWithTorque(sim, result.tau);
     time += dt;
     out.bounds.add(time, boundFlags(sim.truth()));
     for (const sim::ImpactRecord& impact : sim.truth().impacts) {
@@ -801,7 +769,7 @@ HitResult Experiment::run(Option option, const Eigen::Vector3d& goal,
       seen_miss.z() = 0.0;
       out.error_seen = seen_miss.norm();
       out.result_position_error = (out.box_final_seen - out.box_final).norm();
-      out.result_yaw_error_deg = angleBetweenDeg(result.pose.linear(), boxPose(box).linear());
+      out.result_yaw_error_deg = angleBetweenDeg(result.pose.linear(), objectPose(box).linear());
     }
   } else {
     out.result_seen = true;
