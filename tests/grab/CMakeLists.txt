@@ -3,7 +3,7 @@
 # 0.4 m/s grid; tools/experiment grab: every speed and lateness of configs/grab.yaml.
 add_library(jolt_grab_experiment STATIC grab_experiment.cc)
 target_link_libraries(jolt_grab_experiment PUBLIC jolt::control_yaml jolt::sim jolt::scene_mjcf
-                                                  jolt::config)
+                                                  jolt::config jolt::logtool)
 target_include_directories(jolt_grab_experiment PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                       ${JOLT_SOURCE_DIR}/tests/common)
 

@@ -21,6 +21,7 @@
 #include "jolt/scene/scene_config.h"
 #include "jolt/sim/scene_mjcf.h"
 #include "jolt/sim/simulator.h"
+#include "jolt/test_assets/sim_truth.h"
 
 namespace jolt::grab_experiment {
 namespace {
@@ -40,34 +41,14 @@ constexpr int kLinear = 3;            // the position rows of a pose task
 constexpr double kGravity = 9.81;     // [m/s^2]
 constexpr double kSupportRamp = 0.1;  // [s] the box's weight is taken over this long
 
-std::vector<double> toStd(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
-Eigen::VectorXd toEigen(const std::vector<double>& v) {
-  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<int>(v.size()));
-}
+using test_assets::objectPose;
+using test_assets::objectPosition;
+using test_assets::objectTwist;
+using test_assets::toEigen;
+using test_assets::toStd;
 
 const sim::ObjectState& boxState(const sim::Simulator& sim) {
-  for (const sim::ObjectState& object : sim.truth().objects) {
-    if (object.name == kBox) return object;
-  }
-  throw std::runtime_error("grab experiment: the scene has no body 'box' on SIM_TRUTH");
-}
-Eigen::Vector3d boxPosition(const sim::ObjectState& box) {
-  return {box.position[0], box.position[1], box.position[2]};
-}
-Eigen::Isometry3d boxPose(const sim::ObjectState& box) {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.translation() = boxPosition(box);
-  pose.linear() = Eigen::Quaterniond(box.orientation[0], box.orientation[1], box.orientation[2],
-                                     box.orientation[3])
-                      .normalized()
-                      .toRotationMatrix();
-  return pose;
-}
-Vector6d boxTwist(const sim::ObjectState& box) {
-  Vector6d twist;
-  twist << box.linear_velocity[0], box.linear_velocity[1], box.linear_velocity[2],
-      box.angular_velocity[0], box.angular_velocity[1], box.angular_velocity[2];
-  return twist;
+  return test_assets::objectState(sim, kBox, "grab experiment");
 }
 
 bool isPadBoxPair(const std::string& a, const std::string& b, int side) {
@@ -93,22 +74,12 @@ Eigen::Vector3d padMidpoint(const model::Model& m, const Eigen::VectorXd& q, con
 
 using Sample = Experiment::Sample;
 
-bool any(const std::vector<bool>& flags) {
-  return std::any_of(flags.begin(), flags.end(), [](bool f) { return f; });
-}
-
-// SIM_TRUTH's bound flags of this step, by kind (the verdicts' requested / motion / carried).
-void countBounds(const sim::SimTruth& truth, GrabResult* out) {
-  out->requested_bound_samples += any(truth.torque_bound_exceeded);
-  out->motion_bound_samples +=
-      any(truth.velocity_bound_exceeded) || any(truth.position_bound_exceeded);
-  out->carried_bound_samples +=
-      any(truth.carried_torque_exceeded) || any(truth.carried_peak_exceeded);
-}
-
 }  // namespace
 
-Experiment::Experiment(config::Node root) : root_(std::move(root)) {
+Experiment::Experiment(config::Node root)
+    : root_(std::move(root)),
+      robot_(control::scenarioRobotFromConfig(root_)),
+      scene_(scene::sceneFromConfig(root_)) {
   config::load(root_["grab"], &config_);
   std::optional<std::string> mjcf = sim::mjcfFromConfig(root_);
   if (!mjcf) root_.fail("the grab experiment needs a `scene:` declaration");
@@ -187,7 +158,7 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
   out.policy = policy;
   out.speed = speed;
   out.lateness = lateness;
-  const control::ScenarioRobot robot = control::scenarioRobotFromConfig(root_);
+  const control::ScenarioRobot& robot = robot_;
   const model::Model& m = *robot.model;
   const int nv = m.nv();
 
@@ -259,7 +230,7 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
   const config::Node& controller_section = root_["controller"];
   control::JointHoldGains gains{toEigen(controller_section["joint_hold"].getVector("stiffness")),
                                 toEigen(controller_section["joint_hold"].getVector("damping"))};
-  const std::optional<scene::Scene> scene = scene::sceneFromConfig(root_);
+  const std::optional<scene::Scene>& scene = scene_;
   auto controller = control::buildQpController(m, controller_section["qp"], gains, robot.profile,
                                                scene ? &*scene : nullptr);
   model::forwardKinematics(m, data, q0);
@@ -394,21 +365,17 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
     }
 
     tau_previous = result.tau;
-    sim::DriveDecision decision;
-    decision.state = sim::DriveState::kOk;
-    decision.tau_requested = toStd(result.tau);
-    decision.tau_applied = decision.tau_requested;
-    sim.step(decision);
+    test_assets::stepWithTorque(sim, result.tau);
     time += dt;
 
     const sim::ObjectState& box = boxState(sim);
     Sample sample;
     sample.q = toEigen(sim.state().q);
     sample.qd = toEigen(sim.state().qd);
-    sample.box_pose = boxPose(box);
-    sample.box_twist = boxTwist(box);
+    sample.box_pose = objectPose(box);
+    sample.box_twist = objectTwist(box);
     samples.emplace(sim.utime(), std::move(sample));
-    countBounds(sim.truth(), &out);
+    out.bounds.add(time, test_assets::boundFlags(sim.truth()));
     // SIM_TRUTH's impact records are those that ended in this step.
     for (const sim::ImpactRecord& record : sim.truth().impacts) {
       if (isPadBoxPair(record.body1, record.body2, 0) ||
@@ -424,7 +391,7 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
       }
     }
     if (std::abs(time - hold_start) < 0.5 * dt) {
-      offset_at_hold = boxPosition(box) - padMidpoint(m, toEigen(sim.state().q), frames);
+      offset_at_hold = objectPosition(box) - padMidpoint(m, toEigen(sim.state().q), frames);
     }
   }
   for (int a = 0; a < 2; ++a) out.detected[a] = detector.detectionTime(a);
@@ -436,9 +403,9 @@ GrabResult Experiment::run(SpreadingPolicy policy, double speed, double lateness
         std::sqrt(std::max(velocity_square_sum[0], velocity_square_sum[1]) / window_samples);
   }
   const sim::ObjectState& box = boxState(sim);
-  out.box_lift = boxPosition(box).z() - box_start.z();
-  out.slip =
-      (boxPosition(box) - padMidpoint(m, toEigen(sim.state().q), frames) - offset_at_hold).norm();
+  out.box_lift = objectPosition(box).z() - box_start.z();
+  out.slip = (objectPosition(box) - padMidpoint(m, toEigen(sim.state().q), frames) - offset_at_hold)
+                 .norm();
   out.grasped = out.box_lift >= kLiftedFraction * c.lift_height && out.slip < kMaxSlip;
   out.bound_violations = sim.truth().total_bound_violations;
 
@@ -512,6 +479,11 @@ struct Condition {
   }
 };
 
+logtool::Verdict verdict(std::string check, bool pass, std::string measured, std::string limit) {
+  return {std::move(check), pass ? logtool::Outcome::kPass : logtool::Outcome::kFail,
+          std::move(measured), std::move(limit)};
+}
+
 const GrabResult* find(const std::vector<GrabResult>& results, SpreadingPolicy policy,
                        const Condition& condition) {
   for (const GrabResult& r : results) {
@@ -522,8 +494,8 @@ const GrabResult* find(const std::vector<GrabResult>& results, SpreadingPolicy p
 
 }  // namespace
 
-std::vector<Check> judge(const std::vector<GrabResult>& results) {
-  std::vector<Check> checks;
+std::vector<logtool::Verdict> judge(const std::vector<GrabResult>& results) {
+  std::vector<logtool::Verdict> checks;
   std::vector<Condition> conditions;
   for (const GrabResult& r : results) {
     const Condition condition{r.speed, r.lateness, r.box_shift};
@@ -540,19 +512,20 @@ std::vector<Check> judge(const std::vector<GrabResult>& results) {
     std::string at = format(" %.1f m/s %2.0f ms", condition.speed, 1e3 * condition.lateness);
     if (condition.shift != 0.0) at += format(" %+.0f mm", 1e3 * condition.shift);
     const double full_feedback = std::min(none->peak_torque_step, no_interim->peak_torque_step);
+    checks.push_back(verdict(
+        "interim peak torque step" + at,
+        interim->peak_torque_step <= kSpreadingPeakRatio * full_feedback,
+        format("%.1f Nm", interim->peak_torque_step),
+        format("<= %.1f x %.1f Nm (none, no_interim)", kSpreadingPeakRatio, full_feedback)));
     checks.push_back(
-        {"interim peak torque step" + at,
-         interim->peak_torque_step <= kSpreadingPeakRatio * full_feedback,
-         format("%.1f Nm", interim->peak_torque_step),
-         format("<= %.1f x %.1f Nm (none, no_interim)", kSpreadingPeakRatio, full_feedback)});
-    checks.push_back({"interim peak vs window" + at,
-                      interim->peak_torque_step <= kWindowPeakTolerance * window->peak_torque_step,
-                      format("%.1f Nm", interim->peak_torque_step),
-                      format("<= %.1f x %.1f Nm (feedback_window)", kWindowPeakTolerance,
-                             window->peak_torque_step)});
-    checks.push_back({"interim tracking" + at, interim->velocity_rms < window->velocity_rms,
-                      format("%.3f m/s RMS", interim->velocity_rms),
-                      format("< %.3f m/s (feedback_window)", window->velocity_rms)});
+        verdict("interim peak vs window" + at,
+                interim->peak_torque_step <= kWindowPeakTolerance * window->peak_torque_step,
+                format("%.1f Nm", interim->peak_torque_step),
+                format("<= %.1f x %.1f Nm (feedback_window)", kWindowPeakTolerance,
+                       window->peak_torque_step)));
+    checks.push_back(verdict("interim tracking" + at, interim->velocity_rms < window->velocity_rms,
+                             format("%.3f m/s RMS", interim->velocity_rms),
+                             format("< %.3f m/s (feedback_window)", window->velocity_rms)));
   }
   int grasped = 0, fallbacks = 0;
   for (const GrabResult& r : results) {
@@ -560,34 +533,23 @@ std::vector<Check> judge(const std::vector<GrabResult>& results) {
     fallbacks += r.qp_fallbacks;
   }
   const double runs = static_cast<double>(results.size());
-  checks.push_back({"grasps", grasped == static_cast<int>(results.size()),
-                    format("%.0f of %.0f", grasped, runs), format("%.0f", runs)});
-  checks.push_back({"qp fallbacks", fallbacks == 0, format("%.0f", fallbacks), "0"});
+  checks.push_back(verdict("grasps", grasped == static_cast<int>(results.size()),
+                           format("%.0f of %.0f", grasped, runs), format("%.0f", runs)));
+  checks.push_back(verdict("qp fallbacks", fallbacks == 0, format("%.0f", fallbacks), "0"));
   return checks;
 }
 
-bool printVerdicts(const std::vector<Check>& checks, std::ostream& out) {
-  int failed = 0;
-  for (const Check& check : checks) {
-    char line[256];
-    std::snprintf(line, sizeof(line), "  %-4s  %-30s %s  [expected %s]\n",
-                  check.pass ? "PASS" : "FAIL", check.name.c_str(), check.measured.c_str(),
-                  check.expected.c_str());
-    out << line;
-    failed += !check.pass;
-  }
+bool printVerdicts(const std::vector<logtool::Verdict>& checks, std::ostream& out) {
   out << "seed 000 Fig. 8 (TU/e, two Franka arms, GRAB): without reference spreading and with it\n"
          "but no interim mode the desired force f_y peaks; removing the velocity feedback around\n"
          "the impact time lowers the peak but the velocity v_y vibrates; reference spreading with\n"
          "the interim mode is the only one with low peaks and no loss of tracking.\n"
          "TU/e (arXiv 2411.06319): 3.1 % mean post-impact velocity error, simulation vs robot;\n"
          "jolt's impact-map prediction vs MuJoCo is the qd+ / v+ column (simultaneous runs).\n";
-  if (failed == 0) {
-    out << "verdict: PASS (" << checks.size() << " checks)\n";
-  } else {
-    out << "verdict: FAIL (" << failed << " of " << checks.size() << " checks failed)\n";
-  }
-  return failed == 0;
+  logtool::printVerdicts(out, checks);
+  return std::all_of(checks.begin(), checks.end(), [](const logtool::Verdict& v) {
+    return v.outcome == logtool::Outcome::kPass;
+  });
 }
 
 }  // namespace jolt::grab_experiment

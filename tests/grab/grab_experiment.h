@@ -42,7 +42,10 @@
 
 #include "jolt/config/config.h"
 #include "jolt/control/reference_spreading.h"
+#include "jolt/control/yaml/controller_config.h"
+#include "jolt/logtool/verdicts.h"
 #include "jolt/model/model.h"
+#include "jolt/scene/scene.h"
 #include "jolt/sim/types.h"
 
 namespace jolt::grab_experiment {
@@ -116,9 +119,8 @@ struct GrabResult {
   double slip = 0.0;               // [m] box vs the pads' midpoint over the lifted hold
   bool grasped = false;
   int64_t bound_violations = 0;  // SIM_TRUTH samples with a bound flag
-  // The same by kind: torque (requested), velocity or position (motion), the load carried
-  // through an impact (carried: SIM_TRUTH's impact resilience bound).
-  int64_t requested_bound_samples = 0, motion_bound_samples = 0, carried_bound_samples = 0;
+  // The same by kind, as the verdicts count them (requested, motion, carried).
+  logtool::BoundCounts bounds;
   int qp_fallbacks = 0;
   // The simultaneous impact model (sticking, `restitution`) at the state before the first
   // pad-box SIM_TRUTH record against the state after the last pad's first record (simultaneous
@@ -156,16 +158,14 @@ class Experiment {
                      GrabResult* result) const;
 
   config::Node root_;
+  // The robot model and the scene, read once (every run builds its controller and simulator
+  // from them).
+  control::ScenarioRobot robot_;
+  std::optional<scene::Scene> scene_;
   GrabConfig config_;
   std::string scene_xml_;
 };
 
-// One check of the report: "  PASS  <name> <measured>  [expected <limit>]".
-struct Check {
-  std::string name;
-  bool pass = false;
-  std::string measured, expected;
-};
 // What seed 000 Fig. 8 reports, judged per condition (speed, lateness, box shift) over the four
 // policies' runs:
 //   "interim peak torque step"  interim <= kSpreadingPeakRatio x min(none, no_interim)
@@ -175,10 +175,11 @@ struct Check {
 // and over every run: "grasps" (all lifted and held), "qp fallbacks" (0).
 inline constexpr double kSpreadingPeakRatio = 0.5;
 inline constexpr double kWindowPeakTolerance = 1.1;
-std::vector<Check> judge(const std::vector<GrabResult>& results);
-// Prints the checks, the seed's own statements beside them and "verdict: PASS (n checks)" or
-// "verdict: FAIL (k of n checks failed)"; returns whether all passed.
-bool printVerdicts(const std::vector<Check>& checks, std::ostream& out);
+// The checks as the project's verdict lines (logtool::Verdict).
+std::vector<logtool::Verdict> judge(const std::vector<GrabResult>& results);
+// Prints the seed's own statements, then the checks and the verdict line
+// (logtool::printVerdicts); returns whether all passed.
+bool printVerdicts(const std::vector<logtool::Verdict>& checks, std::ostream& out);
 
 // The report table (one row per run) and, per speed and lateness, which policy had the smallest
 // input peaks; `out` gets plain text.

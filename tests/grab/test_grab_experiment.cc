@@ -49,7 +49,7 @@ TEST(GrabExperiment, FourControllers) {
   printReport(results, std::cout);
   writeCsv(results, test_assets::experimentOutputDir("grab") + "/grab_runs.csv");
   for (const GrabResult& r : results) EXPECT_TRUE(r.start_ok);
-  const std::vector<Check> checks = judge(results);
+  const std::vector<logtool::Verdict> checks = judge(results);
   EXPECT_TRUE(printVerdicts(checks, std::cout));
   // Each condition's three checks, the grasps and the fallbacks.
   EXPECT_EQ(checks.size(), 3 * speeds.size() * config.lateness_ms.size() * shifts.size() + 2);
